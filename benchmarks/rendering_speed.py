@@ -1,5 +1,6 @@
-"""Benchmark of the rendered camera and the limb extraction (not a test): frames per second at
-640×480 and 1024×780, with the cost of each block per frame, on one core.
+"""Benchmark of the rendered camera, the feature extraction and the rendered closed loop (not a
+test): frames per second at 640×480 and 1024×780, with the cost of each block per frame, on one
+core.
 
     python benchmarks/rendering_speed.py [--frames 90] [--core N] [--json]
 
@@ -8,13 +9,16 @@ posed, rendered (RgbdSensor, RenderEngineVtk), converted to grey and tracked fro
 frame (lost legs restarted from the prediction at the previous pose). The 640×480 camera is the
 thesis's camera scaled to 640 px wide (same field of view across, cropped to 480 rows). A second
 figure runs the same motion through the Drake systems (rendered camera → LimbExtractor, 30
-frames/s) with the Simulator, which adds the framework's own overhead.
+frames/s) with the Simulator, which adds the framework's own overhead. The target's pose (dots
++ PnP) is timed on the same frames. Last, the whole rendered closed loop (render, limb tracking,
+target PnP, extraction, controller, IK, plant; ``drake-servo simulate --camera rendered``) of the
+Gough-Stewart's limb law runs ``--frames`` frames at 30 frames/s at the robot file's 1024×780,
+with supersampling 1 and 2 (the default).
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses as dc
 import itertools
 import json
 import os
@@ -28,21 +32,16 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
+from drake_servo.analysis.simulation import simulate
+from drake_servo.diagrams.scenario import Scenario
 from drake_servo.features.limb_tracking import restart_invalid, track_limbs
+from drake_servo.features.target_detection import estimate_target_pose
 from drake_servo.robots.camera import PinholeCamera
 from drake_servo.robots.description import load_robot_description
 from drake_servo.robots.model import ParallelRobotModel
+from drake_servo.systems.camera import analytic_target_pose
 from drake_servo.systems.limb_extractor import LimbExtractor, grey_image, predicted_limb_tracks
 from drake_servo.systems.rendered_camera import add_rendered_camera, build_rendered_camera
-
-
-def scaled_camera(camera: PinholeCamera, width: int, height: int) -> PinholeCamera:
-    """The camera with its pixels scaled to ``width`` px across (pixel centres kept)."""
-    s = width / camera.width
-    K = camera.K.copy()
-    K[:2, :2] *= s
-    K[:2, 2] = (K[:2, 2] + 0.5) * s - 0.5
-    return dc.replace(camera, K=K, width=width, height=height)
 
 
 def block_costs(model, camera, poses) -> dict[str, float]:
@@ -54,7 +53,14 @@ def block_costs(model, camera, poses) -> dict[str, float]:
     pose_input = diagram.GetInputPort("platform_pose")
     color = diagram.GetOutputPort("color_image")
     tracks = predicted_limb_tracks(model, camera, poses[0])
-    times = {"scene poses": [], "render": [], "grey": [], "tracking": [], "prediction": []}
+    times = {
+        "scene poses": [],
+        "render": [],
+        "grey": [],
+        "tracking": [],
+        "prediction": [],
+        "target pose": [],
+    }
     pose_input.FixValue(context, poses[0])
     color.Eval(context)  # the renderer's first frame is slower
     for previous, x in itertools.pairwise(poses):
@@ -70,6 +76,11 @@ def block_costs(model, camera, poses) -> dict[str, float]:
         after_prediction = time.perf_counter()
         tracks = track_limbs(gray, restart_invalid(tracks, prediction))
         end = time.perf_counter()
+        R_CP, p_CP = analytic_target_pose(model, camera, previous)
+        estimate_target_pose(
+            gray, camera.K, model.target_points_P, model.target_dot_radius, R_CP, p_CP
+        )
+        times["target pose"].append(1e3 * (time.perf_counter() - end))
         for name, duration in (
             ("scene poses", after_poses - start),
             ("render", after_render - after_poses),
@@ -100,6 +111,18 @@ def simulated_frames_per_second(model, camera, start, goal, frames: int) -> floa
     return frames / (time.perf_counter() - begin)
 
 
+def closed_loop_frames_per_second(frames: int, supersampling: int) -> float:
+    """Frames per wall second of the rendered Gough-Stewart limb loop (30 frames/s)."""
+    scenario = Scenario(
+        camera="rendered",
+        supersampling=supersampling,
+        frame_rate_hz=30.0,
+        duration=(frames - 1) / 30.0,
+    )
+    summary = simulate(scenario).summary
+    return frames / summary["wall_time_s"]
+
+
 def main() -> None:
     arguments = argparse.ArgumentParser(description=__doc__)
     arguments.add_argument("--frames", type=int, default=90)
@@ -117,7 +140,9 @@ def main() -> None:
         "machine": f"{platform.machine()}, Python {platform.python_version()}, core {args.core}"
     }
     for width, height in ((640, 480), (1024, 780)):
-        cam = camera if width == camera.width else scaled_camera(camera, width, height)
+        cam = (
+            camera if width == camera.width else camera.scaled(width / camera.width, width, height)
+        )
         costs = block_costs(model, cam, poses)
         total = sum(costs.values())
         report[f"{width}x{height}"] = {
@@ -128,6 +153,9 @@ def main() -> None:
                 model, cam, start, goal, args.frames
             ),
         }
+    report["closed_loop_1024x780_frames_per_second"] = {
+        f"supersampling {s}": closed_loop_frames_per_second(args.frames, s) for s in (1, 2)
+    }
     if args.json:
         print(json.dumps(report, indent=2))
         return
@@ -142,6 +170,10 @@ def main() -> None:
         )
         for name, cost in r["milliseconds_per_block"].items():
             print(f"    {name:12s} {cost:6.2f} ms")
+    for name, fps in report["closed_loop_1024x780_frames_per_second"].items():
+        print(
+            f"  rendered closed loop (Gough-Stewart, limbs), 1024x780, {name}: {fps:.1f} frames/s"
+        )
 
 
 if __name__ == "__main__":

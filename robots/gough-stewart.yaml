@@ -40,13 +40,19 @@ camera:
   alpha_v: 731.0
   u0: 509.0
   v0: 382.0
-  # Pose: fixed in B, in front of and above the robot, chosen so that the six legs span
-  # x ∈ [270, 700] px, y ∈ [110, 730] px at the goal with at least 8 px between leg axes.
-  position_B: [0.6, -0.3, 0.7]
-  look_at_B: [0.0, 0.0, 0.18]
+  # Pose: fixed in B, 1 m from the point (0, 0, 0.22) m, 25° above the base plane, chosen so
+  # that the rendered images show every leg with no leg hiding another (a search over camera
+  # poses: 119 of 120 legs tracked over 20 poses around the goal; limbs ≥ 300 px from pixel
+  # (0, 0), where the pixel-frame normal (3.7) is ill-conditioned).
+  position_B: [0.4532, -0.7849, 0.6426]
+  look_at_B: [0.0, 0.0, 0.22]
   up_B: [0.0, 0.0, 1.0]
 
 # Platform poses of E in B: [x, y, z, roll, pitch, yaw] (m, rad).
+# The dot target of the pose law (§2.2), on a mount 8 cm above the platform, tilted to face the
+# camera (its normal at 57° from z_E): seen edge-on, a flat target's dots would be too thin.
+target: {position_E: [0.0, 0.0, 0.09], rpy_E: [0.9328, 0.4343, 0.2212], pitch: 0.05, dot_radius: 0.0075}
+
 goal: [0.0, 0.0, 0.45, 0.0, 0.0, 0.0]  # centred, platform level (leg length 0.487 m)
 # Start: 9.9 cm and 15.4° from the goal (the thesis's trials start "~10 cm, ~15°" away, §2.2.4).
 start: [0.06, -0.05, 0.39, 0.10, -0.15, 0.20]
@@ -54,6 +60,7 @@ start: [0.06, -0.05, 0.39, 0.10, -0.15, 0.20]
 sources:
   legs: representative dimensions of a desktop Gough-Stewart platform (the thesis gives none)
   camera.intrinsics: thesis §2.2 and DESIGN.md §4 (1024×780 px, αu = αv = 731 px, (509, 382))
-  camera.pose: chosen here so that every leg is seen and the legs are spread in the image
+  camera.pose: "chosen here: every leg seen, none hiding another, in rendered images"
+  target: proposed (the thesis gives the pattern, not its mounting)
   goal: centred level pose, chosen here
   start: chosen here, about 10 cm and 15° from the goal as in the thesis's experiments

@@ -575,8 +575,8 @@ CORRUPTIONS = {
     "non-finite goal": ("goal: [0.0, 0.0, 0.45", "goal: [.nan, 0.0, 0.45", ["goal", "finite"]),
     "short goal": ("goal: [0.0, 0.0, 0.45, 0.0, 0.0, 0.0]", "goal: [0.0, 0.0, 0.45]", ["goal"]),
     "look_at at the optical centre": (
-        "look_at_B: [0.0, 0.0, 0.18]",
-        "look_at_B: [0.6, -0.3, 0.7]",
+        "look_at_B: [0.0, 0.0, 0.22]",
+        "look_at_B: [0.4532, -0.7849, 0.6426]",
         ["look_at_B"],
     ),
 }

@@ -64,6 +64,21 @@ def robot():
     return ParallelRobotModel(d), PinholeCamera.from_description(d.camera), d
 
 
+def robot_seen_from(name: str, position_B=None, look_at_B=None):
+    """(model, camera, description) of a shipped robot, its camera optionally moved."""
+    d = load_robot_description(name)
+    if position_B is not None:
+        d = dc.replace(d, camera=dc.replace(d.camera, position_B=position_B, look_at_B=look_at_B))
+    return ParallelRobotModel(d), PinholeCamera.from_description(d.camera), d
+
+
+@pytest.fixture(scope="module")
+def overlapping():
+    """The Gough-Stewart seen from in front and above, where leg pairs overlap in the image
+    (the robot file's camera was chosen to avoid that): occlusions to flag."""
+    return robot_seen_from("gough-stewart", [0.6, -0.3, 0.7], [0.0, 0.0, 0.18])
+
+
 class Renderer:
     """A rendered camera of the robot, posed at will: (grey image, label image) of a pose."""
 
@@ -87,7 +102,7 @@ def random_poses(model, goal, count: int, seed: int) -> list[np.ndarray]:
             goal
             + np.r_[
                 rng.uniform(-TRANSLATION_RANGE, TRANSLATION_RANGE, 3),
-                rng.uniform(-ROTATION_RANGE, ROTATION_RANGE, 3),
+                rng.uniform(-ROTATION_RANGE, ROTATION_RANGE, model.dof - 3),
             ]
         )
         try:
@@ -104,7 +119,7 @@ def previous_frame(x: np.ndarray, rng) -> np.ndarray:
         x
         + np.r_[
             rng.uniform(-PREDICTION_TRANSLATION, PREDICTION_TRANSLATION, 3),
-            rng.uniform(-PREDICTION_ROTATION, PREDICTION_ROTATION, 3),
+            rng.uniform(-PREDICTION_ROTATION, PREDICTION_ROTATION, len(x) - 3),
         ]
     )
 
@@ -199,8 +214,9 @@ def run_study(robot, count: int, seed: int) -> Study:
     return study
 
 
-def check_study(study: Study) -> None:
-    """The acceptance criteria of issue 4 on a study (and its figures, printed)."""
+def check_study(study: Study, occlusions: bool) -> None:
+    """The acceptance criteria of issue 4 on a study (and its figures, printed); with
+    ``occlusions``, the view must overlap legs often enough to exercise their flagging."""
     errors, status = np.asarray(study.errors), np.asarray(study.status)
     hidden, touching = np.asarray(study.hidden), np.asarray(study.touching)
     print(
@@ -214,11 +230,11 @@ def check_study(study: Study) -> None:
     assert errors.max() < 2.0, "a wrong line was reported valid"
     assert min(study.signs) > 0.99, "a limb's sign differs from the analytic camera's"
     assert np.mean(status == LegStatus.VALID) > 0.5
-    # Occlusions: hidden legs are never valid; legs flagged occluded do overlap another leg,
-    # and the camera of the robot file sees overlapping legs often enough to exercise this.
+    # Occlusions: hidden legs are never valid; legs flagged occluded do overlap another leg.
     assert not np.any(hidden & (status == LegStatus.VALID))
     assert np.all(touching[status == LegStatus.OCCLUDED])
-    assert np.sum(status == LegStatus.OCCLUDED) >= 0.1 * len(status)
+    if occlusions:
+        assert np.sum(status == LegStatus.OCCLUDED) >= 0.1 * len(status)
 
 
 def sphere_offsets(camera: PinholeCamera, rendering_camera: PinholeCamera) -> np.ndarray:
@@ -278,11 +294,18 @@ def test_principal_point_convention(robot):
     assert np.all(np.abs(offsets.mean(axis=0) + 0.5) < 0.05), offsets
 
 
-def test_extraction_accuracy_100_poses(robot):
-    """At 100 random poses (±8 cm, ±12° about the goal), tracked from the pose one frame earlier:
-    median < 0.3 px and 95th percentile < 1 px at the ends of the visible limb segments, no
-    wrong line reported valid, hidden legs never valid, occluded legs flagged."""
-    check_study(run_study(robot, count=100, seed=11))
+@pytest.mark.parametrize("name", ["gough-stewart", "par4"])
+def test_extraction_accuracy_100_poses(name):
+    """At 100 random poses (±8 cm, ±12° about the goal, ±12° of θ for the Par4), tracked from
+    the pose one frame earlier, with the robot file's camera: median < 0.3 px and 95th
+    percentile < 1 px at the ends of the visible limb segments, no wrong line reported valid,
+    hidden legs never valid."""
+    check_study(run_study(robot_seen_from(name), count=100, seed=11), occlusions=False)
+
+
+def test_occluded_legs_are_flagged(overlapping):
+    """The same over 100 poses seen from where leg pairs overlap: occluded legs flagged."""
+    check_study(run_study(overlapping, count=100, seed=11), occlusions=True)
 
 
 def test_legs_leaving_the_image_are_flagged(robot):
@@ -310,10 +333,10 @@ def test_legs_leaving_the_image_are_flagged(robot):
     assert {LegStatus.VALID, LegStatus.OUT_OF_IMAGE} <= statuses, statuses
 
 
-def test_lost_tracks_are_flagged_not_wrong(robot):
+def test_lost_tracks_are_flagged_not_wrong(overlapping):
     """A prediction 4 cm or 4° off (far beyond one frame's motion), or an image without the
     robot: every leg is either reported invalid or measured right, never wrong."""
-    model, camera, d = robot
+    model, camera, d = overlapping
     render = Renderer(model, camera)
     x = np.asarray(d.start)
     gray, label = render(x)
@@ -329,11 +352,11 @@ def test_lost_tracks_are_flagged_not_wrong(robot):
     assert not np.any(track_limbs(blank, truth).valid)
 
 
-def test_limb_extractor_tracks_a_motion(robot):
+def test_limb_extractor_tracks_a_motion(overlapping):
     """The LimbExtractor system at 30 frames/s follows the platform from the start pose to the
     goal in 1 s (10 cm, 15°); with a LimbPredictor one frame late, legs that were occluded or
     lost are found again; at the end every valid limb is within 0.3 px of the truth."""
-    model, camera, d = robot
+    model, camera, d = overlapping
     start, goal = np.asarray(d.start), np.asarray(d.goal)
     period, duration = 1.0 / 30.0, 1.0
     motion = PiecewisePolynomial.FirstOrderHold([0.0, duration], np.column_stack([start, goal]))

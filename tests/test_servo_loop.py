@@ -186,27 +186,32 @@ def test_plant_refuses_a_singular_configuration(gough_setup):
         plant.EvalTimeDerivatives(context)
 
 
-def with_principal_point_shifted(setup, pixels: float):
-    """The same camera (true and estimated) seeing everything ``pixels`` higher in the image."""
+def with_principal_point_shifted(setup, pixels: float, left: float = 0.0):
+    """The same camera (true and estimated) seeing everything ``pixels`` higher and ``left``
+    pixels further left in the image."""
     K = setup.camera.K.copy()
     K[1, 2] -= pixels
+    K[0, 2] -= left
     camera = dc.replace(setup.camera, K=K)
     return dc.replace(setup, camera=camera, estimated_camera=camera)
 
 
-def test_a_leg_leaving_the_image_mid_run_is_dropped_and_the_loop_converges(gough_setup):
-    """Leg 4's platform end leaves the top of the image as the platform rises: the controller
-    goes on with the other five legs (issue 4, lost features)."""
-    result = simulate(Scenario(), with_principal_point_shifted(gough_setup, 110.0))
+def test_a_leg_leaving_the_image_mid_run_is_dropped_and_the_loop_converges():
+    """Legs 3 and 4's platform ends leave the top of the image as the platform goes down to
+    z = 0.42 m: the controller goes on with the other four legs (issue 4, lost features)."""
+    scenario = Scenario(goal=[0.0, 0.0, 0.42, 0.0, 0.0, 0.0])
+    setup = with_principal_point_shifted(make_setup(scenario), 225.0, 200.0)
+    result = simulate(scenario, setup)
     visibility = result.logs["visibility_log"].values
-    assert visibility[0].all() and not visibility[-1, 3] and visibility[-1, [0, 1, 2, 4, 5]].all()
+    assert visibility[0].all() and not visibility[-1, [2, 3]].any()
+    assert visibility[-1, [0, 1, 4, 5]].all()
     s = result.summary
     assert s["failure"] is None and s["converged"], s
 
 
 @pytest.mark.parametrize(
     ("law", "shift", "reason"),
-    [("limbs", 400.0, "too few left"), ("directions", 250.0, "rank-deficient")],
+    [("limbs", 400.0, "too few left"), ("directions", 300.0, "rank-deficient")],
 )
 def test_too_many_lost_features_stop_the_robot_and_say_why(gough_setup, law, shift, reason):
     setup = with_principal_point_shifted(dc.replace(gough_setup, law=law), shift)

@@ -9,7 +9,7 @@ import numpy as np
 from pydrake.systems.framework import InputPortSelection, OutputPortSelection
 from pydrake.systems.primitives import Linearize
 
-from drake_servo.diagrams.scenario import ServoSetup
+from drake_servo.diagrams.scenario import ScenarioError, ServoSetup
 from drake_servo.diagrams.servo import build_servo_diagram, servo_task
 from drake_servo.features.limbs import leg_direction_from_image_limbs
 from drake_servo.features.tasks import Measurements
@@ -68,6 +68,11 @@ def _goal_context(diagram, setup: ServoSetup):
 
 def linearize_at_goal(setup: ServoSetup) -> LinearizationResult:
     """Drake's ``Linearize`` of the whole closed-loop diagram (AutoDiffXd) at the goal pose."""
+    if setup.rendered_camera:
+        raise ScenarioError(
+            "a rendered camera's loop cannot be linearized (images, float only): linearize "
+            "with the analytic camera, which the rendered loop follows within millimetres"
+        )
     diagram = build_servo_diagram(setup, with_loggers=False)
     context = _goal_context(diagram, setup)
     start = time.perf_counter()

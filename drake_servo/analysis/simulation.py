@@ -14,6 +14,7 @@ from drake_servo.diagrams.scenario import Scenario, ServoSetup, default_duration
 from drake_servo.diagrams.servo import LOGGED_SIGNALS, build_servo_diagram
 from drake_servo.math.pose import pose_error, pose_from_coordinates
 from drake_servo.robots.model import SingularConfigurationError
+from drake_servo.visualization.camera_frames import FrameRecording
 
 
 @dc.dataclass
@@ -73,9 +74,15 @@ def _failure_monitor(diagram, setup: ServoSetup, failure: list[str]):
     return monitor
 
 
-def simulate(scenario: Scenario, setup: ServoSetup | None = None, meshcat=None) -> SimulationResult:
+def simulate(
+    scenario: Scenario,
+    setup: ServoSetup | None = None,
+    meshcat=None,
+    recording: FrameRecording | None = None,
+) -> SimulationResult:
     """Run the closed loop of ``scenario`` (or of an already resolved ``setup``) and summarise it;
-    with a ``meshcat``, draw it live and keep the recording there.
+    with a ``meshcat``, draw it live and keep the recording there; with a ``recording`` (rendered
+    camera), keep frames with the measured features (visualization.camera_frames).
 
     A run that meets a singular configuration, loses a leg from the image or leaves a stroke
     stops there; the summary then says why (``failure``) and keeps the logs up to that time.
@@ -83,7 +90,7 @@ def simulate(scenario: Scenario, setup: ServoSetup | None = None, meshcat=None) 
     setup = setup or make_setup(scenario)
     require_observable(setup)
     duration = default_duration(scenario)
-    diagram = build_servo_diagram(setup, meshcat=meshcat)
+    diagram = build_servo_diagram(setup, meshcat=meshcat, recording=recording)
     simulator = Simulator(diagram)
     ApplySimulatorConfig(scenario.simulator, simulator)
     failure: list[str] = []
@@ -100,6 +107,14 @@ def simulate(scenario: Scenario, setup: ServoSetup | None = None, meshcat=None) 
     if meshcat is not None:
         meshcat.StopRecording()
         meshcat.PublishRecording()
+    recorded = {}
+    if recording is not None and diagram.HasSubsystemNamed("frame_recorder"):
+        recorder = diagram.GetSubsystemByName("frame_recorder")
+        recorder.close()
+        recorded = {
+            "camera_frames": [str(path) for path in recorder.written],
+            "video": str(recording.video) if recording.video is not None else None,
+        }
     wall_time = time.perf_counter() - wall_start
 
     context = simulator.get_context()
@@ -119,6 +134,7 @@ def simulate(scenario: Scenario, setup: ServoSetup | None = None, meshcat=None) 
     summary = {
         "robot": setup.robot,
         "law": setup.law,
+        "camera": "rendered" if setup.rendered_camera else "analytic",
         "gain": setup.gain,
         "adaptive_gain": list(setup.adaptive_gain) or None,
         "joint_sensors": setup.joint_sensors,
@@ -139,5 +155,6 @@ def simulate(scenario: Scenario, setup: ServoSetup | None = None, meshcat=None) 
         "wall_time_s": wall_time,
         "integrator_steps": simulator.get_num_steps_taken(),
         "failure": failure[-1] if failure else None,
+        **recorded,
     }
     return SimulationResult(summary=summary, logs=logs, setup=setup)

@@ -19,6 +19,7 @@ from drake_servo.systems.camera import (
 )
 
 LAWS = ("limbs", "directions", "pose")
+CAMERAS = ("analytic", "rendered")
 
 # Default convergence tolerance on the final pose error, in m for the translation and rad for
 # the rotation (both must be met).
@@ -50,9 +51,16 @@ class Scenario:
             configuration fitted to the limbs (4.26) (translating and 4-DOF nacelles).
         limb_noise_deg: amplitude of the limb noise, degrees (the thesis's study: 0.2).
         noise_seed: seed of the limb noise.
-        frame_rate_hz: the camera's frame rate: the noise changes once per frame.
+        camera: "analytic", the exact projection of the leg cylinders (differentiable, can be
+            linearized); "rendered", images rendered by Drake (RenderEngineVtk) from which
+            OpenCV measures the limbs and the target's pose, once per frame (diagrams.rendered).
+        supersampling: a rendered camera's subpixels per pixel side: each pixel is the mean of
+            s × s rendered samples (area integration, as a real sensor; 1 = point sampling, whose
+            staircase edges double the PnP errors; the cost grows as s²).
+        frame_rate_hz: the camera's frame rate: the noise changes once per frame, a sampled or
+            rendered camera delivers one frame per period; None: the robot file's.
         sampled_camera: hold the features between frames (a sampled camera) even without noise.
-        latency_frames: delay of the features, in frames, for a sampled camera.
+        latency_frames: delay of the features, in frames, for a sampled or rendered camera.
         estimated_robot: robot file with the geometry the controller and IK believe in (their
             "hats"); empty: the true geometry.
         simulator: Drake's integrator settings. The default (5th-order Runge–Kutta, accuracy
@@ -71,7 +79,9 @@ class Scenario:
     joint_sensors: bool = True
     limb_noise_deg: float = 0.0
     noise_seed: int = 0
-    frame_rate_hz: float = 30.0
+    camera: str = "analytic"
+    supersampling: int = 2
+    frame_rate_hz: float | None = None
     sampled_camera: bool = False
     latency_frames: int = 0
     estimated_robot: str = ""
@@ -103,6 +113,8 @@ class ServoSetup:
     frame_rate_hz: float = 30.0
     sampled_camera: bool = False
     latency_frames: int = 0
+    rendered_camera: bool = False
+    supersampling: int = 2
 
     @property
     def gain_law(self) -> AdaptiveGain:
@@ -164,7 +176,28 @@ def make_setup(scenario: Scenario) -> ServoSetup:
             f"adaptive_gain: expected [λ0, λ∞, k] with positive gains and k ≥ 0, got "
             f"{scenario.adaptive_gain}"
         )
+    if scenario.camera not in CAMERAS:
+        raise ScenarioError(f"unknown camera {scenario.camera!r}; available: {', '.join(CAMERAS)}")
+    rendered = scenario.camera == "rendered"
+    if rendered and scenario.limb_noise_deg > 0.0:
+        raise ScenarioError(
+            "limb_noise_deg applies to the analytic camera: a rendered camera's noise comes "
+            "from its pixels"
+        )
+    if not (isinstance(scenario.supersampling, int) and scenario.supersampling >= 1):
+        raise ScenarioError(
+            f"supersampling must be a positive integer, got {scenario.supersampling!r}"
+        )
+    if scenario.latency_frames < 0:
+        raise ScenarioError(f"latency_frames must be ≥ 0, got {scenario.latency_frames}")
     description = load_robot_description(scenario.robot)
+    frame_rate = (
+        description.camera.frame_rate_hz
+        if scenario.frame_rate_hz is None
+        else float(scenario.frame_rate_hz)
+    )
+    if not frame_rate > 0.0:
+        raise ScenarioError(f"the frame rate must be positive, got {frame_rate} Hz")
     rigid = description.nacelle.kind == "rigid"
     if not scenario.joint_sensors and scenario.law != "pose" and rigid:
         raise ScenarioError(
@@ -191,9 +224,11 @@ def make_setup(scenario: Scenario) -> ServoSetup:
         adaptive_gain=tuple(float(v) for v in scenario.adaptive_gain),
         limb_noise_deg=float(scenario.limb_noise_deg),
         noise_seed=int(scenario.noise_seed),
-        frame_rate_hz=float(scenario.frame_rate_hz),
+        frame_rate_hz=frame_rate,
         sampled_camera=bool(scenario.sampled_camera),
         latency_frames=int(scenario.latency_frames),
+        rendered_camera=rendered,
+        supersampling=scenario.supersampling,
     )
     check_pose(setup, setup.goal, "goal")
     check_pose(setup, setup.start, "start")

@@ -5,6 +5,11 @@ from __future__ import annotations
 from pydrake.systems.framework import Diagram, DiagramBuilder, TriggerType
 from pydrake.systems.primitives import LogVectorOutput
 
+from drake_servo.diagrams.rendered import (
+    TaughtFeatures,
+    add_rendered_front_end,
+    rendered_goal_features,
+)
 from drake_servo.diagrams.scenario import ServoSetup
 from drake_servo.features.tasks import DirectionTask, LimbTask, PoseTask
 from drake_servo.systems.camera import (
@@ -16,6 +21,7 @@ from drake_servo.systems.controller import TWIST_PORT, ServoController
 from drake_servo.systems.extraction import LimbFeatureExtraction
 from drake_servo.systems.inverse_kinematics import InverseKinematics
 from drake_servo.systems.plant import KinematicPlant
+from drake_servo.visualization.camera_frames import CameraFrameRecorder, FrameRecording
 
 # Logged signals: logger name → (system, output port).
 LOGGED_SIGNALS = {
@@ -33,20 +39,31 @@ def desired_limbs(setup: ServoSetup):
     return analytic_image_limbs(setup.model, setup.camera, setup.goal)
 
 
-def servo_task(setup: ServoSetup) -> LimbTask | DirectionTask | PoseTask:
-    """The law's task with its desired features taught at the goal, for the estimated K̂,
-    target mounting X̂_EP and camera orientation."""
-    limbs = desired_limbs(setup)
+def taught_features(setup: ServoSetup) -> TaughtFeatures:
+    """The desired features, taught at the goal: computed by the analytic camera, or measured
+    in the rendered goal image (diagrams.rendered.rendered_goal_features)."""
+    if setup.rendered_camera:
+        return rendered_goal_features(setup)
+    R_CP, p_CP = analytic_target_pose(setup.model, setup.camera, setup.goal)
+    return TaughtFeatures(desired_limbs(setup), R_CP, p_CP)
+
+
+def servo_task(
+    setup: ServoSetup, taught: TaughtFeatures | None = None
+) -> LimbTask | DirectionTask | PoseTask:
+    """The law's task with its desired features taught at the goal (``taught``, by default
+    :func:`taught_features`), for the estimated K̂, target mounting X̂_EP and camera
+    orientation."""
+    taught = taught or taught_features(setup)
     if setup.law == "limbs":
-        return LimbTask(limbs, setup.estimated_camera.K)
+        return LimbTask(taught.limbs, setup.estimated_camera.K)
     if setup.law == "directions":
-        return DirectionTask.from_limbs(limbs, setup.estimated_camera.K)
+        return DirectionTask.from_limbs(taught.limbs, setup.estimated_camera.K)
     if setup.law == "pose":
-        R_CP, p_CP = analytic_target_pose(setup.model, setup.camera, setup.goal)
         model_hat = setup.estimated_model
         return PoseTask(
-            R_CP,
-            p_CP,
+            taught.R_CP,
+            taught.p_CP,
             model_hat.X_EP.rotation().matrix(),
             model_hat.X_EP.translation(),
             model_hat.dof,
@@ -56,20 +73,67 @@ def servo_task(setup: ServoSetup) -> LimbTask | DirectionTask | PoseTask:
     raise ValueError(f"no task for the law {setup.law!r}")
 
 
+def logged_signals(setup: ServoSetup) -> dict[str, tuple[str, str]]:
+    """LOGGED_SIGNALS for this set-up: with a rendered camera the visibility log is the
+    validity of the measured legs."""
+    if setup.rendered_camera:
+        return {**LOGGED_SIGNALS, "visibility_log": ("limb_extractor", "leg_validity")}
+    return LOGGED_SIGNALS
+
+
+def _add_frame_recorder(
+    builder: DiagramBuilder,
+    setup: ServoSetup,
+    front,
+    taught: TaughtFeatures,
+    recording: FrameRecording,
+) -> None:
+    recorder = builder.AddNamedSystem(
+        "frame_recorder",
+        CameraFrameRecorder(
+            recording,
+            1.0 / setup.frame_rate_hz,
+            taught.limbs,
+            setup.estimated_camera.K,
+            setup.estimated_model.target_points_P,
+            draw_target=setup.law == "pose",
+        ),
+    )
+    builder.Connect(front.camera.color_image, recorder.GetInputPort("color_image"))
+    for port in ("limb_segments", "leg_status"):
+        builder.Connect(front.limb_extractor.GetOutputPort(port), recorder.GetInputPort(port))
+    for port in ("target_pose_C", "target_validity"):
+        builder.Connect(front.target_estimator.GetOutputPort(port), recorder.GetInputPort(port))
+
+
 def build_servo_diagram(
-    setup: ServoSetup, with_loggers: bool = True, meshcat=None, publish_period: float = 1 / 30
+    setup: ServoSetup,
+    with_loggers: bool = True,
+    meshcat=None,
+    publish_period: float = 1 / 30,
+    recording: FrameRecording | None = None,
 ) -> Diagram:
     """The closed loop of a leg servo law as a Diagram of five named blocks.
 
     ``plant`` and ``camera`` use the true geometry; ``extraction``, ``controller`` and
-    ``inverse_kinematics`` the estimated one. With loggers, VectorLogSinks named as in
-    LOGGED_SIGNALS record the signals at every integrator step. With a ``meshcat``, a
-    MeshcatServoView draws the robot, the camera and the goal ghost live.
+    ``inverse_kinematics`` the estimated one. With ``setup.rendered_camera`` the camera renders
+    images and the features are measured in them (diagrams.rendered): ``camera`` is then the
+    RgbdSensor, followed by ``limb_extractor`` and ``target_estimator``. With loggers,
+    VectorLogSinks named as in LOGGED_SIGNALS record the signals at every integrator step. With
+    a ``meshcat``, a MeshcatServoView draws the robot, the camera and the goal ghost live.
+    With a ``recording`` (rendered camera), a ``frame_recorder`` keeps frames with the measured
+    features drawn over them (visualization.camera_frames).
     """
     builder = DiagramBuilder()
     model_hat, camera_hat = setup.estimated_model, setup.estimated_camera
+    taught = taught_features(setup)
     plant = builder.AddNamedSystem("plant", KinematicPlant(setup.model, setup.start))
-    camera = builder.AddNamedSystem("camera", AnalyticCamera(setup.model, setup.camera))
+    if setup.rendered_camera:
+        # The extractors hold each frame's features; a latency of d frames is the extraction
+        # block sampling them at the same instants (one frame late) with d − 1 more.
+        sampled, latency = setup.latency_frames > 0, max(setup.latency_frames - 1, 0)
+    else:
+        sampled, latency = setup.sampled_camera, setup.latency_frames
     extraction = builder.AddNamedSystem(
         "extraction",
         LimbFeatureExtraction(
@@ -78,14 +142,14 @@ def build_servo_diagram(
             setup.limb_noise_deg,
             setup.frame_rate_hz,
             setup.noise_seed,
-            setup.sampled_camera,
-            setup.latency_frames,
+            sampled,
+            latency,
         ),
     )
     controller = builder.AddNamedSystem(
         "controller",
         ServoController(
-            model_hat, camera_hat, servo_task(setup), setup.gain_law, setup.joint_sensors
+            model_hat, camera_hat, servo_task(setup, taught), setup.gain_law, setup.joint_sensors
         ),
     )
     ik = builder.AddNamedSystem(
@@ -98,30 +162,51 @@ def build_servo_diagram(
         ),
     )
 
-    builder.Connect(plant.GetOutputPort("platform_pose"), camera.GetInputPort("platform_pose"))
-    for port in ("image_limbs", "target_pose"):
-        builder.Connect(camera.GetOutputPort(port), extraction.GetInputPort(port))
+    if setup.rendered_camera:
+        front = add_rendered_front_end(
+            builder,
+            setup,
+            plant.GetOutputPort("platform_pose"),
+            plant.GetOutputPort("joint_positions"),
+        )
+        limbs, target = front.limb_extractor, front.target_estimator
+        builder.Connect(limbs.GetOutputPort("image_limbs"), extraction.GetInputPort("image_limbs"))
+        builder.Connect(
+            target.GetOutputPort("target_pose_C"), extraction.GetInputPort("target_pose")
+        )
+        builder.Connect(
+            limbs.GetOutputPort("leg_validity"), controller.GetInputPort("leg_validity")
+        )
+        builder.Connect(
+            target.GetOutputPort("target_validity"), controller.GetInputPort("target_validity")
+        )
+        if recording is not None:
+            _add_frame_recorder(builder, setup, front, taught, recording)
+    else:
+        camera = builder.AddNamedSystem("camera", AnalyticCamera(setup.model, setup.camera))
+        builder.Connect(plant.GetOutputPort("platform_pose"), camera.GetInputPort("platform_pose"))
+        for port in ("image_limbs", "target_pose"):
+            builder.Connect(camera.GetOutputPort(port), extraction.GetInputPort(port))
+        # The analytic camera's visibility is the validity of the features it measures.
+        builder.Connect(
+            camera.GetOutputPort("leg_visibility"), controller.GetInputPort("leg_validity")
+        )
     for block in (controller, ik):
         builder.Connect(
             extraction.GetOutputPort("target_pose_C"), block.GetInputPort("target_pose_C")
         )
-    for port in ("limbs", "leg_directions_C"):
-        builder.Connect(extraction.GetOutputPort(port), controller.GetInputPort(port))
-    for port in ("limbs", "leg_directions_C"):
-        builder.Connect(extraction.GetOutputPort(port), ik.GetInputPort(port))
-    for block in (controller, ik):
+        for port in ("limbs", "leg_directions_C"):
+            builder.Connect(extraction.GetOutputPort(port), block.GetInputPort(port))
         builder.Connect(
             plant.GetOutputPort("joint_positions"), block.GetInputPort("joint_positions")
         )
     builder.Connect(controller.GetOutputPort(TWIST_PORT), ik.GetInputPort(TWIST_PORT))
-    # The analytic camera's visibility is the validity of the features it measures.
-    builder.Connect(camera.GetOutputPort("leg_visibility"), controller.GetInputPort("leg_validity"))
     builder.Connect(
         ik.GetOutputPort("actuated_joint_velocities"),
         plant.GetInputPort("actuated_joint_velocities"),
     )
     if with_loggers:
-        for name, (system, port) in LOGGED_SIGNALS.items():
+        for name, (system, port) in logged_signals(setup).items():
             source = builder.GetSubsystemByName(system).GetOutputPort(port)
             LogVectorOutput(source, builder, {TriggerType.kPerStep}).set_name(name)
     if meshcat is not None:

@@ -9,6 +9,10 @@ every length L ∈ [ℓ, 2ℓ] (they overlap by 2ℓ − L ≥ 0 and neither pas
 fixed length is one cylinder. Both are posed through a frame at their joint centre whose z axis is
 u_i, from a LeafSystem feeding SceneGraph a FramePoseVector.
 
+The target of the pose law (§2.2) is a dark square plate in the target frame P carrying white
+discs (the dots of ``model.target_points_P``) whose top faces lie in P's plane z = 0, the plate's
+face a little below them, posed at X_BP (true geometry).
+
 Appearance (:class:`SceneAppearance`): near-black legs on light plates and a white background.
 A dark diffuse colour stays dark under any lighting, so the silhouette of a leg is a high-contrast
 step exactly at the limb, whatever the shading of the cylinder (a light leg would darken towards
@@ -22,6 +26,7 @@ import dataclasses as dc
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.geometry import (
+    Box,
     Cylinder,
     FrameId,
     FramePoseVector,
@@ -41,6 +46,8 @@ from drake_servo.math.pose import pose_from_coordinates
 # Render labels of the scene (ground truth for tests only: extraction never reads labels).
 BASE_PLATE_LABEL = 100
 PLATFORM_PLATE_LABEL = 101
+TARGET_PLATE_LABEL = 102
+TARGET_DOT_LABEL = 103
 
 
 def leg_label(leg: int) -> int:
@@ -61,6 +68,13 @@ class SceneAppearance:
         base_margin: base plate radius beyond the farthest base joint centre, in leg radii.
         platform_inset: platform plate radius inside the nearest platform joint centre, in leg
             radii: the plate hides as little of the legs as possible from a camera above it.
+        target_plate: diffuse colour of the target's plate (dark, §2.2).
+        target_dot: diffuse colour of the target's dots (white).
+        target_margin: the target plate's border beyond the outermost dots, in dot radii.
+        target_thickness: thickness of the target plate, m.
+        dot_thickness: thickness of a dot (a disc whose top face is in P's plane z = 0), m.
+        dot_relief: height of the dots' top faces above the target plate, m: small, so that the
+            dots' rims seen obliquely do not shift their image centroids.
     """
 
     leg: tuple[float, float, float] = (0.06, 0.06, 0.08)
@@ -70,6 +84,12 @@ class SceneAppearance:
     plate_thickness: float = 0.012
     base_margin: float = 3.0
     platform_inset: float = 2.0
+    target_plate: tuple[float, float, float] = (0.05, 0.05, 0.05)
+    target_dot: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    target_margin: float = 3.0
+    target_thickness: float = 0.003
+    dot_thickness: float = 0.001
+    dot_relief: float = 1e-4
 
 
 DEFAULT_APPEARANCE = SceneAppearance()
@@ -85,12 +105,14 @@ class RobotGeometry:
         rod_frames: per leg, the frame of the cylinder that ends at A2i (z along u_i); None for
             a leg of fixed length.
         platform_frame: the frame of the platform plate (the platform frame E).
+        target_frame: the frame of the target plate and its dots (the target frame P).
     """
 
     source_id: SourceId
     body_frames: list[FrameId]
     rod_frames: list[FrameId | None]
     platform_frame: FrameId
+    target_frame: FrameId
 
 
 def leg_length_ranges(model) -> np.ndarray:
@@ -144,15 +166,29 @@ def _register_leg_piece(
     return frame
 
 
+def base_plate_faces_camera(model, camera_position_B) -> bool:
+    """Whether a camera at ``camera_position_B`` is on the legs' side of the base plane (that of
+    the lowest base point A0i, normal z_B), the legs' side being where the platform joints are
+    at the robot's reference pose. Seen from its back (a camera above a hanging robot such as
+    the Par4), a solid base plate would hide the legs: a real base is an open frame there."""
+    base_z = np.min(np.asarray(model.base_points_B, dtype=float)[:, 2])
+    legs_z = np.mean(np.asarray(model.legs(model.home).p_FA2, dtype=float)[:, 2])
+    return bool(np.sign(camera_position_B[2] - base_z) == np.sign(legs_z - base_z))
+
+
 def register_robot_geometry(
-    scene_graph: SceneGraph, model, appearance: SceneAppearance = DEFAULT_APPEARANCE
+    scene_graph: SceneGraph,
+    model,
+    appearance: SceneAppearance = DEFAULT_APPEARANCE,
+    camera_position_B=None,
 ) -> RobotGeometry:
-    """Register the legs and plates of ``model`` (true geometry) in ``scene_graph``.
+    """Register the legs, plates and target of ``model`` (true geometry) in ``scene_graph``.
 
     The base plate is a disc fixed in B whose top face holds the lowest base point A0i and whose
-    rim passes ``base_margin`` leg radii beyond the farthest one; the platform plate a disc fixed
-    in E whose bottom face holds the highest platform point a_i and whose rim passes
-    ``platform_inset`` leg radii inside the nearest one.
+    rim passes ``base_margin`` leg radii beyond the farthest one — left out when a camera at
+    ``camera_position_B`` would see its back (:func:`base_plate_faces_camera`); the platform
+    plate a disc fixed in E whose bottom face holds the highest platform point a_i and whose rim
+    passes ``platform_inset`` leg radii inside the nearest one.
     """
     source_id = scene_graph.RegisterSource("robot")
     radius = model.leg_radius
@@ -175,16 +211,47 @@ def register_robot_geometry(
     platform_radius = (
         np.min(np.linalg.norm(platform[:, :2], axis=1)) - appearance.platform_inset * radius
     )
-    X_BG = RigidTransform([0.0, 0.0, np.min(base[:, 2]) - t / 2])
-    plate = _cylinder(base_radius, t, X_BG, "base_plate", appearance.base_plate, BASE_PLATE_LABEL)
-    scene_graph.RegisterAnchoredGeometry(source_id, plate)
+    if camera_position_B is None or base_plate_faces_camera(model, camera_position_B):
+        X_BG = RigidTransform([0.0, 0.0, np.min(base[:, 2]) - t / 2])
+        plate = _cylinder(
+            base_radius, t, X_BG, "base_plate", appearance.base_plate, BASE_PLATE_LABEL
+        )
+        scene_graph.RegisterAnchoredGeometry(source_id, plate)
     platform_frame = scene_graph.RegisterFrame(source_id, GeometryFrame("platform"))
     X_EG = RigidTransform([0.0, 0.0, np.max(platform[:, 2]) + t / 2])
     plate = _cylinder(
         platform_radius, t, X_EG, "platform_plate", appearance.platform_plate, PLATFORM_PLATE_LABEL
     )
     scene_graph.RegisterGeometry(source_id, platform_frame, plate)
-    return RobotGeometry(source_id, body_frames, rod_frames, platform_frame)
+    target_frame = register_target_geometry(scene_graph, source_id, model, appearance)
+    return RobotGeometry(source_id, body_frames, rod_frames, platform_frame, target_frame)
+
+
+def register_target_geometry(
+    scene_graph: SceneGraph, source_id: SourceId, model, appearance: SceneAppearance
+) -> FrameId:
+    """The target frame P with its dark plate (a square ``target_margin`` dot radii beyond the
+    outermost dots, its face ``dot_relief`` below P's plane) and its white dots (discs of the
+    target's dot radius whose top faces lie in P's plane z = 0)."""
+    frame = scene_graph.RegisterFrame(source_id, GeometryFrame("target"))
+    points = np.asarray(model.target_points_P, dtype=float)
+    r, t = model.target_dot_radius, appearance.target_thickness
+    half = np.max(np.abs(points[:, :2]), axis=0) + appearance.target_margin * r
+    plate = GeometryInstance(
+        RigidTransform([0.0, 0.0, -appearance.dot_relief - t / 2]),
+        Box(2 * half[0], 2 * half[1], t),
+        "target_plate",
+    )
+    plate.set_perception_properties(
+        perception_properties(appearance.target_plate, TARGET_PLATE_LABEL)
+    )
+    scene_graph.RegisterGeometry(source_id, frame, plate)
+    h = appearance.dot_thickness
+    for k, p_PD in enumerate(points):
+        X_PG = RigidTransform(p_PD - [0.0, 0.0, h / 2])
+        dot = _cylinder(r, h, X_PG, f"target_dot{k + 1}", appearance.target_dot, TARGET_DOT_LABEL)
+        scene_graph.RegisterGeometry(source_id, frame, dot)
+    return frame
 
 
 def leg_frame_rotation(u_B: np.ndarray) -> RotationMatrix:
@@ -197,8 +264,8 @@ class RobotScenePoses(LeafSystem):
 
     Input ``platform_pose``: the robot's coordinates x (drake_servo.math.pose; 6 DOF: x, y, z,
     roll, pitch, yaw of E in B, B being SceneGraph's world). Output ``geometry_pose``: the
-    FramePoseVector of the leg cylinders (body at A1i, rod at A2i, both with z along u_i) and of
-    the platform plate (at E), for SceneGraph's source pose port.
+    FramePoseVector of the leg cylinders (body at A1i, rod at A2i, both with z along u_i), of
+    the platform plate (at E) and of the target (at P), for SceneGraph's source pose port.
 
     Args:
         model: the robot's kinematic model (true geometry).
@@ -229,3 +296,5 @@ class RobotScenePoses(LeafSystem):
             if rod is not None:
                 poses.set_value(rod, RigidTransform(R_BF, legs.p_FA2[i]))
         poses.set_value(self.geometry.platform_frame, pose_from_coordinates(x, self.model.dof))
+        R_BP, p_BP = self.model.target_pose(x)
+        poses.set_value(self.geometry.target_frame, RigidTransform(RotationMatrix(R_BP), p_BP))

@@ -42,6 +42,20 @@ class PinholeCamera:
             X_BC=camera_pose_looking_at(d.position_B, d.look_at_B, d.up_B),
         )
 
+    def scaled(self, factor: float, width: int | None = None, height: int | None = None):
+        """The same camera with pixels ``factor`` times smaller: K scaled about the pixel
+        centres (u′ = factor·(u + ½) − ½, pixel (0, 0) centred at (0, 0)), an image of
+        ``width`` × ``height`` (default: the size times ``factor``)."""
+        K = self.K.copy()
+        K[:2, :2] *= factor
+        K[:2, 2] = (K[:2, 2] + 0.5) * factor - 0.5
+        return dc.replace(
+            self,
+            K=K,
+            width=round(self.width * factor) if width is None else width,
+            height=round(self.height * factor) if height is None else height,
+        )
+
     @property
     def X_CB(self) -> RigidTransform:
         return self.X_BC.inverse()

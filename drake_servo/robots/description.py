@@ -33,6 +33,7 @@ class CameraDescription:
         position_B: optical centre in the base frame, m.
         look_at_B: a point of the optical axis (the camera's +z), base frame, m.
         up_B: a direction that appears upwards in the image (the camera's −y leans on it).
+        frame_rate_hz: the camera's frame rate, Hz (sampled and rendered cameras, noise).
     """
 
     width: int = 0
@@ -45,6 +46,7 @@ class CameraDescription:
     position_B: list[float] = dc.field(default_factory=list)
     look_at_B: list[float] = dc.field(default_factory=list)
     up_B: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, 1.0])
+    frame_rate_hz: float = 30.0
 
 
 ACTUATOR_KINDS = ("leg_length", "base_slide", "base_revolute")
@@ -147,7 +149,8 @@ class TargetDescription:
     """The pattern of the 3D pose law (§2.2: white dots on a black plate), fixed on the tool.
 
     Args:
-        position_E: origin of the target frame P in the tool frame E, m.
+        position_E: origin of the target frame P in the tool frame E, m (default: 2 cm above the
+            platform points, clear of the rendered platform plate).
         rpy_E: orientation of P in E, roll-pitch-yaw, rad.
         rows: dots along y_P.
         columns: dots along x_P.
@@ -155,7 +158,7 @@ class TargetDescription:
         dot_radius: radius of a dot, m.
     """
 
-    position_E: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, 0.0])
+    position_E: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, 0.02])
     rpy_E: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, 0.0])
     rows: int = 3
     columns: int = 3

@@ -59,6 +59,7 @@ class ParallelRobotModel:
         d = description
         legs = d.legs
         self.name = d.name
+        self.home = np.asarray(d.goal, dtype=float)  # the file's goal: a regular reference pose
         self.dof = NACELLE_KINDS[d.nacelle.kind]
         self.leg_count = len(legs)
         self.leg_radius = float(d.leg_radius)

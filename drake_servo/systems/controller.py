@@ -32,12 +32,13 @@ def ServoController_(T):
 
         Inputs ``limbs`` (legs × 2 × 3), ``leg_directions_C`` (legs × 3), ``joint_positions``,
         ``target_pose_C`` (the measured target pose), ``leg_validity`` (1 where a leg's features
-        are valid). Outputs ``platform_twist_at_Co_in_C`` V (see TWIST_PORT), ``servo_status``
-        (1, or 0 when it stopped the robot) and ``feature_error`` e.
+        are valid) and, optionally, ``target_validity`` (1 when the target's pose was measured;
+        unconnected: always). Outputs ``platform_twist_at_Co_in_C`` V (see TWIST_PORT),
+        ``servo_status`` (1, or 0 when it stopped the robot) and ``feature_error`` e.
 
         Lost features: the rows of legs whose features are invalid are left out of L̂ and e; if
-        the remaining ones no longer determine the twist, V = 0 (the robot stops) and
-        ``stop_reason`` says why.
+        the remaining ones no longer determine the twist, or the pose law's target is not seen,
+        V = 0 (the robot stops) and ``stop_reason`` says why.
 
         Args:
             model: the ParallelRobotModel with the ESTIMATED geometry.
@@ -60,7 +61,9 @@ def ServoController_(T):
             self._q = self.DeclareVectorInputPort("joint_positions", model.actuator_count)
             self._target = self.DeclareVectorInputPort("target_pose_C", 12)
             self._validity = self.DeclareVectorInputPort("leg_validity", n)
+            self._target_validity = self.DeclareVectorInputPort("target_validity", 1)
             tickets = {
+                self._target_validity.ticket(),
                 self._limbs.ticket(),
                 self._u.ticket(),
                 self._q.ticket(),
@@ -128,6 +131,8 @@ def ServoController_(T):
             """(rows of the valid legs, L̂ on them, '' or why they do not determine the twist)."""
             rows = self._valid_rows(context)
             L = self.interaction_matrix(context)[rows]
+            if self.task.name == "pose" and not self._target_seen(context):
+                return rows, L, "the target is not fully seen: its pose is not measured"
             validity = values_of(self._validity.Eval(context))
             lost = [i + 1 for i, v in enumerate(validity) if v < 0.5]
             if L.shape[0] < self.model.dof:
@@ -135,11 +140,19 @@ def ServoController_(T):
             cond = condition_number(L)
             if cond > SINGULAR_CONDITION_NUMBER:
                 because = f" (features of legs {lost} lost)" if lost else ""
-                return rows, L, (
-                    f"the {self.task.name} interaction matrix is rank-deficient{because}, "
-                    f"cond = {cond:.3g}: the features do not determine the platform twist"
+                return (
+                    rows,
+                    L,
+                    (
+                        f"the {self.task.name} interaction matrix is rank-deficient{because}, "
+                        f"cond = {cond:.3g}: the features do not determine the platform twist"
+                    ),
                 )
             return rows, L, ""
+
+        def _target_seen(self, context) -> bool:
+            port = self._target_validity
+            return not port.HasValue(context) or values_of(port.Eval(context))[0] > 0.5
 
         def _calc_twist(self, context, output):
             rows, L, reason = self._valid_interaction(context)

@@ -45,20 +45,26 @@ def grey_image(image: ImageRgba8U) -> np.ndarray:
 class LimbPredictor(LeafSystem):
     """Predicted limbs and extremities at given coordinates of the robot (float only).
 
-    Input ``platform_pose``: the robot's coordinates x (6 DOF: x, y, z, roll, pitch, yaw of E in
-    B). Outputs ``predicted_limbs`` (legs × 2 × 3) and ``predicted_segments`` (legs × 2 × 2 × 2
-    pixels), for the inputs of the same names of :class:`LimbExtractor`.
+    Input ``platform_pose``: the robot's coordinates x (drake_servo.math.pose) or, with
+    ``from_joints``, ``joint_positions``: the joint values q, from which the model computes x by
+    forward kinematics (Newton from its reference pose). Outputs ``predicted_limbs`` (legs × 2 ×
+    3) and ``predicted_segments`` (legs × 2 × 2 × 2 pixels), for the inputs of the same names of
+    :class:`LimbExtractor`.
 
     Args:
         model: the robot model the prediction believes in (e.g. the estimated one).
         camera: the camera it believes in.
+        from_joints: predict from the joint values instead of the coordinates.
     """
 
-    def __init__(self, model, camera) -> None:
+    def __init__(self, model, camera, from_joints: bool = False) -> None:
         super().__init__()
-        self.model, self.camera = model, camera
+        self.model, self.camera, self.from_joints = model, camera, from_joints
         n = model.leg_count
-        self._pose = self.DeclareVectorInputPort("platform_pose", model.dof)
+        if from_joints:
+            self._pose = self.DeclareVectorInputPort("joint_positions", model.actuator_count)
+        else:
+            self._pose = self.DeclareVectorInputPort("platform_pose", model.dof)
         ticket = {self._pose.ticket()}
         self.DeclareVectorOutputPort(
             "predicted_limbs", LIMB_VALUES * n, self._calc_limbs, prerequisites_of_calc=ticket
@@ -71,7 +77,10 @@ class LimbPredictor(LeafSystem):
         )
 
     def _prediction(self, context) -> LimbTracks:
-        return predicted_limb_tracks(self.model, self.camera, self._pose.Eval(context))
+        x = self._pose.Eval(context)
+        if self.from_joints:
+            x = self.model.forward_kinematics(x, self.model.home)
+        return predicted_limb_tracks(self.model, self.camera, x)
 
     def _calc_limbs(self, context, output) -> None:
         output.SetFromVector(self._prediction(context).limbs.reshape(-1))
@@ -96,8 +105,8 @@ class LimbExtractor(LeafSystem):
     the image is rendered once per frame, not at every integrator stage. Outputs:
     ``image_limbs`` (legs × 2 × 3 pixel-frame unit normals, in the convention and sign of the
     analytic camera, DESIGN.md §2; an invalid leg keeps its last measured or predicted limbs),
-    ``leg_validity`` (1 for a measured leg, else 0) and ``leg_status`` (a LegStatus per leg: why
-    a leg is invalid).
+    ``leg_validity`` (1 for a measured leg, else 0), ``leg_status`` (a LegStatus per leg: why
+    a leg is invalid) and ``limb_segments`` (legs × 2 × 2 × 2: the tracked extremities, px).
 
     Args:
         initial: the prediction the tracking starts from.
@@ -129,6 +138,7 @@ class LimbExtractor(LeafSystem):
             ("image_limbs", LIMB_VALUES * n, self._calc_limbs, self._limbs),
             ("leg_validity", n, self._calc_validity, self._status),
             ("leg_status", n, self._calc_status, self._status),
+            ("limb_segments", SEGMENT_VALUES * n, self._calc_segments, self._segments),
         ):
             self.DeclareVectorOutputPort(
                 name, size, calc, prerequisites_of_calc={self.discrete_state_ticket(group)}
@@ -161,6 +171,9 @@ class LimbExtractor(LeafSystem):
 
     def _calc_limbs(self, context, output) -> None:
         output.SetFromVector(context.get_discrete_state(self._limbs).value())
+
+    def _calc_segments(self, context, output) -> None:
+        output.SetFromVector(context.get_discrete_state(self._segments).value())
 
     def _calc_validity(self, context, output) -> None:
         status = context.get_discrete_state(self._status).value()

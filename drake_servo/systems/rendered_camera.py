@@ -9,13 +9,18 @@ CameraInfo is therefore (u0 + ½, v0 + ½). The tests measure both facts with re
 
 The renderer samples each pixel at its centre with little anti-aliasing (FXAA): edges are
 staircases, which bounds how well a nearly horizontal or vertical limb can be located from a short
-visible stretch (a real sensor integrates over its pixels).
+visible stretch. A real sensor integrates the light over each pixel: with ``supersampling`` s > 1
+the scene is rendered s times finer and each pixel is the mean of its s × s subpixels
+(``cv2.resize`` with INTER_AREA), at about s² times the rendering cost.
 """
 
 from __future__ import annotations
 
 import dataclasses as dc
 
+import cv2
+import numpy as np
+from pydrake.common.value import AbstractValue
 from pydrake.geometry import (
     ClippingRange,
     ColorRenderCamera,
@@ -27,8 +32,8 @@ from pydrake.geometry import (
     SceneGraph,
 )
 from pydrake.math import RigidTransform
-from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort
-from pydrake.systems.sensors import CameraInfo, RgbdSensor
+from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, OutputPort
+from pydrake.systems.sensors import CameraInfo, ImageRgba8U, RgbdSensor
 
 from drake_servo.rendering.scene import (
     DEFAULT_APPEARANCE,
@@ -70,8 +75,10 @@ class RenderedCamera:
         scene_graph: the SceneGraph holding the robot's geometry and the VTK renderer.
         poses: the RobotScenePoses system that poses the geometry.
         geometry: the registered frames.
-        color_image: the sensor's ImageRgba8U output (what extraction reads).
-        label_image: the sensor's ImageLabel16I output: ground truth for tests only.
+        color_image: the camera's ImageRgba8U output (what extraction reads): the sensor's, or
+            its area-averaged image with supersampling.
+        label_image: the sensor's ImageLabel16I output (at the rendered resolution): ground
+            truth for tests only.
     """
 
     sensor: RgbdSensor
@@ -109,6 +116,35 @@ def add_camera_sensor(
     return sensor
 
 
+class AreaSampler(LeafSystem):
+    """An image ``factor`` times smaller than its input, each pixel the mean of a
+    ``factor`` × ``factor`` block (the light a sensor's pixel integrates).
+
+    Input ``fine_image`` and output ``color_image``: ImageRgba8U.
+    """
+
+    def __init__(self, width: int, height: int, factor: int) -> None:
+        super().__init__()
+        self.width, self.height, self.factor = width, height, factor
+        self._fine = self.DeclareAbstractInputPort(
+            "fine_image", AbstractValue.Make(ImageRgba8U(width * factor, height * factor))
+        )
+        self.DeclareAbstractOutputPort(
+            "color_image",
+            lambda: AbstractValue.Make(ImageRgba8U(width, height)),
+            self._calc,
+            prerequisites_of_calc={self._fine.ticket()},
+        )
+
+    def _calc(self, context, output) -> None:
+        fine = np.asarray(self._fine.Eval(context).data)
+        image = output.get_mutable_value()
+        image.resize(self.width, self.height)
+        image.mutable_data[:] = cv2.resize(
+            fine, (self.width, self.height), interpolation=cv2.INTER_AREA
+        )
+
+
 def add_rendered_camera(
     builder: DiagramBuilder,
     model,
@@ -116,6 +152,7 @@ def add_rendered_camera(
     platform_pose: OutputPort | None,
     appearance: SceneAppearance = DEFAULT_APPEARANCE,
     name: str = "rendered_camera",
+    supersampling: int = 1,
 ) -> RenderedCamera:
     """Add the robot's scene (TRUE geometry), a VTK renderer and the sensor (TRUE camera).
 
@@ -127,11 +164,22 @@ def add_rendered_camera(
             yaw of E in B), or None to leave the input ``platform_pose`` of ``poses`` free.
         appearance: colours of the scene.
         name: the sensor's name; the other systems are named after it.
+        supersampling: render this many times finer and average (module docstring).
     """
     scene_graph = builder.AddNamedSystem(f"{name}_scene_graph", SceneGraph())
-    geometry = register_robot_geometry(scene_graph, model, appearance)
+    geometry = register_robot_geometry(scene_graph, model, appearance, camera.X_BC.translation())
     poses = builder.AddNamedSystem(f"{name}_poses", RobotScenePoses(model, geometry))
-    sensor = add_camera_sensor(builder, scene_graph, camera, appearance.background, name)
+    if not (isinstance(supersampling, int) and supersampling >= 1):
+        raise ValueError(f"supersampling must be a positive integer, got {supersampling!r}")
+    fine = camera.scaled(supersampling) if supersampling > 1 else camera
+    sensor = add_camera_sensor(builder, scene_graph, fine, appearance.background, name)
+    color_image = sensor.color_image_output_port()
+    if supersampling > 1:
+        sampler = builder.AddNamedSystem(
+            f"{name}_area_sampler", AreaSampler(camera.width, camera.height, supersampling)
+        )
+        builder.Connect(color_image, sampler.get_input_port())
+        color_image = sampler.get_output_port()
     if platform_pose is not None:
         builder.Connect(platform_pose, poses.GetInputPort("platform_pose"))
     builder.Connect(
@@ -142,7 +190,7 @@ def add_rendered_camera(
         scene_graph,
         poses,
         geometry,
-        sensor.color_image_output_port(),
+        color_image,
         sensor.label_image_output_port(),
     )
 

@@ -1,0 +1,162 @@
+"""The rendered front end of the servo loop: Drake renders the robot, OpenCV measures features.
+
+Camera (TRUE geometry and camera) → ``limb_extractor`` (moving-edge limb tracking) and
+``target_estimator`` (dots + PnP), both sampled at the camera's frame rate and believing in the
+ESTIMATED geometry and camera. Their seeds and the desired features are measured, not computed:
+the tracking starts from the limbs and target pose the estimated model predicts at the start
+configuration given by the joint sensors (forward kinematics), and the desired features are
+measured in an image rendered at the goal ("teaching by showing", as in the thesis's
+experiments), so that the extraction's own biases cancel at the goal.
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+
+import numpy as np
+from pydrake.systems.framework import DiagramBuilder, OutputPort
+
+from drake_servo.diagrams.scenario import ScenarioError, ServoSetup
+from drake_servo.features.limb_tracking import LegStatus, track_limbs
+from drake_servo.features.target_detection import TargetStatus, estimate_target_pose
+from drake_servo.robots.model import SingularConfigurationError, UnreachablePoseError
+from drake_servo.systems.camera import analytic_target_pose
+from drake_servo.systems.limb_extractor import (
+    LimbExtractor,
+    LimbPredictor,
+    grey_image,
+    predicted_limb_tracks,
+)
+from drake_servo.systems.rendered_camera import (
+    RenderedCamera,
+    add_rendered_camera,
+    build_rendered_camera,
+)
+from drake_servo.systems.target_pose_estimator import TargetPoseEstimator
+
+# Tracking passes over the goal image when teaching the desired limbs (each pass starts from
+# the previous one's lines; the first from the prediction).
+TEACHING_PASSES = 3
+
+
+@dc.dataclass(frozen=True)
+class TaughtFeatures:
+    """The desired features: measured in the goal image (rendered) or computed (analytic).
+
+    Args:
+        limbs: ⁱᵐnᵢʲ* (legs, 2, 3).
+        R_CP: the target's desired orientation in the camera frame.
+        p_CP: the target's desired position in the camera frame, m.
+        measured_legs: per leg, whether its desired limbs were measured (else predicted).
+    """
+
+    limbs: np.ndarray
+    R_CP: np.ndarray
+    p_CP: np.ndarray
+    measured_legs: np.ndarray | None = None
+
+
+@dc.dataclass(frozen=True)
+class RenderedFrontEnd:
+    """The systems :func:`add_rendered_front_end` added."""
+
+    camera: RenderedCamera
+    limb_extractor: LimbExtractor
+    target_estimator: TargetPoseEstimator
+
+
+def estimated_start(setup: ServoSetup) -> np.ndarray:
+    """x̂₀: the start configuration the ESTIMATED model computes from the joint values at the
+    true start (forward kinematics), the seed of the tracking."""
+    q = setup.model.joint_positions(setup.start)
+    try:
+        return setup.estimated_model.forward_kinematics(q, setup.start)
+    except (UnreachablePoseError, SingularConfigurationError) as error:
+        raise ScenarioError(
+            f"the estimated model cannot locate the start from the joint values: {error}"
+        ) from None
+
+
+def rendered_goal_features(setup: ServoSetup) -> TaughtFeatures:
+    """Teaching by showing: the limbs and the target pose measured in an image rendered at the
+    goal (TRUE geometry and camera), by extraction that believes in the ESTIMATED ones.
+
+    A leg not measured in the goal image (hidden, or out of the image there) gets the desired
+    limbs the estimated model predicts at the goal instead; it is servoed on those while it is
+    measured. Raises ScenarioError when no leg (leg laws) or not the target (pose law) is
+    measured there: such a law cannot be taught.
+    """
+    diagram = build_rendered_camera(setup.model, setup.camera, supersampling=setup.supersampling)
+    context = diagram.CreateDefaultContext()
+    diagram.GetInputPort("platform_pose").FixValue(context, setup.goal)
+    grey = grey_image(diagram.GetOutputPort("color_image").Eval(context))
+    model_hat, camera_hat = setup.estimated_model, setup.estimated_camera
+    prediction = predicted_limb_tracks(model_hat, camera_hat, setup.goal)
+    tracks = prediction
+    for _ in range(TEACHING_PASSES):
+        tracks = track_limbs(grey, tracks)
+    measured = tracks.status == LegStatus.VALID
+    R_CP, p_CP = analytic_target_pose(model_hat, camera_hat, setup.goal)
+    target = estimate_target_pose(
+        grey, camera_hat.K, model_hat.target_points_P, model_hat.target_dot_radius, R_CP, p_CP
+    )
+    if setup.law == "pose" and target.status != TargetStatus.VALID:
+        raise ScenarioError(
+            f"the target is not measured in the goal image ({target.status.name}): the pose "
+            "law cannot be taught there"
+        )
+    if setup.law != "pose" and not np.any(measured):
+        raise ScenarioError("no leg is measured in the goal image: the law cannot be taught")
+    limbs = np.where(measured[:, None, None], tracks.limbs, prediction.limbs)
+    return TaughtFeatures(limbs, target.R_CP, target.p_CP, measured)
+
+
+def add_rendered_front_end(
+    builder: DiagramBuilder,
+    setup: ServoSetup,
+    platform_pose: OutputPort,
+    joint_positions: OutputPort,
+) -> RenderedFrontEnd:
+    """Add the rendered camera (named ``camera``), the ``limb_extractor`` and the
+    ``target_estimator`` of :mod:`this module <drake_servo.diagrams.rendered>`.
+
+    With the joint sensors, a ``limb_predictor`` restarts the tracking of every lost leg from
+    the limbs the estimated model predicts at the joint values (forward kinematics).
+    """
+    period = 1.0 / setup.frame_rate_hz
+    model_hat, camera_hat = setup.estimated_model, setup.estimated_camera
+    camera = add_rendered_camera(
+        builder,
+        setup.model,
+        setup.camera,
+        platform_pose,
+        name="camera",
+        supersampling=setup.supersampling,
+    )
+    x0 = estimated_start(setup)
+    extractor = builder.AddNamedSystem(
+        "limb_extractor",
+        LimbExtractor(predicted_limb_tracks(model_hat, camera_hat, x0), period),
+    )
+    builder.Connect(camera.color_image, extractor.GetInputPort("color_image"))
+    if setup.joint_sensors:
+        predictor = builder.AddNamedSystem(
+            "limb_predictor", LimbPredictor(model_hat, camera_hat, from_joints=True)
+        )
+        builder.Connect(joint_positions, predictor.GetInputPort("joint_positions"))
+        for port in ("predicted_limbs", "predicted_segments"):
+            builder.Connect(predictor.GetOutputPort(port), extractor.GetInputPort(port))
+    R_CP, p_CP = analytic_target_pose(model_hat, camera_hat, x0)
+    estimator = builder.AddNamedSystem(
+        "target_estimator",
+        TargetPoseEstimator(
+            camera_hat.K,
+            model_hat.target_points_P,
+            model_hat.target_dot_radius,
+            R_CP,
+            p_CP,
+            period,
+        ),
+    )
+    builder.Connect(camera.color_image, estimator.GetInputPort("color_image"))
+    return RenderedFrontEnd(camera, extractor, estimator)

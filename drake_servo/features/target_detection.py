@@ -1,0 +1,220 @@
+"""The pose of the dot target in a grey image: dot detection and PnP (float only, OpenCV).
+
+The target of the pose law (§2.2) is a plane pattern of white dots on a dark plate. One frame of
+estimation, from a prediction of the target's pose (the previous frame's estimate):
+
+1. projects each dot's rim with the prediction and searches a window around it: the window's
+   components clearly lighter than the plate that do not touch its border are dot candidates
+   (what touches the border is the surroundings past the plate's edge); the one nearest the
+   predicted centre is kept if its contrast is high enough and its area at half its own light
+   level is that of the predicted ellipse (within a tolerance) — an obliquely lit dot is grey,
+   not white. Its centre is the grey-level-weighted centroid of the component grown by a pixel
+   (the coverage of the edge pixels counts), which is the image of the disc's centre to within
+   (r/z)² of the focal length (a few hundredths of a pixel here);
+2. the correspondence is the prediction's: dot k of the pattern is the one found in window k;
+3. solves the PnP problem of the found centres (``cv2.solvePnPGeneric`` with IPPE, the planar
+   solver; of its two solutions the one nearer the prediction), refines it with
+   Levenberg–Marquardt (``cv2.solvePnPRefineLM``), and accepts it if the RMS reprojection error
+   is small.
+
+The target is reported not seen (and its previous pose kept) as soon as one dot is not found:
+the pattern must be fully seen (issue 4), and a partial pattern of the 3×3 grid is ambiguous.
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+import enum
+
+import cv2
+import numpy as np
+
+# Points on a dot's rim used to predict its image ellipse.
+RIM_POINTS = 24
+
+
+class TargetStatus(enum.IntEnum):
+    """Whether the target's pose was measured, and why not."""
+
+    VALID = 0
+    OUT_OF_IMAGE = 1  # a dot's search window leaves the image, or the target is behind
+    DOT_NOT_FOUND = 2  # no light blob of the right size where a dot is expected
+    POSE_FAILED = 3  # the found dots do not fit one pose of the pattern
+
+
+@dc.dataclass(frozen=True)
+class DotDetectionParameters:
+    """Tuning of the dot detection (pixels and grey levels).
+
+    Args:
+        search_margin: how far beyond its predicted rim a dot is searched, px: the largest
+            motion of a dot between two frames.
+        min_contrast: smallest difference between the light and dark levels of a window.
+        area_tolerance: largest ratio (either way) between a blob's area and the predicted
+            ellipse's.
+        min_radius_px: smallest predicted dot radius that can be located, px.
+        max_reprojection_rms: largest RMS reprojection error of an accepted pose, px.
+    """
+
+    search_margin: float = 10.0
+    min_contrast: float = 60.0
+    area_tolerance: float = 1.8
+    min_radius_px: float = 1.5
+    max_reprojection_rms: float = 0.5
+
+
+DEFAULT_DOT_PARAMETERS = DotDetectionParameters()
+
+
+@dc.dataclass(frozen=True)
+class TargetPoseEstimate:
+    """The target's pose in the camera frame and how it was obtained.
+
+    Args:
+        R_CP: rotation of the target frame P in the camera frame C.
+        p_CP: position of P's origin in C, m.
+        status: a TargetStatus.
+        centres: the dots' image centres found (dots, 2), px; NaN for a dot not found.
+        reprojection_rms: RMS reprojection error of the pose, px (NaN when not estimated).
+    """
+
+    R_CP: np.ndarray
+    p_CP: np.ndarray
+    status: TargetStatus
+    centres: np.ndarray
+    reprojection_rms: float = float("nan")
+
+
+def project(K: np.ndarray, R_CP: np.ndarray, p_CP: np.ndarray, points_P: np.ndarray):
+    """Pixels (…, 2) of points of P and their depths in C."""
+    p_C = points_P @ R_CP.T + p_CP
+    z = p_C[..., 2]
+    uvw = p_C @ K.T
+    return uvw[..., :2] / uvw[..., 2:], z
+
+
+def predicted_dot_ellipses(
+    K: np.ndarray, R_CP: np.ndarray, p_CP: np.ndarray, points_P: np.ndarray, radius: float
+):
+    """Per dot: the image of its rim (dots, RIM_POINTS, 2) and its smallest depth."""
+    angles = np.linspace(0.0, 2 * np.pi, RIM_POINTS, endpoint=False)
+    rim = radius * np.column_stack([np.cos(angles), np.sin(angles), np.zeros(RIM_POINTS)])
+    pixels, z = project(K, R_CP, p_CP, points_P[:, None, :] + rim[None])
+    return pixels, np.min(z, axis=1)
+
+
+def _polygon_area(polygon: np.ndarray) -> float:
+    x, y = polygon[:, 0], polygon[:, 1]
+    return 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+
+
+def find_dot(grey: np.ndarray, rim: np.ndarray, parameters: DotDetectionParameters):
+    """The image centre of the dot predicted at ``rim`` (its projected rim, px), or
+    (None, status) when it is not found."""
+    height, width = grey.shape
+    margin = parameters.search_margin
+    low = np.floor(rim.min(axis=0) - margin).astype(int)
+    high = np.ceil(rim.max(axis=0) + margin).astype(int)
+    if low[0] < 0 or low[1] < 0 or high[0] >= width or high[1] >= height:
+        return None, TargetStatus.OUT_OF_IMAGE
+    window = grey[low[1] : high[1] + 1, low[0] : high[0] + 1].astype(float)
+    dark = float(np.percentile(window, 5.0))
+    # Anything clearly lighter than the plate: dots, and the surroundings past the plate's border.
+    mask = (window > dark + 0.5 * parameters.min_contrast).astype(np.uint8)
+    count, labels, stats, centroids = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    centre = rim.mean(axis=0) - low
+    candidates = [
+        k
+        for k in range(1, count)
+        if stats[k, 0] > 0
+        and stats[k, 1] > 0
+        and stats[k, 0] + stats[k, 2] < window.shape[1]
+        and stats[k, 1] + stats[k, 3] < window.shape[0]
+    ]  # a component touching the window's border is not a dot
+    if not candidates:
+        return None, TargetStatus.DOT_NOT_FOUND
+    best = min(candidates, key=lambda k: float(np.linalg.norm(centroids[k] - centre)))
+    blob = labels == best
+    light = float(np.percentile(window[blob], 90.0))
+    area = np.count_nonzero(window[blob] > 0.5 * (dark + light))
+    ratio = area / _polygon_area(rim)
+    if light - dark < parameters.min_contrast or not (
+        1.0 / parameters.area_tolerance <= ratio <= parameters.area_tolerance
+    ):
+        return None, TargetStatus.DOT_NOT_FOUND
+    grown = cv2.dilate(blob.astype(np.uint8), np.ones((3, 3), np.uint8))
+    weights = np.clip((window - dark) / (light - dark), 0.0, 1.0) * grown
+    rows, columns = np.indices(window.shape)
+    total = weights.sum()
+    return (
+        np.array([(weights * columns).sum() / total, (weights * rows).sum() / total]) + low,
+        TargetStatus.VALID,
+    )
+
+
+def _rotation_angle(R: np.ndarray) -> float:
+    return float(np.arccos(np.clip(0.5 * (np.trace(R) - 1.0), -1.0, 1.0)))
+
+
+def solve_target_pose(
+    centres: np.ndarray,
+    points_P: np.ndarray,
+    K: np.ndarray,
+    R_guess: np.ndarray,
+    p_guess: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """(R_CP, p_CP, RMS reprojection error in px) of the planar pattern ``points_P`` (z = 0)
+    seen at ``centres``: IPPE's solution nearest the guess, refined by Levenberg–Marquardt."""
+    object_points = np.ascontiguousarray(points_P, dtype=np.float64)
+    image_points = np.ascontiguousarray(centres, dtype=np.float64)
+    count, rvecs, tvecs, _ = cv2.solvePnPGeneric(
+        object_points, image_points, K, None, flags=cv2.SOLVEPNP_IPPE
+    )
+    if count == 0:
+        raise ValueError("solvePnP found no pose")
+
+    def distance(k: int) -> float:
+        R = cv2.Rodrigues(rvecs[k])[0]
+        return _rotation_angle(R.T @ R_guess) + np.linalg.norm(tvecs[k].ravel() - p_guess)
+
+    k = min(range(count), key=distance)
+    rvec, tvec = cv2.solvePnPRefineLM(object_points, image_points, K, None, rvecs[k], tvecs[k])
+    R_CP, p_CP = cv2.Rodrigues(rvec)[0], tvec.ravel()
+    residual = project(K, R_CP, p_CP, object_points)[0] - image_points
+    return R_CP, p_CP, float(np.sqrt(np.mean(np.sum(residual**2, axis=1))))
+
+
+def estimate_target_pose(
+    grey: np.ndarray,
+    K: np.ndarray,
+    points_P: np.ndarray,
+    dot_radius: float,
+    R_predicted: np.ndarray,
+    p_predicted: np.ndarray,
+    parameters: DotDetectionParameters = DEFAULT_DOT_PARAMETERS,
+) -> TargetPoseEstimate:
+    """One frame of the target's pose estimation (module docstring) from a predicted pose.
+    When the target is not measured, the estimate keeps the predicted pose."""
+    points_P = np.asarray(points_P, dtype=float)
+    centres = np.full((len(points_P), 2), np.nan)
+
+    def failed(status: TargetStatus) -> TargetPoseEstimate:
+        return TargetPoseEstimate(R_predicted, p_predicted, status, centres)
+
+    rims, depths = predicted_dot_ellipses(K, R_predicted, p_predicted, points_P, dot_radius)
+    if np.any(depths <= 0.0):
+        return failed(TargetStatus.OUT_OF_IMAGE)
+    if np.min(K[0, 0] * dot_radius / depths) < parameters.min_radius_px:
+        return failed(TargetStatus.DOT_NOT_FOUND)
+    for k, rim in enumerate(rims):
+        centre, status = find_dot(grey, rim, parameters)
+        if centre is None:
+            return failed(status)
+        centres[k] = centre
+    gaps = np.linalg.norm(centres[:, None] - centres[None], axis=2)
+    if np.min(gaps[np.triu_indices(len(centres), 1)]) < 1.0:
+        return failed(TargetStatus.POSE_FAILED)  # two windows found the same blob
+    R_CP, p_CP, rms = solve_target_pose(centres, points_P, K, R_predicted, p_predicted)
+    if not rms <= parameters.max_reprojection_rms:
+        return TargetPoseEstimate(R_predicted, p_predicted, TargetStatus.POSE_FAILED, centres, rms)
+    return TargetPoseEstimate(R_CP, p_CP, TargetStatus.VALID, centres, rms)
