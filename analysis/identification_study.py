@@ -1,87 +1,474 @@
-"""Identification accuracy (issue 6): parameter errors over seeds for each method and robot, with
-the thesis's 64 configurations and 0.2° limb noise (joint-invariant) or pose noise of 0.5 mm and
-1 mrad (pose-and-joint), and how the error falls with the number of configurations.
+"""Identification accuracy and the loop on what it finds (issue 6).
 
-    python analysis/identification_study.py [--seeds 50] [--out docs/identification.md]
+For every method and every robot where it applies: the largest parameter error over seeds with the
+thesis's 64 configurations and limb noise 0.2° (pose-and-joint: pose noise 0.5 mm, 1 mrad), then
+the closed loop (limb law, joint sensors) on the identified robot file: does it converge, and the
+linearized margin (largest real part of the eigenvalues, linearize_at_goal). Also the error against
+the number of configurations, and (nacelle) against the limb noise. Writes docs/identification*.md,
+docs/figures/identification_*.png and docs/identification_study.json. Seed s of a case is
+calibrate(..., seed=s): the study is reproducible whatever runs it.
+
+    python analysis/identification_study.py [--seeds 50] [--robots par4,h4] [--methods nacelle]
+        [--workers 2] [--docs docs]
 """
 
 from __future__ import annotations
 
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # 2 cores: processes, not BLAS threads
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
 import argparse
+import json
+import sys
+import tempfile
+import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
-from drake_servo.analysis.identification import calibrate
+from drake_servo.analysis.identification import (
+    IdentificationError,
+    calibrate,
+    write_robot_file,
+)
 
-ROBOTS = ("gough-stewart", "space")
+ROBOTS = {
+    "pose-joint": ("gough-stewart", "space"),
+    "joint-invariant": ("gough-stewart", "space"),
+    "nacelle": ("par4", "h4", "i4r", "i4l"),
+}
 NOISE = {
-    "joint-invariant": {"noise_deg": 0.2},
     "pose-joint": {"pose_noise_m": 5e-4, "pose_noise_rad": 1e-3},
+    "joint-invariant": {"noise_deg": 0.2},
+    "nacelle": {"noise_deg": 0.2},
+}
+CONFIGURATIONS = (16, 32, 64, 128, 256)
+# Twice the default 15/λ: a margin of −0.6 still brings the error below the 1e-6 tolerance.
+LOOP_DURATION_S = 30.0
+NACELLE_NOISE_DEG = (0.001, 0.003, 0.01, 0.03, 0.1, 0.2)
+
+
+def run_case(
+    robot: str,
+    method: str,
+    seed: int,
+    configurations: int = 64,
+    noise: dict | None = None,
+    loop: bool = True,
+    simulate_loop: bool = True,
+) -> dict:
+    """One seed: identify, then (loop) linearize and (simulate_loop) simulate the loop on the
+    identified robot file."""
+    from drake_servo.analysis.linearization import linearize_at_goal
+    from drake_servo.analysis.simulation import simulate
+    from drake_servo.diagrams.scenario import Scenario, make_setup
+
+    noise = NOISE[method] if noise is None else noise
+    row = {"robot": robot, "method": method, "seed": seed, "configurations": configurations}
+    try:
+        identified, report = calibrate(robot, method, configurations, seed=seed, **noise)
+    except IdentificationError as error:
+        return {**row, "error": str(error)}
+    row.update(
+        max_parameter_error_m=report.max_parameter_error_m,
+        rms_residual=report.rms_residual,
+        point_error_rms_m=report.point_error_rms_m,
+    )
+    if not loop:
+        return row
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "identified.yaml"
+        write_robot_file(identified, report, path)
+        scenario = Scenario(robot=robot, estimated_robot=str(path), duration=LOOP_DURATION_S)
+        try:
+            setup = make_setup(scenario)
+            row["margin"] = linearize_at_goal(setup).margin
+            if not simulate_loop:
+                return row
+            summary = simulate(scenario, setup).summary
+            row.update(
+                converged=bool(summary["converged"]),
+                final_translation_error_m=summary["final_translation_error_m"],
+                final_rotation_error_rad=summary["final_rotation_error_rad"],
+                failure=summary["failure"],
+            )
+        except (Exception, SystemExit) as error:  # Linearize fails as SystemExit (DESIGN.md §9)
+            row.update(converged=False, failure=f"{type(error).__name__}: {error}")
+            row.setdefault("margin", float("nan"))
+    return row
+
+
+def _run_all(pool, jobs: list[tuple], label: str) -> list[dict]:
+    start, rows = time.perf_counter(), []
+    futures = [pool.submit(run_case, *job) for job in jobs]
+    for i, future in enumerate(futures, 1):
+        rows.append(future.result())
+        if i % 10 == 0 or i == len(futures):
+            elapsed = time.perf_counter() - start
+            print(f"  {label}: {i}/{len(futures)} in {elapsed:.0f} s", file=sys.stderr, flush=True)
+    return rows
+
+
+def _mm(values) -> str:
+    return f"{1e3 * np.mean(values):.3g} | {1e3 * np.percentile(values, 95):.3g}"
+
+
+def acceptance_table(rows: list[dict], seeds: int) -> list[str]:
+    lines = [
+        "| robot | method | noise | largest parameter error, mm: mean | p95 | loop converged "
+        "| linearized margin, 1/s: mean | worst |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for method, robots in ROBOTS.items():
+        for robot in robots:
+            case = [r for r in rows if r["robot"] == robot and r["method"] == method]
+            if not case:
+                continue
+            noise = ", ".join(f"{k} = {v:g}" for k, v in NOISE[method].items())
+            ok = [r for r in case if "error" not in r]
+            if not ok:
+                reason = case[0]["error"].split(":")[0]
+                lines.append(
+                    f"| {robot} | {method} | {noise} | not identifiable: {reason} | – | – | – | – |"
+                )
+                continue
+            margins = np.array([r["margin"] for r in ok])
+            ran = [r for r in ok if "converged" in r]
+            converged = sum(r["converged"] for r in ran)
+            lines.append(
+                f"| {robot} | {method} | {noise} | {_mm([r['max_parameter_error_m'] for r in ok])}"
+                f" | {converged}/{len(ran)} | {np.nanmean(margins):.3g}"
+                f" | {np.nanmax(margins):.3g} |"
+            )
+    return lines
+
+
+def _figure(path: Path, draw) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, axes = plt.subplots(figsize=(6.4, 4.0))
+    draw(axes)
+    axes.grid(True, which="both", alpha=0.3)
+    figure.tight_layout()
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
+
+
+def figures(rows, growth, sweep, folder: Path) -> dict[str, str]:
+    """The study's figures (PNG) in folder; returns {name: file name}."""
+    folder.mkdir(parents=True, exist_ok=True)
+    names = {}
+
+    def errors(axes):
+        cases = [(m, r) for m, robots in ROBOTS.items() for r in robots]
+        data, labels = [], []
+        for method, robot in cases:
+            e = [
+                1e3 * r["max_parameter_error_m"]
+                for r in rows
+                if r["robot"] == robot and r["method"] == method and "error" not in r
+            ]
+            if e:
+                data.append(e)
+                labels.append(f"{robot}\n{method}")
+        axes.boxplot(data, whis=(5, 95))
+        axes.set_xticks(range(1, len(labels) + 1), labels, fontsize=6)
+        axes.set_yscale("log")
+        axes.set_ylabel("largest parameter error, mm")
+        axes.set_title("64 configurations, thesis noise (whiskers: 5–95 %)")
+
+    def against_configurations(axes):
+        for (robot, method), values in growth.items():
+            n = sorted(values)
+            axes.loglog(n, [1e3 * np.mean(values[k]) for k in n], "o-", label=f"{robot} {method}")
+        axes.set_xlabel("configurations N")
+        axes.set_ylabel("mean largest parameter error, mm")
+        axes.legend(fontsize=7)
+
+    def against_noise(axes):
+        noise = sorted(sweep)
+        offset = [1e3 * np.mean([r["max_parameter_error_m"] for r in sweep[a]]) for a in noise]
+        points = np.array([np.mean([r["point_error_rms_m"] for r in sweep[a]], 0) for a in noise])
+        axes.loglog(noise, offset, "o-", label="offsets d (γ, H) identified from the limbs")
+        axes.loglog(
+            noise,
+            1e3 * np.hypot(points[:, 0], points[:, 1]),
+            "s-",
+            label="points cA¹2i by (4.31), horizontal (x, y) rms",
+        )
+        axes.loglog(noise, 1e3 * points[:, 2], "^-", label="points cA¹2i by (4.31), depth z rms")
+        axes.set_xlabel("limb noise amplitude, degrees")
+        axes.set_ylabel("error, mm")
+        axes.set_title("Par4 nacelle, 64 configurations")
+        axes.legend(fontsize=7)
+
+    for name, draw in (
+        ("identification_errors.png", errors),
+        ("identification_configurations.png", against_configurations),
+        ("identification_nacelle_noise.png", against_noise),
+    ):
+        _figure(folder / name, draw)
+        names[name] = name
+    return names
+
+
+def _growth_table(growth: dict) -> list[str]:
+    keys = sorted(growth)
+    lines = [
+        "| configurations | " + " | ".join(f"{r} {m}" for r, m in keys) + " |",
+        "| --- | " + " | ".join("---" for _ in keys) + " |",
+    ]
+    for n in CONFIGURATIONS:
+        cells = [f"{1e3 * np.mean(growth[k][n]):.3g}" if n in growth[k] else "–" for k in keys]
+        lines.append(f"| {n} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def _sweep_table(sweep: dict) -> list[str]:
+    lines = [
+        "| limb noise, ° | offset error, mm: mean | points cA¹2i (4.31), rms mm: x | y "
+        "| z (depth) |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    for a in sorted(sweep):
+        e = [r["max_parameter_error_m"] for r in sweep[a]]
+        pts = 1e3 * np.mean([r["point_error_rms_m"] for r in sweep[a]], 0)
+        lines.append(
+            f"| {a:g} | {1e3 * np.mean(e):.3g} | {pts[0]:.3g} | {pts[1]:.3g} | {pts[2]:.3g} |"
+        )
+    return lines
+
+
+PAGES = {
+    "identification_pose_joint.md": (
+        "pose-joint",
+        "# Pose-and-joint identification (2.44)\n\n"
+        "From N configurations with the target pose (R_k, t_k) measured by vision (camera frame) "
+        "and the joint readings q_k, each leg's base point b (camera frame), platform point a "
+        "(target frame) and joint offset q0 minimise\n\n"
+        "    Σ_k ((q_k + q0) − ‖R_k a + t_k − b‖)²        (2.44, square-root form)\n\n"
+        "by Levenberg–Marquardt (SciPy `least_squares`, analytic Jacobian ∂r/∂b = û, "
+        "∂r/∂a = −ûᵀR_k, ∂r/∂q0 = 1, checked against finite differences in the tests), from a "
+        "design guess perturbed by 2 cm. Legs whose length is the joint: Gough-Stewart, Space. "
+        "A Jacobian of rank < 7 (configurations that do not excite a leg) is refused.\n\n"
+        "    drake-servo calibrate --robot gough-stewart --method pose-joint --pose-noise-m 5e-4 "
+        "--pose-noise-rad 1e-3 --out gs.yaml --json\n"
+        "    drake-servo simulate --robot gough-stewart --estimates gs.yaml\n\n"
+        "The joint offset and the base point along the leg are nearly collinear over a small "
+        "workspace, which is why the error falls slowly with N.\n",
+    ),
+    "identification_joint_invariant.md": (
+        "joint-invariant",
+        "# Joint-invariant identification (3.75)–(3.77)\n\n"
+        "A joint centre A fixed in the camera frame lies on the axis of its leg's cylinder, at "
+        "distance R from both limb planes of every image (3.11):\n\n"
+        "    n_kʲᵀ A = −R,  j = 1, 2,  k = 1 … N        (3.75)–(3.77)\n\n"
+        "linear least squares over the 2N limbs, then Tukey reweighting against outlying limbs. "
+        "The base joints of the Gough-Stewart and Space legs. Limb planes that span rank < 3 "
+        "(a leg that does not move) are refused.\n\n"
+        "    drake-servo calibrate --robot gough-stewart --method joint-invariant --noise-deg 0.2 "
+        "--out gs.yaml --json\n"
+        "    drake-servo simulate --robot gough-stewart --estimates gs.yaml\n\n"
+        "The error lies mostly along the viewing ray: every limb plane contains the optical "
+        "centre, so the joint's depth is fixed only through the offset R (the thesis finds its "
+        'estimates good "in the horizontal plane" of a vertical camera, §4.2.2.2).\n',
+    ),
+    "identification_nacelle.md": (
+        "nacelle",
+        "# Nacelle identification (4.26)–(4.31)\n\n"
+        "On the Par4, H4, I4R and I4L the legs 1, 2 (and 3, 4) hold one half of the nacelle: "
+        "their observed bars end at points with a constant offset (4.29),\n\n"
+        "    cA¹21 = cA¹22 + γ cx_b − H cz_p1        (4.29)\n\n"
+        "and each limb is tangent to its bar (4.26): cnʲ_iᵀ cA¹2i = −R. With (γ, H) known, the "
+        "four limbs of legs 1 and 2 give cA¹22, hence cA¹21, by the linear system (4.31) — the "
+        "thesis's estimate of the nacelle points of one image, from which it computes cx_e "
+        "(`nacelle_points`; in the loop without joint sensors, `coordinates_from_limbs`). Over N "
+        "configurations the same equations, stacked, are linear in the N points cA¹22,k and in "
+        "(γ, H): `nacelle_identification` solves them by least squares (each configuration's "
+        "point eliminated exactly), then Tukey reweighting, and `calibrate --method nacelle` "
+        "writes the identified offsets as the platform points of the pair (its midpoint kept; "
+        "the bar offsets −(H/2) z_pi, shared with the arms, kept). `--offset-model free` "
+        "identifies a free vector d instead of γ x_b − H z_p.\n\n"
+        "    drake-servo calibrate --robot par4 --method nacelle --noise-deg 0.2 --out par4.yaml "
+        "--json\n"
+        "    drake-servo simulate --robot par4 --estimates par4.yaml\n\n"
+        "Refused with a clear error: fewer configurations than parameters + 1, a leg whose limbs "
+        "do not move (a pure rotation of the Par4's nacelle leaves legs 3, 4 still, thesis "
+        "§4.2.3), a stacked (4.31) of σ_min/σ_max < 1e-7 on the nominal model's limbs (identical "
+        "or collinear configurations). The I4L is refused structurally: its halves slide along "
+        "the rails x_b and no limb sees γ (the stacked system is rank deficient along γ).\n\n"
+        "What the limbs can and cannot give. The two limb planes of a bar 1 cm in radius seen "
+        "from 1.8 m meet at 1.3°; a limb noise of 0.2° moves the bar's depth by tens of cm. With "
+        "the nacelle geometry known (the thesis's use) the points cA¹2i are good in the "
+        "horizontal plane (≈ 1 cm) and poor in depth (≈ 20 cm), as the thesis reports (Fig. "
+        "4.21–4.22). The offsets themselves are weakly observable (the stacked system's "
+        "σ_min/σ_max ≈ 1e-5): their least squares estimate is biased by about a metre at the "
+        "thesis's noise, does not improve with N, and stays at several centimetres even at "
+        "0.001° (table below). Take (γ, H) from the design at realistic noise. The limb law with "
+        "joint sensors is insensitive to these offsets at the goal (its margin stays −1 on the "
+        "identified files): there A¹2i come from the joints and the directions (4.23).\n",
+    ),
 }
 
 
-def errors(robot, method, configurations, seeds):
-    return np.array(
-        [
-            calibrate(robot, method, configurations, seed=seed, **NOISE[method])[
-                1
-            ].max_parameter_error_m
-            for seed in range(seeds)
-        ]
+def write_pages(
+    docs: Path, rows, growth, sweep, seeds, growth_seeds, loop_seeds, command, wall
+) -> None:
+    """docs/identification.md (the acceptance table) and a page per method."""
+    table = acceptance_table(rows, seeds)
+    figure = "figures/identification_{}.png"
+    header = (
+        f"Produced by `{command}` ({wall / 60:.1f} min on this machine); "
+        "`docs/identification_study.json` holds every run.\n\n"
     )
-
-
-def main() -> None:
-    arguments = argparse.ArgumentParser(description=__doc__)
-    arguments.add_argument("--seeds", type=int, default=50)
-    arguments.add_argument("--out", default="docs/identification.md")
-    args = arguments.parse_args()
-    table = [
-        "| robot | method | noise | largest parameter error, mm: mean | p95 |",
-        "| --- | --- | --- | --- | --- |",
-    ]
-    for robot in ROBOTS:
-        for method, noise in NOISE.items():
-            e = 1e3 * errors(robot, method, 64, args.seeds)
-            label = ", ".join(f"{k} = {v:g}" for k, v in noise.items())
-            table.append(
-                f"| {robot} | {method} | {label} | {e.mean():.3g} | {np.percentile(e, 95):.3g} |"
-            )
-    growth = [
-        "| configurations | " + " | ".join(f"{m}" for m in NOISE) + " |",
-        "| --- | " + " | ".join("---" for _ in NOISE) + " |",
-    ]
-    for n in (16, 32, 64, 128, 256):
-        cells = [f"{1e3 * errors('gough-stewart', m, n, 20).mean():.3g}" for m in NOISE]
-        growth.append(f"| {n} | " + " | ".join(cells) + " |")
-    text = (
+    overview = (
         "# Identification of the geometry from vision\n\n"
-        "Produced by `python analysis/identification_study.py --seeds "
-        f"{args.seeds}`. Simulated measurements at configurations spread uniformly within ±6 cm "
-        "and ±0.15 rad of the goal (the thesis used 64 configurations spread over the "
-        "workspace); the largest error of any identified coordinate (base points in the camera "
-        "frame; for pose-and-joint also the platform points), in mm, over "
-        f"{args.seeds} seeds.\n\n"
-        "- **pose-joint** (2.44): Levenberg–Marquardt on (q_k + q0) − ‖R_k a + t_k − b‖ per leg, "
-        "analytic Jacobian; the target pose measured with the given noise.\n"
-        "- **joint-invariant** (3.75–3.77): the base joint centre at distance R from every limb "
-        "plane, linear least squares then Tukey reweighting; the limbs with the thesis's noise.\n\n"
-        "`drake-servo calibrate --method M --noise-deg D --out FILE` writes the identified robot "
-        "file; `drake-servo simulate --estimates FILE` then runs the loop on it.\n\n"
+        + header
+        + "Simulated measurements at N = 64 configurations spread uniformly within ±6 cm and "
+        "±0.15 rad of the goal (the thesis used 64 spread over the workspace); the largest error "
+        "of any identified coordinate, in mm, over " + f"{seeds} seeds; then the limb law (joint "
+        "sensors, λ = 1) run on the identified robot file from the robot's start for 30 s: "
+        "converged (final pose error ≤ 1e-6 m and rad; simulated for the first "
+        f"{loop_seeds} seeds) and the linearized margin at the goal (every seed; largest real "
+        "part of the closed loop's eigenvalues, −λ = −1 with exact geometry).\n\n"
+        "- [Pose-and-joint (2.44)](identification_pose_joint.md)\n"
+        "- [Joint-invariant (3.75)–(3.77)](identification_joint_invariant.md)\n"
+        "- [Nacelle (4.26)–(4.31)](identification_nacelle.md)\n\n"
+        "`drake-servo calibrate --robot R --method M --noise-deg D --out FILE` writes the "
+        "identified robot file; `drake-servo simulate --robot R --estimates FILE` runs the loop "
+        "on it. With noise-free data every method recovers the true parameters to rounding "
+        "(`tests/test_identification.py`: < 1e-8 m). Identification from rendered pixels is not "
+        "done yet: the measurements are the analytic camera's limbs with the thesis's noise.\n\n"
         + "\n".join(table)
-        + "\n\nMean largest error (mm, Gough-Stewart, 20 seeds) against the number of "
-        "configurations:\n\n" + "\n".join(growth) + "\n\n"
-        "With noise-free data both methods recover the true parameters to rounding "
-        "(`tests/test_identification.py`: < 1e-8 m). The joint offset of (2.44) and the base "
-        "point along the leg are nearly collinear over a small workspace, which is why the "
-        "pose-and-joint errors fall slowly. The joint-invariant error lies mostly along the "
-        "camera's viewing ray: every limb plane contains the optical centre, so the joint's "
-        "depth is fixed only through the offset R (the thesis finds its estimates good "
-        '"in the horizontal plane" of a vertical camera, §4.2.2.2).\n'
+        + "\n\n"
+        f"![errors]({figure.format('errors')})\n\n"
+        f"Mean largest error (mm, {growth_seeds} seeds) against the number of configurations:\n\n"
+        + "\n".join(_growth_table(growth))
+        + "\n\n"
+        f"![configurations]({figure.format('configurations')})\n"
     )
-    Path(args.out).write_text(text)
-    print(text)
+    (docs / "identification.md").write_text(overview)
+    for name, (method, text) in PAGES.items():
+        mine = [line for line in table[2:] if f"| {method} |" in line]
+        page = text + "\n" + header + "\n".join(table[:2] + mine) + "\n\n"
+        page += f"![errors]({figure.format('errors')})\n\n"
+        keys = [k for k in growth if k[1] == method]
+        if keys:
+            page += (
+                "Mean largest error (mm) against the number of configurations:\n\n"
+                + "\n".join(_growth_table({k: growth[k] for k in keys}))
+                + "\n\n"
+                f"![configurations]({figure.format('configurations')})\n\n"
+            )
+        if method == "nacelle" and sweep:
+            page += (
+                "Par4, 64 configurations, against the limb noise (mean over "
+                f"{growth_seeds} seeds; the points with the design's offsets):\n\n"
+                + "\n".join(_sweep_table(sweep))
+                + "\n\n"
+                f"![noise]({figure.format('nacelle_noise')})\n"
+            )
+        (docs / name).write_text(page)
+
+
+def main(argv=None) -> None:
+    arguments = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    arguments.add_argument("--seeds", type=int, default=50)
+    arguments.add_argument("--robots", default="", help="comma-separated (default: all)")
+    arguments.add_argument("--methods", default=",".join(ROBOTS), help="comma-separated")
+    arguments.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    arguments.add_argument("--growth-seeds", type=int, default=20)
+    arguments.add_argument(
+        "--loop-seeds", type=int, default=10, help="seeds whose loop is simulated (all: linearized)"
+    )
+    arguments.add_argument("--docs", default="docs", help="folder of the pages (and figures/)")
+    args = arguments.parse_args(argv)
+    methods = [m for m in args.methods.split(",") if m]
+    robots = set(args.robots.split(",")) if args.robots else None
+    cases = [(r, m) for m in methods for r in ROBOTS[m] if robots is None or r in robots]
+    start = time.perf_counter()
+    with ProcessPoolExecutor(args.workers) as pool:
+        jobs = [
+            (r, m, s, 64, None, True, s < args.loop_seeds)
+            for r, m in cases
+            for s in range(args.seeds)
+        ]
+        print(f"acceptance: {len(jobs)} identifications and loops", file=sys.stderr)
+        rows = _run_all(pool, jobs, "acceptance")
+        growth_cases = [
+            c
+            for c in cases
+            if c
+            in {
+                ("gough-stewart", "joint-invariant"),
+                ("gough-stewart", "pose-joint"),
+                ("par4", "nacelle"),
+            }
+        ]
+        jobs = [
+            (r, m, s, n, None, False)
+            for r, m in growth_cases
+            for n in CONFIGURATIONS
+            for s in range(args.growth_seeds)
+        ]
+        growth_rows = _run_all(pool, jobs, "configurations")
+        sweep_rows = []
+        if ("par4", "nacelle") in cases:
+            jobs = [
+                ("par4", "nacelle", s, 64, {"noise_deg": a}, False)
+                for a in NACELLE_NOISE_DEG
+                for s in range(args.growth_seeds)
+            ]
+            sweep_rows = _run_all(pool, jobs, "nacelle noise")
+    growth: dict = {}
+    for r in growth_rows:
+        growth.setdefault((r["robot"], r["method"]), {}).setdefault(r["configurations"], []).append(
+            r["max_parameter_error_m"]
+        )
+    sweep: dict = {}
+    for r, (a, _) in zip(
+        sweep_rows,
+        [(a, s) for a in NACELLE_NOISE_DEG for s in range(args.growth_seeds)],
+        strict=True,
+    ):
+        sweep.setdefault(a, []).append(r)
+    docs = Path(args.docs)
+    figures(rows, growth, sweep, docs / "figures")
+    wall = time.perf_counter() - start
+    command = "python analysis/identification_study.py " + " ".join(argv or sys.argv[1:])
+    write_pages(
+        docs,
+        rows,
+        growth,
+        sweep,
+        args.seeds,
+        args.growth_seeds,
+        args.loop_seeds,
+        command.strip(),
+        wall,
+    )
+    (docs / "identification_study.json").write_text(
+        json.dumps(
+            {
+                "rows": rows,
+                "growth": [r for r in growth_rows],
+                "noise_sweep": sweep_rows,
+                "wall_time_s": wall,
+            },
+            indent=1,
+            default=float,
+        )
+    )
+    print("\n".join(acceptance_table(rows, args.seeds)))
+    print(f"wall time {wall:.0f} s", file=sys.stderr)
 
 
 if __name__ == "__main__":

@@ -95,3 +95,102 @@ def test_degenerate_data_are_clear_errors():
         pose_joint_identification(*identical, np.ones((10, 6)), np.ones((6, 3)), np.zeros((6, 3)))
     with pytest.raises(ScenarioError, match="legs whose length is the joint"):
         calibrate("par4", "joint-invariant")
+
+
+# Nacelle (4.26)–(4.31) ---------------------------------------------------------------------------
+def _limbs(robot, xs):
+    from drake_servo.analysis.identification import simulated_limbs
+
+    setup = make_setup(Scenario(robot=robot))
+    return setup, simulated_limbs(setup.model, setup.camera.X_CB, xs, 0.0, 0)
+
+
+@pytest.mark.parametrize("robot", ["par4", "h4", "i4r"])
+@pytest.mark.parametrize("offset_model", ["thesis", "free"])
+def test_nacelle_noise_free_data_recover_the_true_parameters(robot, offset_model):
+    _, report = calibrate(robot, "nacelle", configurations=16, seed=3, offset_model=offset_model)
+    assert report.max_parameter_error_m < 1e-8
+    assert max(report.point_error_rms_m) < 1e-8
+    for pair in report.nacelle_parameters:
+        np.testing.assert_allclose(
+            list(pair["identified"].values()), list(pair["true"].values()), atol=1e-8
+        )
+
+
+def test_nacelle_points_and_the_jacobian_of_4_31():
+    from drake_servo.analysis.identification import (
+        design_configurations,
+        nacelle_limb_residuals,
+        nacelle_limb_system,
+        nacelle_points,
+    )
+
+    setup = make_setup(Scenario(robot="par4"))
+    xs = design_configurations(setup, 5, 0.06, 0.15, 1)
+    _, n = _limbs("par4", xs)
+    model, X_CB = setup.model, setup.camera.X_CB
+    truth = np.array([model.legs(x, X_CB).p_FA2 for x in xs])
+    d_C = truth[0, 0] - truth[0, 1]
+    A_a, A_b = nacelle_points(n[:, 0], n[:, 1], d_C, model.leg_radius)  # (4.31) per image
+    np.testing.assert_allclose(A_a, truth[:, 0], atol=1e-9)
+    np.testing.assert_allclose(A_b, truth[:, 1], atol=1e-9)
+    basis = np.random.default_rng(0).normal(size=(3, 2))
+    M, c = nacelle_limb_system(n[:, 0], n[:, 1], model.leg_radius, basis)
+    z = np.random.default_rng(1).normal(size=M.shape[1])
+    r = nacelle_limb_residuals(z, n[:, 0], n[:, 1], model.leg_radius, basis)
+    np.testing.assert_allclose(M @ z - c, r, atol=1e-12)
+    h = 1e-6
+    fd = np.column_stack(
+        [
+            (
+                nacelle_limb_residuals(z + h * e, n[:, 0], n[:, 1], model.leg_radius, basis)
+                - nacelle_limb_residuals(z - h * e, n[:, 0], n[:, 1], model.leg_radius, basis)
+            )
+            / (2 * h)
+            for e in np.eye(len(z))
+        ]
+    )
+    np.testing.assert_allclose(M, fd, atol=1e-8)
+
+
+def test_nacelle_degenerate_data_are_clear_errors():
+    from drake_servo.analysis.identification import nacelle_identification
+
+    setup, _ = _limbs("i4r", [])
+    goal, basis = setup.goal, np.eye(3)
+    radius = setup.model.leg_radius
+    few = _limbs("i4r", goal + np.outer([0.0, 0.01, 0.02], [1.0, 0.5, 0.2, 0.1]))[1]
+    with pytest.raises(IdentificationError, match="3 configurations cannot identify"):
+        nacelle_identification(few[:, 0], few[:, 1], radius, basis)
+    collinear = _limbs("i4r", goal + np.outer(np.linspace(-0.05, 0.05, 12), [0, 0, 1, 0]))[1]
+    with pytest.raises(IdentificationError, match="identical or collinear"):
+        nacelle_identification(collinear[:, 0], collinear[:, 1], radius, basis)
+    # A pure rotation of the Par4's nacelle: legs 3 and 4 do not move (thesis §4.2.3).
+    turning = goal + np.outer(np.linspace(-0.1, 0.1, 12), [0, 0, 0, 1])
+    n = _limbs("par4", turning)[1]
+    with pytest.raises(IdentificationError, match="leg 3 does not move"):
+        nacelle_identification(n[:, 2], n[:, 3], radius, basis, (3, 4))
+    # The I4L's halves slide along its rails x_b: no limb sees γ.
+    with pytest.raises(IdentificationError, match="offset the limbs cannot see"):
+        calibrate("i4l", "nacelle", 32, noise_deg=0.2)
+    with pytest.raises(ScenarioError, match="articulated nacelle"):
+        calibrate("gough-stewart", "nacelle")
+
+
+def test_calibrate_nacelle_writes_a_robot_file_the_loop_runs_on(tmp_path, capsys):
+    path = tmp_path / "par4.yaml"
+    argv = ["calibrate", "--robot", "par4", "--method", "nacelle", "--noise-deg", "0.2"]
+    assert main([*argv, "--configurations", "64", "--out", str(path), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["method"] == "nacelle" and summary["noise_deg"] == 0.2
+    for key in ("configurations", "rms_residual", "max_parameter_error_m", "nacelle_parameters"):
+        assert key in summary
+    loaded = load_robot_description(path)
+    true = load_robot_description("par4")
+    moved = [
+        np.subtract(a.platform_point, b.platform_point)
+        for a, b in zip(loaded.legs, true.legs, strict=True)
+    ]
+    assert np.abs(moved).max() > 0.0
+    result = linearize_at_goal(make_setup(Scenario(robot="par4", estimated_robot=str(path))))
+    assert np.isfinite(result.margin)
