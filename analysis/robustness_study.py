@@ -1,7 +1,9 @@
 """The thesis's robustness study in simulation (Tab. 2.9–2.10): the Gough-Stewart with every
 estimated base point A0i off by 1, 6 and 20 cm along x and along z, pose law and limb law — the
-linearized margin, whether the loop converges, the final errors with and without the limb noise
-— and the critical error along each axis (bisection on the margin's sign), for every robot.
+linearized margin, whether the loop converges, how the trajectory bends (figures of the
+end-effector's path in the camera frame against the nominal run), the final errors with and
+without the 0.2° limb noise — and the critical error along each axis (bisection on the margin's
+sign), for every robot.
 
     python analysis/robustness_study.py [--out docs/robustness.md]
 """
@@ -9,14 +11,20 @@ linearized margin, whether the loop converges, the final errors with and without
 from __future__ import annotations
 
 import argparse
+import dataclasses as dc
 from pathlib import Path
 
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
 import numpy as np
 
 from drake_servo.analysis.observability import observability
 from drake_servo.analysis.robustness import critical_error, margin_along, with_base_points_shifted
-from drake_servo.analysis.simulation import simulate
+from drake_servo.analysis.simulation import SimulationResult, simulate
 from drake_servo.diagrams.scenario import Scenario, make_setup
+from drake_servo.math.pose import pose_from_coordinates
 from drake_servo.robots.description import (
     available_robots,
     load_robot_description,
@@ -26,51 +34,63 @@ from drake_servo.robots.model import ParallelRobotModel
 
 SIZES_M = (0.01, 0.06, 0.20)
 AXES = {"x": np.array([1.0, 0.0, 0.0]), "z": np.array([0.0, 0.0, 1.0])}
-DURATION_S = 30.0
+DURATION_S = 30.0  # at λ = 1; scaled by 1/λ
+NOISE_DEG = 0.2
+
+
+@dc.dataclass(frozen=True)
+class Loop:
+    """A loop of the study: law, gain, joint sensors, and its name in the tables."""
+
+    name: str
+    law: str
+    gain: float = 1.0
+    joint_sensors: bool = True
+
+    def scenario(self, noise: float = 0.0) -> Scenario:
+        return Scenario(
+            robot="gough-stewart",
+            law=self.law,
+            gain=self.gain,
+            joint_sensors=self.joint_sensors,
+            duration=DURATION_S / self.gain,
+            tolerance=1e-4,
+            limb_noise_deg=noise,
+            noise_seed=1,
+        )
+
+
+LOOPS = (
+    Loop("pose, λ = 3, no joint sensors (the thesis's)", "pose", 3.0, False),
+    Loop("pose", "pose"),
+    Loop("limbs", "limbs"),
+)
 
 
 def shift(axis):
     return lambda setup, size: with_base_points_shifted(setup, size * AXES[axis])
 
 
-def thesis_table() -> str:
-    rows = [
-        "| law | error | margin (1/s) | converged | final error, mm / mrad | with 0.2° noise |",
-        "| --- | --- | --- | --- | --- | --- |",
-    ]
-    for law in ("pose", "limbs"):
-        base = make_setup(Scenario(robot="gough-stewart", law=law))
-        for axis in AXES:
-            for size in SIZES_M:
-                setup = with_base_points_shifted(base, size * AXES[axis])
-                margin = margin_along(base, shift(axis), size)
-                cells = []
-                for noise in (0.0, 0.2) if law != "pose" else (0.0,):
-                    scenario = Scenario(
-                        robot="gough-stewart",
-                        law=law,
-                        duration=DURATION_S,
-                        tolerance=1e-4,
-                        limb_noise_deg=noise,
-                        noise_seed=1,
-                    )
-                    s = simulate(
-                        scenario, setup if noise == 0.0 else _with_noise(setup, noise)
-                    ).summary
-                    cells.append(s)
-                clean = cells[0]
-                noisy = _errors(cells[1]) if len(cells) > 1 else "– (no limbs)"
-                rows.append(
-                    f"| {law} | {100 * size:g} cm along {axis} | {margin:.3g} | "
-                    f"{'yes' if clean['converged'] else 'no'} | {_errors(clean)} | {noisy} |"
-                )
-    return "\n".join(rows)
+def camera_path(result: SimulationResult) -> np.ndarray:
+    """(k, 3) positions of the end-effector E in the camera frame, m (the thesis's plots)."""
+    setup = result.setup
+    X_CB = setup.camera.X_CB
+    return np.array(
+        [
+            X_CB.multiply(pose_from_coordinates(x, setup.model.dof)).translation()
+            for x in result.logs["pose_log"].values
+        ]
+    )
 
 
-def _with_noise(setup, noise):
-    import dataclasses as dc
-
-    return dc.replace(setup, limb_noise_deg=noise, noise_seed=1)
+def bend(path: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Progress along the straight segment from start to end (0 → 1) and the distance from
+    that segment (m) of each point of a path."""
+    chord = path[-1] - path[0]
+    length = np.linalg.norm(chord)
+    along = (path - path[0]) @ chord / length
+    across = np.linalg.norm(path - path[0] - np.outer(along, chord / length), axis=1)
+    return along / length, across
 
 
 def _errors(summary) -> str:
@@ -80,6 +100,83 @@ def _errors(summary) -> str:
         f"{1e3 * summary['final_translation_error_m']:.3g} / "
         f"{1e3 * summary['final_rotation_error_rad']:.3g}"
     )
+
+
+def thesis_study() -> tuple[str, dict]:
+    """The table, and the runs without noise by (loop, axis), nominal first, for the figures."""
+    rows = [
+        "| loop | error | margin (1/s) | converged | largest deviation from the straight "
+        "line (mm) | final error, mm / mrad | with 0.2° noise |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    runs: dict = {}
+    for loop in LOOPS:
+        base = make_setup(loop.scenario())
+        nominal = simulate(loop.scenario(), base)
+        for axis in AXES:
+            runs[loop, axis] = [(0.0, nominal)]
+        rows.append(_row(loop, "none", margin_along(base, shift("x"), 0.0), nominal, base))
+        for axis in AXES:
+            for size in SIZES_M:
+                setup = with_base_points_shifted(base, size * AXES[axis])
+                result = simulate(loop.scenario(), setup)
+                runs[loop, axis].append((size, result))
+                margin = margin_along(base, shift(axis), size)
+                rows.append(_row(loop, f"{100 * size:g} cm along {axis}", margin, result, setup))
+            print(f"{loop.name}: {axis} done", flush=True)
+    return "\n".join(rows), runs
+
+
+def _row(loop: Loop, error: str, margin: float, clean: SimulationResult, setup) -> str:
+    s = clean.summary
+    deviation = 1e3 * bend(camera_path(clean))[1].max()
+    if loop.law == "pose":
+        noisy = "– (no limbs)"
+    else:
+        noisy_setup = dc.replace(setup, limb_noise_deg=NOISE_DEG, noise_seed=1)
+        noisy = _errors(simulate(loop.scenario(NOISE_DEG), noisy_setup).summary)
+    return (
+        f"| {loop.name} | {error} | {margin:.3g} | {'yes' if s['converged'] else 'no'} | "
+        f"{deviation:.3g} | {_errors(s)} | {noisy} |"
+    )
+
+
+def plot_trajectories(loop: Loop, runs: dict):
+    """For errors along x and along z: the end-effector's path in the camera frame (3D, mm)
+    and its distance from the straight start–goal segment against the progress along it."""
+    figure = plt.figure(figsize=(11.0, 8.0), layout="constrained")
+    figure.suptitle(f"Gough-Stewart, {loop.name} law: trajectories with A0i errors")
+    for column, axis in enumerate(AXES):
+        space = figure.add_subplot(2, 2, column + 1, projection="3d")
+        plane = figure.add_subplot(2, 2, column + 3)
+        for size, result in runs[loop, axis]:
+            path = 1e3 * camera_path(result)
+            label = "no error" if size == 0.0 else f"{100 * size:g} cm along {axis}"
+            style = {"color": "k", "linestyle": "--"} if size == 0.0 else {}
+            space.plot(*path.T, label=label, **style)
+            progress, across = bend(path)
+            plane.plot(progress, across, label=label, **style)
+        goal = 1e3 * camera_path_goal(result)
+        space.scatter(*path[0], color="tab:green", label="start")
+        space.scatter(*goal, color="tab:red", marker="*", s=80, label="goal")
+        space.set_xlabel("x_C (mm)")
+        space.set_ylabel("y_C (mm)")
+        space.set_zlabel("z_C (mm)")
+        space.set_title(f"path of E in the camera frame, errors along {axis}", fontsize="small")
+        space.legend(fontsize="x-small")
+        plane.set_xlabel("progress along the straight start–goal segment")
+        plane.set_ylabel("distance from the segment (mm)")
+        plane.set_title(f"bending, errors along {axis}", fontsize="small")
+        plane.grid(True, alpha=0.3)
+        plane.legend(fontsize="x-small")
+    return figure
+
+
+def camera_path_goal(result: SimulationResult) -> np.ndarray:
+    setup = result.setup
+    return setup.camera.X_CB.multiply(
+        pose_from_coordinates(setup.goal, setup.model.dof)
+    ).translation()
 
 
 def scattered(setup, size):
@@ -113,27 +210,84 @@ def main() -> None:
     arguments = argparse.ArgumentParser(description=__doc__)
     arguments.add_argument("--out", default="docs/robustness.md")
     args = arguments.parse_args()
-    thesis, critical = thesis_table(), critical_table()
-    Path(args.out).write_text(
+    out = Path(args.out)
+    folder = out.parent / "figures" / "robustness"
+    folder.mkdir(parents=True, exist_ok=True)
+    thesis, runs = thesis_study()
+    pictures = []
+    for k, loop in enumerate(LOOPS):
+        name = f"trajectories_{loop.law}_{k}.png"
+        figure = plot_trajectories(loop, runs)
+        figure.savefig(folder / name, dpi=80)
+        plt.close(figure)
+        pictures.append(f"![{loop.name}](figures/robustness/{name})")
+    critical = critical_table()
+    out.write_text(page(thesis, runs, critical, pictures))
+    print(thesis, critical, sep="\n\n")
+
+
+def convergence_sentence(runs: dict) -> str:
+    failed = [
+        f"{loop.name} with {100 * size:g} cm along {axis}"
+        for (loop, axis), results in runs.items()
+        for size, result in results
+        if not result.summary["converged"]
+    ]
+    if not failed:
+        return "Every run of the study converges, as the thesis reported."
+    return "These runs do not converge: " + "; ".join(failed) + "."
+
+
+def bending_sentence(runs: dict) -> str:
+    """The largest deviation from the straight line: nominal, and the largest error per axis."""
+    parts = []
+    for loop in LOOPS:
+        deviation = {
+            axis: [1e3 * bend(camera_path(r))[1].max() for _, r in runs[loop, axis]]
+            for axis in AXES
+        }
+        parts.append(
+            f"{loop.name}: {deviation['x'][0]:.3g} mm without error, "
+            + ", ".join(
+                f"{deviation[a][-1]:.3g} mm with {100 * SIZES_M[-1]:g} cm along {a}" for a in AXES
+            )
+        )
+    return "Largest deviation from the straight line — " + "; ".join(parts) + "."
+
+
+def page(thesis: str, runs: dict, critical: str, pictures: list[str]) -> str:
+    return (
         "# Robustness to calibration errors\n\n"
         "Produced by `python analysis/robustness_study.py`. Every estimated base point A0i is "
         "moved by the same error (the thesis's study, Tab. 2.9–2.10, moved the points of the "
         "calibrated model along x and z); the plant and camera keep the true geometry. The margin "
         "is the largest real part of the eigenvalues of Drake's `Linearize` of the loop at the "
-        f"goal (λ = 1); the runs last {DURATION_S:g} s from the robot file's start; converged "
-        "means both final errors below 0.1 mm and 0.1 mrad.\n\n"
+        f"goal; the runs last {DURATION_S:g}/λ s from the robot file's start; converged means "
+        "both final errors below 0.1 mm and 0.1 mrad. The thesis ran its study with the pose "
+        "law, λ = 3 and no joint sensors (the pose is then the measured one, (2.43)); the table "
+        "adds the pose and limb laws at λ = 1 with joint sensors (the limb law needs them on "
+        "the Gough-Stewart). The limb noise is the thesis's model (every limb turned by a random "
+        f"angle of amplitude {NOISE_DEG}° at each camera frame, seed 1); the pose law observes "
+        "no limbs.\n\n"
         "## The thesis's study on the Gough-Stewart\n\n"
         f"{thesis}\n\n"
-        "## Critical error along each axis, every robot and law\n\n"
+        f"{convergence_sentence(runs)} The deviation column is the largest distance of the "
+        "end-effector's path (in the camera frame, as the thesis's Tab. 2.9–2.10 plot it) from "
+        "the straight segment between its start and its end; the figures show the paths (top) "
+        "and that distance along the way (bottom). "
+        f"{bending_sentence(runs)} (The thesis saw its paths stay nearly straight below 6 cm "
+        "along x and turn parabolic beyond, and measured final errors of 1.9–2.7 mm and "
+        "0.5–0.9° on the real robot, with its image noise.)\n\n"
+        + "\n".join(pictures)
+        + "\n\n## Critical error along each axis, every robot and law\n\n"
         "The smallest shift of all base points along x or z — or of each base point in its own "
         'random direction ("scattered", seed 0) — at which the linearized loop loses '
         "stability (bisection to 1 mm on the sign of the margin; searched up to 50 cm). A common "
         "shift of every base point is tolerated far beyond the thesis's 20 cm; scattered errors "
-        "are not always: the Gough-Stewart's limb law loses stability from 3.6 cm on, the other "
-        "loops between 12 cm and beyond 50 cm.\n\n"
+        "are not always (last column). Maps over error directions, camera rotation and "
+        "focal errors: [stability maps](stability.md).\n\n"
         f"{critical}\n"
     )
-    print(thesis, critical, sep="\n\n")
 
 
 if __name__ == "__main__":

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import signal
@@ -10,12 +11,15 @@ import sys
 import time
 
 import dask.distributed as distributed
+import pandas as pd
 import pytest
 
 from drake_servo.analysis.montecarlo import (
     MonteCarloStudy,
     ParameterErrors,
     StudyStore,
+    read_export,
+    run_sample,
     run_study,
     sample_inputs,
 )
@@ -144,10 +148,36 @@ def test_montecarlo_json_summary(tmp_path, capsys):
         assert set(summary[key]) == {"p50", "p95", "max"}
 
 
-def test_results_export_to_a_dataframe(tmp_path):
-    run_study(MonteCarloStudy(samples=2, seed=2, duration=1.0), tmp_path / "d.db", progress=None)
-    store = StudyStore(tmp_path / "d.db")
+def test_results_export_to_a_dataframe_csv_and_parquet_and_read_back(tmp_path, capsys):
+    argv = ["montecarlo", "--samples", "2", "--seed", "2", "--duration", "1"]
+    db = str(tmp_path / "d.db")
+    assert main([*argv, "--db", db, "--export", str(tmp_path / "d.parquet")]) == 0
+    store = StudyStore(db)
     frame = store.dataframe(1)
     assert list(frame.index) == [0, 1]
-    frame.to_csv(tmp_path / "d.csv")
+    assert set(json.loads(frame.loc[1, "inputs"])) >= {"start", "camera_K", "noise_seed"}
+    pd.testing.assert_frame_equal(read_export(tmp_path / "d.parquet"), frame)
+    store.export(1, tmp_path / "d.csv")
     assert (tmp_path / "d.csv").read_text().count("\n") == 3
+    from_csv = read_export(tmp_path / "d.csv")
+    numeric = frame.select_dtypes("number").columns
+    pd.testing.assert_frame_equal(from_csv[numeric], frame[numeric])
+    assert list(from_csv["inputs"]) == list(frame["inputs"])
+    assert main([*argv, "--db", db, "--resume", "--export", str(tmp_path / "d.xlsx")]) == 2
+    assert ".parquet file" in capsys.readouterr().err
+
+
+def test_the_studys_integrator_settings_agree_with_a_single_runs():
+    """The looser settings of a study (accuracy 1e-6, steps up to 1 s) against those of a single
+    run (1e-8, 0.1 s) on noiseless ten-second samples: same verdicts, final errors within 2 %,
+    the same time to converge (interpolated) within 0.05 s."""
+    fast = MonteCarloStudy(samples=3, seed=0, duration=10.0, errors=ParameterErrors(0.01))
+    careful = dataclasses.replace(fast, accuracy=1e-8, max_step_size=0.1)
+    for index in range(fast.samples):
+        quick, reference = run_sample(fast.to_json(), index), run_sample(careful.to_json(), index)
+        assert quick["converged"] == reference["converged"]
+        assert quick["failure"] == reference["failure"]
+        for key in ("final_translation_error_m", "final_rotation_error_rad"):
+            assert quick[key] == pytest.approx(reference[key], rel=0.02)
+        if reference["converged"]:
+            assert abs(quick["time_to_converge_s"] - reference["time_to_converge_s"]) < 0.05

@@ -14,7 +14,7 @@ from drake_servo.analysis.linearization import (
     predicted_closed_loop_matrix,
     sorted_eigenvalues,
 )
-from drake_servo.analysis.robustness import critical_error
+from drake_servo.analysis.robustness import critical_error, with_camera_rotated
 from drake_servo.analysis.simulation import simulate
 from drake_servo.diagrams.scenario import Scenario, make_setup
 from drake_servo.robots.description import (
@@ -53,14 +53,25 @@ def scaled_pattern(setup, size):
     return setup.with_estimates(ParallelRobotModel(shifted))
 
 
-def test_simulation_agrees_with_the_verdict_on_both_sides_of_the_critical_error():
+def camera_tilted(setup, angle):
+    """The estimated camera turned about its x axis (the limb law's most sensitive camera error,
+    docs/stability.md)."""
+    return with_camera_rotated(setup, [1.0, 0.0, 0.0], angle)
+
+
+@pytest.mark.parametrize(
+    ("perturb", "largest"),
+    [(scaled_pattern, 0.5), (camera_tilted, 0.5)],
+    ids=["base_points", "camera_rotation"],
+)
+def test_simulation_agrees_with_the_verdict_on_both_sides_of_the_critical_error(perturb, largest):
     base = make_setup(Scenario(robot="gough-stewart", law="limbs"))
-    critical = critical_error(base, scaled_pattern, largest=0.5, tolerance=1e-4)
+    critical = critical_error(base, perturb, largest=largest, tolerance=1e-4)
     assert critical is not None
     near_goal = base.goal + np.array([0.002, -0.002, 0.002, 0.01, 0.0, -0.01])
     outcomes = {}
     for factor in (0.8, 1.25):
-        setup = dc.replace(scaled_pattern(base, factor * critical), start=near_goal)
+        setup = dc.replace(perturb(base, factor * critical), start=near_goal)
         margin = linearize_at_goal(setup).margin
         duration = min(20.0 / abs(margin), 200.0)
         outcomes[factor] = (margin, simulate(Scenario(duration=duration), setup).summary)

@@ -96,7 +96,9 @@ def true_interaction_matrix(setup: ServoSetup, x=None) -> np.ndarray:
     limbs = analytic_image_limbs(model, camera, x)
     R_CP, p_CP = analytic_target_pose(model, camera, x)
     measured = Measurements(limbs, leg_direction_from_image_limbs(limbs, camera.K), R_CP, p_CP)
-    return servo_task(setup).interaction(measured, legs, G12, M)
+    # The task of the TRUE geometry and camera (K, X_EP, camera axes), not the controller's.
+    truth = setup.with_estimates(setup.model, setup.camera)
+    return servo_task(truth).interaction(measured, legs, G12, M)
 
 
 def predicted_closed_loop_matrix(setup: ServoSetup) -> np.ndarray:
@@ -106,8 +108,8 @@ def predicted_closed_loop_matrix(setup: ServoSetup) -> np.ndarray:
     D_inv and L come from the TRUE model (twist of the platform at the true camera origin, in
     the true camera frame); D̂_inv and L̂ are what the IK and controller blocks evaluate at the
     goal from the measured features and the estimated geometry. The eigenvalues of this matrix
-    are those of the linearized loop (for the direction law, when K̂ = K: the measured directions
-    then are the true ones).
+    are those of the linearized loop, for camera pose and focal errors too (for the direction
+    law, when K̂ = K: its measured directions depend on K̂ themselves).
     """
     D = setup.model.kinematics(setup.goal, setup.camera.X_CB, TWIST_ORIGIN_C)[4]
     L = true_interaction_matrix(setup)

@@ -11,6 +11,7 @@ estimated robot and camera (the hats), the start pose and the noise seed. Sample
 from __future__ import annotations
 
 import dataclasses as dc
+import functools
 import json
 import sqlite3
 import sys
@@ -21,12 +22,24 @@ from pathlib import Path
 
 import numpy as np
 from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.systems.analysis import SimulatorConfig
 
 from drake_servo.analysis.linearization import linearize_at_goal
-from drake_servo.analysis.simulation import simulate
-from drake_servo.diagrams.scenario import Scenario, ScenarioError, check_pose, make_setup
+from drake_servo.analysis.simulation import SimulationResult, simulate
+from drake_servo.diagrams.scenario import (
+    Scenario,
+    ScenarioError,
+    ServoSetup,
+    check_pose,
+    make_setup,
+)
+from drake_servo.math.pose import pose_error, pose_from_coordinates
 from drake_servo.robots.camera import PinholeCamera
-from drake_servo.robots.description import load_robot_description, with_shifted_base_points
+from drake_servo.robots.description import (
+    RobotDescription,
+    load_robot_description,
+    with_shifted_base_points,
+)
 from drake_servo.robots.model import ParallelRobotModel
 
 
@@ -61,6 +74,10 @@ class MonteCarloStudy:
         limb_noise_deg: amplitude of the limb noise (0: none).
         start_spread_m, start_spread_rad: the start is the goal plus uniform offsets of these
             amplitudes (translation, each angle), redrawn until the pose is reachable and seen.
+        accuracy, max_step_size: the RK5 integrator's settings. Looser than a single run's
+            (1e-8, 0.1 s): the step is then set by the error control, ~6× fewer steps on a
+            noiseless loop, with final errors within 1 % and the same verdicts
+            (tests/test_montecarlo.py); 1e-8 and 0.1 give the single run's settings.
     """
 
     robot: str = "gough-stewart"
@@ -75,6 +92,8 @@ class MonteCarloStudy:
     limb_noise_deg: float = 0.0
     start_spread_m: float = 0.05
     start_spread_rad: float = 0.1
+    accuracy: float = 1e-6
+    max_step_size: float = 1.0
 
     def to_json(self) -> str:
         return json.dumps(dc.asdict(self), sort_keys=True)
@@ -92,12 +111,41 @@ def _perturbed_camera(camera: PinholeCamera, errors: ParameterErrors, rng) -> Pi
     return dc.replace(camera, K=K, X_BC=camera.X_BC.multiply(dX))
 
 
+@functools.lru_cache(maxsize=8)
+def _description(robot: str) -> RobotDescription:
+    """The robot file, parsed once per worker (the YAML costs more than a noiseless sample's
+    linearization); callers copy it (with_shifted_base_points), never change it."""
+    return load_robot_description(robot)
+
+
+def _reference_setup(study: MonteCarloStudy) -> ServoSetup:
+    """The study's set-up with the true estimates and the robot file's start, built once per
+    worker; each sample replaces the start, the noise seed and the estimates."""
+    return _cached_setup(
+        study.robot, study.law, study.gain, study.joint_sensors, study.limb_noise_deg
+    )
+
+
+@functools.lru_cache(maxsize=8)
+def _cached_setup(
+    robot: str, law: str, gain: float, joint_sensors: bool, limb_noise_deg: float
+) -> ServoSetup:
+    scenario = Scenario(
+        robot=robot,
+        law=law,
+        gain=gain,
+        joint_sensors=joint_sensors,
+        limb_noise_deg=limb_noise_deg,
+    )
+    return make_setup(scenario)
+
+
 def sample_inputs(study: MonteCarloStudy, index: int) -> dict:
     """Sample ``index``'s inputs, a pure function of (study, index): JSON-ready."""
     rng = np.random.default_rng([study.seed, index])
-    description = load_robot_description(study.robot)
+    description = _description(study.robot)
     offsets = study.errors.base_point_m * rng.normal(size=(len(description.legs), 3))
-    reference = make_setup(Scenario(robot=study.robot, law=study.law))
+    reference = _reference_setup(study)
     camera_hat = _perturbed_camera(reference.camera, study.errors, rng)
     dof = reference.model.dof
     spread = np.r_[np.full(3, study.start_spread_m), np.full(dof - 3, study.start_spread_rad)]
@@ -133,11 +181,20 @@ def run_sample(study_json: str, index: int) -> dict:
         limb_noise_deg=study.limb_noise_deg,
         noise_seed=inputs["noise_seed"],
         start=inputs["start"],
+        simulator=SimulatorConfig(
+            integration_scheme="runge_kutta5",
+            accuracy=study.accuracy,
+            max_step_size=study.max_step_size,
+        ),
     )
-    setup = make_setup(scenario)
-    description = load_robot_description(study.robot)
+    # The start was checked (reachable, regular, seen) by sample_inputs on the same set-up.
+    setup = dc.replace(
+        _reference_setup(study),
+        start=np.asarray(inputs["start"], dtype=float),
+        noise_seed=inputs["noise_seed"],
+    )
     model_hat = ParallelRobotModel(
-        with_shifted_base_points(description, inputs["base_point_offsets_B"])
+        with_shifted_base_points(_description(study.robot), inputs["base_point_offsets_B"])
     )
     camera_hat = dc.replace(
         setup.camera,
@@ -151,17 +208,39 @@ def run_sample(study_json: str, index: int) -> dict:
     except Exception as error:  # Linearize surfaces failures as SystemExit too (DESIGN.md §9)
         margin = float("nan")
         row["margin_failure"] = str(error)
-    summary = simulate(scenario, setup).summary
+    result = simulate(scenario, setup)
+    summary = result.summary
     row.update(
         converged=summary["converged"],
         final_translation_error_m=summary["final_translation_error_m"],
         final_rotation_error_rad=summary["final_rotation_error_rad"],
-        time_to_converge_s=summary["time_to_converge_s"],
+        time_to_converge_s=interpolated_time_to_converge(result, study.tolerance),
         linearized_margin=margin,
         failure=summary["failure"],
         wall_time_s=summary["wall_time_s"],
     )
     return row
+
+
+def interpolated_time_to_converge(result: SimulationResult, tolerance: float) -> float | None:
+    """The time at which the pose error enters the tolerance for good, interpolated log-linearly
+    between the two logged steps around it (the error decays exponentially there), so that it
+    does not depend on the integrator's step size; None when the run did not converge."""
+    logged = result.summary["time_to_converge_s"]
+    if logged is None:
+        return None
+    times, poses = result.logs["pose_log"].times, result.logs["pose_log"].values
+    k = int(np.searchsorted(times, logged))
+    if k == 0:
+        return logged
+    dof = result.setup.model.dof
+    X_goal = pose_from_coordinates(result.setup.goal, dof)
+    before, after = (
+        np.log(max(np.max(pose_error(pose_from_coordinates(poses[j], dof), X_goal)), 1e-300))
+        - np.log(tolerance)
+        for j in (k - 1, k)
+    )
+    return float(times[k - 1] + (times[k] - times[k - 1]) * before / (before - after))
 
 
 def _study_from_json(text: str) -> MonteCarloStudy:
@@ -240,10 +319,41 @@ class StudyStore:
         return [dict(zip(names, values, strict=True)) for values in cursor.fetchall()]
 
     def dataframe(self, study_id: int):
-        """The study's samples as a pandas DataFrame (export with .to_csv / .to_parquet)."""
+        """The study's samples as a pandas DataFrame indexed by sample (``inputs`` as JSON)."""
         import pandas as pd
 
         return pd.DataFrame(self.rows(study_id)).set_index("sample")
+
+    def export(self, study_id: int, path: str | Path) -> Path:
+        """Write the study's samples to ``path``: CSV (.csv) or Parquet (.parquet, pyarrow)."""
+        path = Path(path)
+        check_export_path(path)
+        frame = self.dataframe(study_id)
+        if path.suffix == ".csv":
+            frame.to_csv(path)
+        else:
+            frame.to_parquet(path)
+        return path
+
+
+EXPORT_SUFFIXES = (".csv", ".parquet")
+
+
+def check_export_path(path: str | Path) -> None:
+    """Reject an export file whose format is unknown (before a study runs)."""
+    if Path(path).suffix not in EXPORT_SUFFIXES:
+        raise ScenarioError(f"export to {path}: expected a {' or '.join(EXPORT_SUFFIXES)} file")
+
+
+def read_export(path: str | Path):
+    """A DataFrame written by :meth:`StudyStore.export`, indexed by sample as it was."""
+    import pandas as pd
+
+    path = Path(path)
+    check_export_path(path)
+    if path.suffix == ".csv":
+        return pd.read_csv(path, index_col="sample")
+    return pd.read_parquet(path)
 
 
 # Running -------------------------------------------------------------------------------------

@@ -3,26 +3,50 @@ the estimated geometry, and the critical error size along a direction (thesis Ta
 
 from __future__ import annotations
 
+import dataclasses as dc
 from collections.abc import Callable
 
 import numpy as np
+from pydrake.common.eigen_geometry import AngleAxis
+from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_servo.analysis.linearization import linearize_at_goal
 from drake_servo.diagrams.scenario import ServoSetup
 from drake_servo.robots.description import load_robot_description, with_shifted_base_points
 from drake_servo.robots.model import ParallelRobotModel
 
+Perturbation = Callable[[ServoSetup, float], ServoSetup]
+
 
 def with_base_points_shifted(setup: ServoSetup, offset_B) -> ServoSetup:
-    """The set-up whose estimated base points A0i are all moved by ``offset_B`` (m)."""
+    """The set-up whose estimated base points A0i are moved by ``offset_B`` (m): one offset
+    (3,) for every leg, or one per leg (legs, 3)."""
     description = load_robot_description(setup.robot)
     offsets = np.broadcast_to(np.asarray(offset_B, dtype=float), (len(description.legs), 3))
     return setup.with_estimates(ParallelRobotModel(with_shifted_base_points(description, offsets)))
 
 
-def margin_along(
-    setup: ServoSetup, perturb: Callable[[ServoSetup, float], ServoSetup], size: float
-) -> float:
+def with_camera_rotated(setup: ServoSetup, axis_C, angle: float) -> ServoSetup:
+    """The set-up whose estimated camera orientation is the true one turned by ``angle`` (rad)
+    about ``axis_C`` (camera frame, through the optical centre): X_BĈ = X_BC · Rot(axis, angle)."""
+    axis = np.asarray(axis_C, dtype=float)
+    turn = RotationMatrix(AngleAxis(angle, axis / np.linalg.norm(axis)))
+    camera = setup.estimated_camera
+    X_BC = camera.X_BC.multiply(RigidTransform(turn, np.zeros(3)))
+    return setup.with_estimates(camera=dc.replace(camera, X_BC=X_BC))
+
+
+def with_focal_scaled(setup: ServoSetup, scale_u: float, scale_v: float) -> ServoSetup:
+    """The set-up whose estimated focal lengths are α̂_u = scale_u α_u, α̂_v = scale_v α_v (the
+    skew term follows α_u)."""
+    camera = setup.estimated_camera
+    K = camera.K.copy()
+    K[0, :2] *= scale_u
+    K[1, 1] *= scale_v
+    return setup.with_estimates(camera=dc.replace(camera, K=K))
+
+
+def margin_along(setup: ServoSetup, perturb: Perturbation, size: float) -> float:
     """The linearized margin (largest real eigenvalue) with an error of ``size``."""
     try:
         return linearize_at_goal(perturb(setup, size)).margin
@@ -30,11 +54,23 @@ def margin_along(
         return float("inf")  # the loop cannot even be evaluated there: count it unstable
 
 
+def bisect_stability_limit(
+    setup: ServoSetup, perturb: Perturbation, stable: float, unstable: float, tolerance: float
+) -> float:
+    """The size where the margin changes sign between a ``stable`` and an ``unstable`` size,
+    by bisection to ``tolerance``."""
+    low, high = stable, unstable
+    while high - low > tolerance:
+        middle = 0.5 * (low + high)
+        if margin_along(setup, perturb, middle) >= 0.0:
+            high = middle
+        else:
+            low = middle
+    return 0.5 * (low + high)
+
+
 def critical_error(
-    setup: ServoSetup,
-    perturb: Callable[[ServoSetup, float], ServoSetup],
-    largest: float,
-    tolerance: float = 1e-4,
+    setup: ServoSetup, perturb: Perturbation, largest: float, tolerance: float = 1e-4
 ) -> float | None:
     """The smallest error size in (0, largest] at which the margin crosses zero, by bisection
     after a coarse scan; None when the loop stays stable up to ``largest``."""
@@ -42,13 +78,6 @@ def critical_error(
     previous = 0.0
     for size in sizes:
         if margin_along(setup, perturb, size) >= 0.0:
-            low, high = previous, size
-            while high - low > tolerance:
-                middle = 0.5 * (low + high)
-                if margin_along(setup, perturb, middle) >= 0.0:
-                    high = middle
-                else:
-                    low = middle
-            return 0.5 * (low + high)
+            return bisect_stability_limit(setup, perturb, previous, size, tolerance)
         previous = size
     return None
