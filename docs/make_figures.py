@@ -1,29 +1,55 @@
-"""Regenerate the figures and robot pages of docs/ from the code and the robot files.
+"""Regenerate the figures, robot pages, CLI reference and tutorial outputs of docs/ from the code
+and the robot files.
 
-    python docs/make_figures.py   # the diagram picture needs Graphviz (Debian: graphviz)
+    python docs/make_figures.py              # everything; the diagram picture needs Graphviz
+    python docs/make_figures.py tutorial cli # only some parts (see --help)
 """
 
 from __future__ import annotations
 
+import argparse
+import contextlib
+import io
+import os
 import shutil
 import subprocess
+import tempfile
 from pathlib import Path
 
 import matplotlib.pyplot as plt
 
-from drake_servo.analysis.figures import plot_camera_view, plot_robot_geometry, write_figures
+from drake_servo.analysis.figures import (
+    plot_camera_view,
+    plot_montecarlo_histograms,
+    plot_montecarlo_scatter,
+    plot_robot_geometry,
+    save_figure,
+    write_figures,
+)
+from drake_servo.analysis.montecarlo import (
+    MonteCarloStudy,
+    ParameterErrors,
+    StudyStore,
+    run_study,
+)
 from drake_servo.analysis.observability import observability
 from drake_servo.analysis.simulation import simulate
 from drake_servo.diagrams.scenario import LAWS, Scenario, make_setup
 from drake_servo.diagrams.servo import build_servo_diagram
 from drake_servo.math.pose import COORDINATE_NAMES
-from drake_servo.robots.description import available_robots, load_robot_description
+from drake_servo.robots.description import (
+    available_robots,
+    load_robot_description,
+    robot_file_path,
+)
+from drake_servo.visualization.camera_frames import FrameRecording
 
 DOCS = Path(__file__).parent
 FIGURES = DOCS / "figures"
 
 
 def diagram_picture() -> None:
+    """docs/figures/servo_diagram.dot, and its PNG when Graphviz is installed."""
     diagram = build_servo_diagram(make_setup(Scenario()), with_loggers=False)
     dot_file = FIGURES / "servo_diagram.dot"
     dot_file.write_text(diagram.GetGraphvizString(max_depth=1))
@@ -51,9 +77,7 @@ def robot_page(name: str) -> str:
     for law in LAWS:
         report = observability(make_setup(Scenario(robot=name, law=law)))
         verdict = (
-            "observable"
-            if report.observable
-            else f"rank {report.rank}: misses {report.describe()}"
+            "observable" if report.observable else f"rank {report.rank}: misses {report.describe()}"
         )
         laws.append(f"| {law} | {verdict} | {report.singular_values.min():.3g} |")
     sources = "\n".join(f"- **{key}**: {value}" for key, value in description.sources.items())
@@ -66,7 +90,7 @@ def robot_page(name: str) -> str:
   `{model.actuator_kind}`{" + a second one at A1i" if model.has_second_actuator else ""};
   nacelle: `{description.nacelle.kind}`; observed cylinder radius {model.leg_radius} m.
 - Goal {setup.goal.tolist()}, default start {setup.start.tolist()} (m, rad).
-- Robot file: [`robots/{name}.yaml`](../../robots/{name}.yaml).
+- Robot file: `robots/{name}.yaml`, reproduced at the end of this page.
 
 | the robot at the goal (base frame) | the camera's view (start solid, goal dashed) |
 | --- | --- |
@@ -81,13 +105,17 @@ Where the numbers come from:
 {sources}
 
 Run it: `drake-servo simulate --robot {name} --law limbs --out out/{name}`.
+
+## The robot file
+
+```yaml
+{robot_file_path(name).read_text().rstrip()}
+```
 """
 
 
 def robot_file_comment(name: str) -> str:
     """The robot file's opening comment, as prose."""
-    from drake_servo.robots.description import robot_file_path
-
     lines = []
     for line in robot_file_path(name).read_text().splitlines():
         if not line.startswith("#"):
@@ -112,14 +140,202 @@ def cli_reference() -> str:
     return "\n".join(sections) + "\n"
 
 
-def main() -> None:
-    (FIGURES / "robots").mkdir(parents=True, exist_ok=True)
+# The tutorial: its code blocks run in order, their printed outputs shown below each. ----------
+TUTORIAL = DOCS / "tutorial.md"
+TUTORIAL_FIGURES = (
+    "camera_view_sequence",
+    "eigenvalues",
+    "montecarlo_histograms",
+    "montecarlo_scatter",
+)
+
+
+def tutorial_blocks(text: str) -> list[dict]:
+    """The fenced blocks of a Markdown text, in order: ``language``, ``code`` and the line range
+    (``start``, ``end``: the fences); a ```text block that follows a ```python block with only
+    blank lines between is that block's ``output`` (its index in the list)."""
+    blocks: list[dict] = []
+    lines = text.splitlines()
+    k = 0
+    while k < len(lines):
+        if lines[k].startswith("```"):
+            end = next(j for j in range(k + 1, len(lines)) if lines[j].rstrip() == "```")
+            language = (lines[k][3:].split() or [""])[0]
+            block = {
+                "language": language,
+                "code": "\n".join(lines[k + 1 : end]),
+                "start": k,
+                "end": end,
+                "output": None,
+            }
+            previous = blocks[-1] if blocks else None
+            if (
+                language == "text"
+                and previous is not None
+                and previous["language"] == "python"
+                and all(not line.strip() for line in lines[previous["end"] + 1 : k])
+            ):
+                previous["output"] = len(blocks)
+            blocks.append(block)
+            k = end
+        k += 1
+    return blocks
+
+
+def run_tutorial(folder: str | Path, text: str | None = None) -> list[str]:
+    """Execute the tutorial's ```python blocks in order in one namespace, with ``folder`` as the
+    working directory; returns what each block printed."""
+    text = TUTORIAL.read_text() if text is None else text
+    namespace: dict = {"__name__": "__tutorial__"}
+    printed = []
+    here = Path.cwd()
+    os.chdir(folder)
+    try:
+        for k, block in enumerate(b for b in tutorial_blocks(text) if b["language"] == "python"):
+            with contextlib.redirect_stdout(io.StringIO()) as out:
+                exec(
+                    compile(block["code"], f"{TUTORIAL.name}, python block {k + 1}", "exec"),
+                    namespace,
+                )
+            printed.append(out.getvalue())
+    finally:
+        os.chdir(here)
+        plt.close("all")
+    return printed
+
+
+def tutorial_with_outputs(text: str, printed: list[str]) -> str:
+    """The tutorial's text with each python block's output block replaced by what it printed."""
+    lines = text.splitlines()
+    blocks = tutorial_blocks(text)
+    python = [b for b in blocks if b["language"] == "python"]
+    for block, out in reversed(list(zip(python, printed, strict=True))):
+        if block["output"] is None:
+            if out:
+                raise ValueError(
+                    f"a python block at line {block['start'] + 1} prints, but no "
+                    "```text block follows it"
+                )
+            continue
+        target = blocks[block["output"]]
+        lines[target["start"] + 1 : target["end"]] = out.rstrip("\n").splitlines()
+    return "\n".join(lines) + "\n"
+
+
+def tutorial() -> None:
+    """Run the tutorial in a temporary folder, write its outputs into it and copy its figures."""
+    folder = FIGURES / "tutorial"
+    folder.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory() as work:
+        printed = run_tutorial(work)
+        for name in TUTORIAL_FIGURES:
+            found = sorted(Path(work).rglob(f"{name}.png"))
+            shutil.copy(found[0], folder / found[0].name)
+    TUTORIAL.write_text(tutorial_with_outputs(TUTORIAL.read_text(), printed))
+
+
+# A Monte Carlo study for docs/montecarlo.md ---------------------------------------------------
+MONTECARLO_STUDY = MonteCarloStudy(
+    robot="gough-stewart",
+    law="limbs",
+    samples=40,
+    seed=0,
+    duration=15.0,
+    errors=ParameterErrors(base_point_m=0.015),
+)
+
+
+def montecarlo_figures(workers: int = 2) -> None:
+    """Run MONTECARLO_STUDY (the same as ``drake-servo montecarlo --samples 40
+    --base-point-error 0.015 --duration 15``) and draw its histograms and scatter plot."""
+    with tempfile.TemporaryDirectory() as work:
+        db = Path(work) / "study.db"
+        summary = run_study(MONTECARLO_STUDY, db, workers=workers)
+        store = StudyStore(db)
+        results = store.dataframe(store.study_id(MONTECARLO_STUDY, resume=True))
+    folder = FIGURES / "montecarlo"
+    study = MONTECARLO_STUDY
+    save_figure(plot_montecarlo_histograms(results, study.tolerance), folder, "histograms", dpi=100)
+    save_figure(plot_montecarlo_scatter(results, study), folder, "scatter", dpi=100)
+    print(
+        {
+            k: summary[k]
+            for k in (
+                "completed",
+                "converged_fraction",
+                "linearized_stable_fraction",
+                "final_translation_error_m",
+            )
+        }
+    )
+
+
+# Rendered loops shown on docs/rendering.md: (robot, law) → the frames kept.
+RENDERED_RUNS = (("gough-stewart", "limbs"), ("gough-stewart", "pose"), ("par4", "limbs"))
+
+
+def rendered_frames() -> None:
+    """Frames of the rendered loops of RENDERED_RUNS (λ = 2.5, 3 s, 30 frames/s, as the
+    test of the rendered loop) at the start and at the end, with the measured features drawn."""
+    folder = FIGURES / "rendering"
+    folder.mkdir(parents=True, exist_ok=True)
+    for robot, law in RENDERED_RUNS:
+        scenario = Scenario(
+            robot=robot, law=law, gain=2.5, duration=3.0, camera="rendered", frame_rate_hz=30.0
+        )
+        with tempfile.TemporaryDirectory() as work:
+            summary = simulate(scenario, recording=FrameRecording(Path(work), (0.0, 3.0))).summary
+            for k, frame in enumerate(summary["camera_frames"]):
+                image = plt.imread(frame)
+                plt.imsave(folder / f"{robot}_{law}_{('start', 'end')[k]}.png", image[::2, ::2])
+        print(
+            robot,
+            law,
+            {
+                k: summary[k]
+                for k in ("final_translation_error_m", "final_rotation_error_rad", "wall_time_s")
+            },
+        )
+
+
+def demo_figures() -> None:
+    """The figures of the default run shown on the home page."""
+    write_figures(simulate(Scenario()), FIGURES, camera_frames=0)
+
+
+def robot_pages() -> None:
+    """docs/robots/<name>.md and their figures, for every shipped robot."""
     (DOCS / "robots").mkdir(exist_ok=True)
-    diagram_picture()
-    (DOCS / "cli.md").write_text(cli_reference())
-    write_figures(simulate(Scenario()), FIGURES)
     for name in available_robots():
         (DOCS / "robots" / f"{name}.md").write_text(robot_page(name))
+
+
+def cli_page() -> None:
+    """docs/cli.md."""
+    (DOCS / "cli.md").write_text(cli_reference())
+
+
+PARTS = {
+    "diagram": diagram_picture,
+    "cli": cli_page,
+    "demo": demo_figures,
+    "robots": robot_pages,
+    "tutorial": tutorial,
+    "montecarlo": montecarlo_figures,
+    "rendering": rendered_frames,
+}
+
+
+def main() -> None:
+    arguments = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    arguments.add_argument("parts", nargs="*", help=f"some of {', '.join(PARTS)} (default: all)")
+    chosen = arguments.parse_args().parts or list(PARTS)
+    unknown = set(chosen) - set(PARTS)
+    if unknown:
+        arguments.error(f"unknown parts {sorted(unknown)}; choose from {', '.join(PARTS)}")
+    (FIGURES / "robots").mkdir(parents=True, exist_ok=True)
+    for part in chosen:
+        PARTS[part]()
 
 
 if __name__ == "__main__":

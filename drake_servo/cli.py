@@ -6,12 +6,21 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
-from drake_servo.diagrams.scenario import DEFAULT_TOLERANCE, LAWS, Scenario, make_setup
+from drake_servo.diagrams.scenario import (
+    CAMERAS,
+    DEFAULT_TOLERANCE,
+    LAWS,
+    Scenario,
+    make_setup,
+)
 from drake_servo.robots.description import RobotFileError, available_robots
 from drake_servo.robots.model import SingularConfigurationError, UnreachablePoseError
 
 USER_ERRORS = (RobotFileError, UnreachablePoseError, SingularConfigurationError, ValueError)
+# Rendered camera with --out: frames written at the start, the end and evenly between.
+SAVED_FRAMES = 5
 
 
 def _pose(text: str) -> list[float]:
@@ -66,8 +75,28 @@ def _add_scenario_options(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="hold the features between frames (sampled camera), also without noise",
     )
-    parser.add_argument("--frame-rate", type=float, default=30.0, help="camera frames per s")
-    parser.add_argument("--latency-frames", type=int, default=0, help="sampled camera's delay")
+    parser.add_argument(
+        "--camera",
+        default="analytic",
+        choices=CAMERAS,
+        help="analytic: exact projection of the legs; rendered: Drake renders images and OpenCV "
+        "measures the limbs and the target's pose in them (not linearizable)",
+    )
+    parser.add_argument(
+        "--supersampling",
+        type=int,
+        default=2,
+        help="rendered camera: subpixels per pixel side (each pixel their mean)",
+    )
+    parser.add_argument(
+        "--frame-rate",
+        type=float,
+        default=None,
+        help="camera frames per s (default: the robot file's)",
+    )
+    parser.add_argument(
+        "--latency-frames", type=int, default=0, help="sampled or rendered camera's delay"
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -81,6 +110,8 @@ def _scenario(args: argparse.Namespace) -> Scenario:
         limb_noise_deg=args.noise_deg,
         noise_seed=args.seed,
         sampled_camera=args.sampled_camera,
+        camera=args.camera,
+        supersampling=args.supersampling,
         frame_rate_hz=args.frame_rate,
         latency_frames=args.latency_frames,
         duration=getattr(args, "duration", None),
@@ -106,7 +137,21 @@ def _run_simulate(args: argparse.Namespace) -> int:
 
         meshcat = local_meshcat()
         print(f"Meshcat: {meshcat.web_url()}", file=sys.stderr)
-    result = simulate(_scenario(args), meshcat=meshcat)
+    scenario = _scenario(args)
+    recording = None
+    if scenario.camera == "rendered" and (args.out or args.video):
+        from drake_servo.diagrams.scenario import default_duration
+        from drake_servo.visualization.camera_frames import FrameRecording
+
+        if args.out:
+            Path(args.out).mkdir(parents=True, exist_ok=True)
+        duration = default_duration(scenario)
+        recording = FrameRecording(
+            folder=Path(args.out) if args.out else None,
+            times=tuple(duration * k / (SAVED_FRAMES - 1) for k in range(SAVED_FRAMES)),
+            video=Path(args.video) if args.video else None,
+        )
+    result = simulate(scenario, meshcat=meshcat, recording=recording)
     summary = dict(result.summary)
     if args.replay:
         from drake_servo.visualization.replay import write_replay
@@ -115,7 +160,8 @@ def _run_simulate(args: argparse.Namespace) -> int:
     if args.out:
         from drake_servo.analysis.figures import write_figures
 
-        summary["figures"] = [str(p) for p in write_figures(result, args.out)]
+        figures = write_figures(result, args.out, formats=(args.figure_format,))
+        summary["figures"] = [str(p) for p in figures]
     if args.json:
         print(json.dumps(summary))
     else:
@@ -215,7 +261,16 @@ def _run_observability(args: argparse.Namespace) -> int:
 
 
 def _run_montecarlo(args: argparse.Namespace) -> int:
-    from drake_servo.analysis.montecarlo import MonteCarloStudy, ParameterErrors, run_study
+    from drake_servo.analysis.montecarlo import (
+        MonteCarloStudy,
+        ParameterErrors,
+        StudyStore,
+        check_export_path,
+        run_study,
+    )
+
+    if args.export:
+        check_export_path(args.export)
 
     study = MonteCarloStudy(
         robot=args.robot,
@@ -240,6 +295,9 @@ def _run_montecarlo(args: argparse.Namespace) -> int:
 
         executor = Client(args.scheduler).get_executor()
     summary = run_study(study, args.db, executor=executor, workers=args.workers, resume=args.resume)
+    if args.export:
+        store = StudyStore(args.db)
+        store.export(store.study_id(study, resume=True), args.export)
     if args.json:
         print(json.dumps(summary))
     else:
@@ -258,9 +316,7 @@ def _run_montecarlo(args: argparse.Namespace) -> int:
 
 
 def _run_calibrate(args: argparse.Namespace) -> int:
-    from pydrake.common.yaml import yaml_dump_typed
-
-    from drake_servo.analysis.identification import calibrate
+    from drake_servo.analysis.identification import calibrate, write_robot_file
 
     identified, report = calibrate(
         args.robot,
@@ -270,13 +326,9 @@ def _run_calibrate(args: argparse.Namespace) -> int:
         args.seed,
         pose_noise_m=args.pose_noise_m,
         pose_noise_rad=args.pose_noise_rad,
+        offset_model=args.offset_model,
     )
-    with open(args.out, "w") as out:
-        out.write(
-            f"# Identified by drake-servo calibrate --method {args.method}: "
-            f"{json.dumps(report.summary())}\n"
-        )
-        out.write(yaml_dump_typed(identified))
+    write_robot_file(identified, report, args.out)
     summary = {**report.summary(), "out": args.out}
     if args.json:
         print(json.dumps(summary))
@@ -309,7 +361,21 @@ def parser() -> argparse.ArgumentParser:
         default=DEFAULT_TOLERANCE,
         help="converged when the final pose error is below this, in m and in rad (default 1e-6)",
     )
-    simulate.add_argument("--out", default="", help="folder for the figures (PNG)")
+    simulate.add_argument(
+        "--out",
+        default="",
+        help="folder for the figures and the camera views camera_view_* (rendered camera: also "
+        "frames camera_frame_*.png with the measured features drawn)",
+    )
+    simulate.add_argument(
+        "--figure-format", default="png", choices=("png", "svg"), help="format of the figures"
+    )
+    simulate.add_argument(
+        "--video",
+        default="",
+        metavar="FILE.mp4|FILE.avi",
+        help="rendered camera: a video of every frame with the measured features drawn",
+    )
     simulate.add_argument(
         "--meshcat", action="store_true", help="draw the run live in Meshcat (localhost only)"
     )
@@ -344,6 +410,9 @@ def parser() -> argparse.ArgumentParser:
     montecarlo.add_argument("--focal-error", type=float, default=0.0, help="relative σ")
     montecarlo.add_argument("--noise-deg", type=float, default=0.0, help="limb noise amplitude")
     montecarlo.add_argument("--no-joint-sensors", action="store_true")
+    montecarlo.add_argument(
+        "--export", default="", metavar="FILE", help="also write the samples to a .csv or .parquet"
+    )
     montecarlo.add_argument("--json", action="store_true")
     montecarlo.set_defaults(run=_run_montecarlo)
 
@@ -352,12 +421,18 @@ def parser() -> argparse.ArgumentParser:
     )
     calibrate.add_argument("--robot", default="gough-stewart")
     calibrate.add_argument(
-        "--method", default="joint-invariant", choices=("pose-joint", "joint-invariant")
+        "--method", default="joint-invariant", choices=("pose-joint", "joint-invariant", "nacelle")
     )
     calibrate.add_argument("--configurations", type=int, default=64)
     calibrate.add_argument("--noise-deg", type=float, default=0.0, help="limb noise amplitude")
     calibrate.add_argument("--pose-noise-m", type=float, default=0.0, help="σ of the pose, m")
     calibrate.add_argument("--pose-noise-rad", type=float, default=0.0, help="σ, rad")
+    calibrate.add_argument(
+        "--offset-model",
+        default="thesis",
+        choices=("thesis", "free"),
+        help="nacelle: offsets γ x_b − H z_p (4.29) or a free vector",
+    )
     calibrate.add_argument("--seed", type=int, default=0)
     calibrate.add_argument("--out", required=True, help="robot file to write")
     calibrate.add_argument("--json", action="store_true")
