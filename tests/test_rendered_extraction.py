@@ -28,6 +28,9 @@ from drake_servo.features.limb_tracking import (
 )
 from drake_servo.features.limbs import LIMBS_PER_LEG
 from drake_servo.rendering.scene import (
+    BASE_PLATE_LABEL,
+    PLATFORM_PLATE_LABEL,
+    TARGET_PLATE_LABEL,
     leg_label,
     leg_length_ranges,
     leg_piece_length,
@@ -270,14 +273,36 @@ def sphere_offsets(camera: PinholeCamera, rendering_camera: PinholeCamera) -> np
     return np.asarray(offsets)
 
 
+def test_space_legs_are_drawn_whole():
+    """The Space robot's legs (0.6–1.4 m) are three cylinders: at its start and goal every
+    point of each leg's axis seen in the image is a leg or a plate in front of it, never the
+    background (no gap between the pieces)."""
+    model, camera, d = robot_seen_from("space")
+    render = Renderer(model, camera)
+    own = []
+    for x in (np.asarray(d.start), np.asarray(d.goal)):
+        _, label = render(x)
+        legs = model.legs(x, X_FB=camera.X_CB)
+        for i in range(model.leg_count):
+            t = np.linspace(0.03, 0.97, 200)[:, None]
+            p_C = (1 - t) * np.asarray(legs.p_FA1[i]) + t * np.asarray(legs.p_FA2[i])
+            seen = _labels_at(label, camera.pixels(p_C))
+            seen = seen[seen >= 0]  # inside the image
+            solid = [*LEG_LABELS, BASE_PLATE_LABEL, PLATFORM_PLATE_LABEL, TARGET_PLATE_LABEL]
+            assert len(seen) > 50 and np.all(np.isin(seen, solid)), (i, np.unique(seen))
+            own.append(np.mean(seen == leg_label(i)))
+    assert np.mean(own) > 0.5, own  # mostly the legs themselves, not the plates
+
+
 def test_leg_pieces_cover_the_stroke(robot):
     """A prismatic leg is drawn as two cylinders of its minimum length: their union is the leg
-    for every length up to twice that; a longer stroke is refused."""
+    for every length up to twice that (three, up to three times); a longer stroke is refused."""
     model, _, _ = robot
     assert np.array_equal(leg_length_ranges(model), model.ranges)
     assert leg_piece_length(0.36, 0.64) == 0.36
-    with pytest.raises(ValueError, match="twice the minimum"):
-        leg_piece_length(0.3, 0.61)
+    assert leg_piece_length(0.6, 1.4) == 0.6  # the Space robot's: a third, middle piece
+    with pytest.raises(ValueError, match="three times the minimum"):
+        leg_piece_length(0.3, 0.91)
 
 
 def test_principal_point_convention(robot):

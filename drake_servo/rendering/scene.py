@@ -5,8 +5,10 @@ The observed legs are cylinders of the robot's true radius R on the true joint c
 shape), so a leg whose length is the actuated joint (the prismatic legs of the Gough-Stewart
 platform) is drawn as two coaxial cylinders of radius R and of its minimum length ℓ: a body from
 A1i towards A2i and a rod from A2i towards A1i. Their union is exactly the cylinder A1i–A2i for
-every length L ∈ [ℓ, 2ℓ] (they overlap by 2ℓ − L ≥ 0 and neither passes the other's end); a leg of
-fixed length is one cylinder. Both are posed through a frame at their joint centre whose z axis is
+every length L ∈ [ℓ, 2ℓ] (they overlap by 2ℓ − L ≥ 0 and neither passes the other's end); a
+longer stroke, up to 3ℓ (the Space robot's legs), adds a third cylinder centred on the leg's
+middle, which closes the gap [ℓ, L − ℓ] without passing either end; a leg of fixed length is one
+cylinder. Each is posed through a frame (at its joint centre, or at the middle) whose z axis is
 u_i, from a LeafSystem feeding SceneGraph a FramePoseVector.
 
 The target of the pose law (§2.2) is a dark square plate in the target frame P carrying white
@@ -68,6 +70,8 @@ class SceneAppearance:
         base_margin: base plate radius beyond the farthest base joint centre, in leg radii.
         platform_inset: platform plate radius inside the nearest platform joint centre, in leg
             radii: the plate hides as little of the legs as possible from a camera above it.
+        platform_max_radius: the platform plate's largest radius, m: on a wide platform (the
+            Space robot's) it is a hub, which leaves the legs in view.
         target_plate: diffuse colour of the target's plate (dark, §2.2).
         target_dot: diffuse colour of the target's dots (white).
         target_margin: the target plate's border beyond the outermost dots, in dot radii.
@@ -84,6 +88,7 @@ class SceneAppearance:
     plate_thickness: float = 0.012
     base_margin: float = 3.0
     platform_inset: float = 2.0
+    platform_max_radius: float = 0.12
     target_plate: tuple[float, float, float] = (0.05, 0.05, 0.05)
     target_dot: tuple[float, float, float] = (1.0, 1.0, 1.0)
     target_margin: float = 3.0
@@ -104,6 +109,8 @@ class RobotGeometry:
         body_frames: per leg, the frame of the cylinder that starts at A1i (z along u_i).
         rod_frames: per leg, the frame of the cylinder that ends at A2i (z along u_i); None for
             a leg of fixed length.
+        middle_frames: per leg, the frame of the cylinder centred on the leg's middle; None
+            unless the stroke exceeds twice the minimum length.
         platform_frame: the frame of the platform plate (the platform frame E).
         target_frame: the frame of the target plate and its dots (the target frame P).
     """
@@ -111,6 +118,7 @@ class RobotGeometry:
     source_id: SourceId
     body_frames: list[FrameId]
     rod_frames: list[FrameId | None]
+    middle_frames: list[FrameId | None]
     platform_frame: FrameId
     target_frame: FrameId
 
@@ -126,14 +134,14 @@ def leg_length_ranges(model) -> np.ndarray:
 def leg_piece_length(low: float, high: float) -> float:
     """Length ℓ of the cylinders that draw a leg of length in [ℓ_min, ℓ_max]: ℓ = ℓ_min.
 
-    Raises ValueError when ℓ_max > 2 ℓ_min: two such pieces could not cover the longest leg.
+    Raises ValueError when ℓ_max > 3 ℓ_min: three such pieces could not cover the longest leg.
     """
     if not 0.0 < low <= high:
         raise ValueError(f"expected 0 < minimum ≤ maximum leg length, got [{low}, {high}] m")
-    if high > 2.0 * low:
+    if high > 3.0 * low:
         raise ValueError(
-            f"legs of length {low}–{high} m cannot be drawn as two cylinders of {low} m "
-            "(the maximum exceeds twice the minimum)"
+            f"legs of length {low}–{high} m cannot be drawn as three cylinders of {low} m "
+            "(the maximum exceeds three times the minimum)"
         )
     return low
 
@@ -155,11 +163,12 @@ def _cylinder(radius: float, length: float, X_FG: RigidTransform, name: str, rgb
 def _register_leg_piece(
     scene_graph: SceneGraph, source_id: SourceId, leg: int, name: str, radius, length, rgb
 ) -> FrameId:
-    """A frame with a cylinder along its +z axis ("body", from the frame's origin A1i) or its
-    −z axis ("rod", up to the origin A2i)."""
+    """A frame with a cylinder along its +z axis ("body", from the frame's origin A1i), its
+    −z axis ("rod", up to the origin A2i), or centred on it ("middle")."""
     part = f"leg{leg + 1}_{name}"
     frame = scene_graph.RegisterFrame(source_id, GeometryFrame(part))
-    X_FG = RigidTransform([0.0, 0.0, (length if name == "body" else -length) / 2])
+    offset = {"body": length / 2, "rod": -length / 2, "middle": 0.0}[name]
+    X_FG = RigidTransform([0.0, 0.0, offset])
     scene_graph.RegisterGeometry(
         source_id, frame, _cylinder(radius, length, X_FG, part, rgb, leg_label(leg))
     )
@@ -188,28 +197,32 @@ def register_robot_geometry(
     rim passes ``base_margin`` leg radii beyond the farthest one — left out when a camera at
     ``camera_position_B`` would see its back (:func:`base_plate_faces_camera`); the platform
     plate a disc fixed in E whose bottom face holds the highest platform point a_i and whose rim
-    passes ``platform_inset`` leg radii inside the nearest one.
+    passes ``platform_inset`` leg radii inside the nearest one (at most ``platform_max_radius``).
     """
     source_id = scene_graph.RegisterSource("robot")
     radius = model.leg_radius
-    body_frames, rod_frames = [], []
+    body_frames, rod_frames, middle_frames = [], [], []
     for i, (low, high) in enumerate(leg_length_ranges(model)):
         piece = leg_piece_length(low, high)
-        body_frames.append(
-            _register_leg_piece(scene_graph, source_id, i, "body", radius, piece, appearance.leg)
-        )
-        rod_frames.append(
-            _register_leg_piece(scene_graph, source_id, i, "rod", radius, piece, appearance.leg)
-            if high > low
-            else None
-        )
+
+        def register(name: str, needed: bool, i=i, piece=piece):
+            if not needed:
+                return None
+            return _register_leg_piece(
+                scene_graph, source_id, i, name, radius, piece, appearance.leg
+            )
+
+        body_frames.append(register("body", True))
+        rod_frames.append(register("rod", high > low))
+        middle_frames.append(register("middle", high > 2.0 * low))
 
     t = appearance.plate_thickness
     base = np.asarray(model.base_points_B, dtype=float)
     platform = np.asarray(model.nacelle.platform_points, dtype=float)
     base_radius = np.max(np.linalg.norm(base[:, :2], axis=1)) + appearance.base_margin * radius
-    platform_radius = (
-        np.min(np.linalg.norm(platform[:, :2], axis=1)) - appearance.platform_inset * radius
+    platform_radius = min(
+        np.min(np.linalg.norm(platform[:, :2], axis=1)) - appearance.platform_inset * radius,
+        appearance.platform_max_radius,
     )
     if camera_position_B is None or base_plate_faces_camera(model, camera_position_B):
         X_BG = RigidTransform([0.0, 0.0, np.min(base[:, 2]) - t / 2])
@@ -224,7 +237,9 @@ def register_robot_geometry(
     )
     scene_graph.RegisterGeometry(source_id, platform_frame, plate)
     target_frame = register_target_geometry(scene_graph, source_id, model, appearance)
-    return RobotGeometry(source_id, body_frames, rod_frames, platform_frame, target_frame)
+    return RobotGeometry(
+        source_id, body_frames, rod_frames, middle_frames, platform_frame, target_frame
+    )
 
 
 def register_target_geometry(
@@ -295,6 +310,10 @@ class RobotScenePoses(LeafSystem):
             rod = self.geometry.rod_frames[i]
             if rod is not None:
                 poses.set_value(rod, RigidTransform(R_BF, legs.p_FA2[i]))
+            middle = self.geometry.middle_frames[i]
+            if middle is not None:
+                p_BM = 0.5 * (legs.p_FA1[i] + legs.p_FA2[i])
+                poses.set_value(middle, RigidTransform(R_BF, p_BM))
         poses.set_value(self.geometry.platform_frame, pose_from_coordinates(x, self.model.dof))
         R_BP, p_BP = self.model.target_pose(x)
         poses.set_value(self.geometry.target_frame, RigidTransform(RotationMatrix(R_BP), p_BP))
