@@ -37,6 +37,10 @@ camera:
   look_at_B: [-0.1, -0.1, -0.1]
   up_B: [0.0, 0.0, 1.0]
 
+# The dot target of the pose law (§2.2), 7 cm above the platform frame: clear of the platform
+# (its joint centres reach 4 cm above E).
+target: {position_E: [0.0, 0.0, 0.07]}
+
 goal: [0.0, 0.0, 0.0]  # thesis Fig. B.4 (T:8980-9001)
 start: [0.1, 0.1, 0.0]  # thesis Fig. B.4
 

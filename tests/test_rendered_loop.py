@@ -8,11 +8,14 @@ the same scenario (the extraction itself never reads the renderer's label or dep
 from __future__ import annotations
 
 import dataclasses as dc
+import json
+import os
 
 import numpy as np
 import pytest
 
 from drake_servo.analysis.simulation import simulate
+from drake_servo.cli import main
 from drake_servo.diagrams.rendered import rendered_goal_features
 from drake_servo.diagrams.scenario import Scenario, ScenarioError, make_setup
 from drake_servo.features.target_detection import TargetStatus, estimate_target_pose
@@ -184,3 +187,18 @@ def test_teaching_a_pose_law_without_the_target_in_the_goal_image_is_a_clear_err
     camera = dc.replace(setup.camera, X_BC=X_BC)  # looking away from the robot
     with pytest.raises(ScenarioError, match="target is not measured in the goal image"):
         rendered_goal_features(dc.replace(setup, camera=camera, estimated_camera=camera))
+
+
+def test_cli_rendered_run_writes_frames_and_a_video(tmp_path, capsys):
+    """``simulate --camera rendered --out DIR --video FILE``: five frames with the features
+    drawn, an MJPEG video, the summary naming them; ``linearize`` refuses the rendered camera."""
+    video = tmp_path / "run.avi"
+    argv = ["simulate", "--robot", "par4", "--camera", "rendered", "--duration", "0.3"]
+    assert main([*argv, "--out", str(tmp_path), "--video", str(video), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["camera"] == "rendered" and summary["failure"] is None
+    frames = summary["camera_frames"]
+    assert len(frames) == 5 and all(os.path.getsize(f) > 10_000 for f in frames)
+    assert summary["video"] == str(video) and video.stat().st_size > 50_000
+    assert main(["linearize", "--camera", "rendered"]) == 2
+    assert "cannot be linearized" in capsys.readouterr().err
