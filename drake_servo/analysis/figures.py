@@ -128,15 +128,18 @@ def plot_cartesian_velocities(result: SimulationResult):
 
 
 def plot_trajectory_3d(result: SimulationResult):
-    """The platform origin E in the base frame, from the start (circle) to the goal (star)."""
-    p = result.logs["pose_log"].values[:, :3] * 1e3
-    goal = result.setup.goal[:3] * 1e3
+    """The platform origin E in the camera frame C (as the thesis draws it), from the start
+    (circle) to the goal (star)."""
+    X_CB = result.setup.camera.X_CB
+    R_CB, p_CB = X_CB.rotation().matrix(), X_CB.translation()
+    p = (result.logs["pose_log"].values[:, :3] @ R_CB.T + p_CB) * 1e3
+    goal = (R_CB @ result.setup.goal[:3] + p_CB) * 1e3
     figure = plt.figure(figsize=(6.0, 5.0), layout="constrained")
     axes = figure.add_subplot(projection="3d")
     axes.plot(p[:, 0], p[:, 1], p[:, 2], "b-", label="E")
     axes.scatter(*p[0], marker="o", color="tab:green", label="start")
     axes.scatter(*goal, marker="*", s=120, color="tab:red", label="goal")
-    axes.set_title("End-effector trajectory (base frame)")
+    axes.set_title("End-effector trajectory (camera frame)")
     axes.set_xlabel("x (mm)")
     axes.set_ylabel("y (mm)")
     axes.set_zlabel("z (mm)")
