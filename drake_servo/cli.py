@@ -327,6 +327,8 @@ def _run_calibrate(args: argparse.Namespace) -> int:
         pose_noise_m=args.pose_noise_m,
         pose_noise_rad=args.pose_noise_rad,
         offset_model=args.offset_model,
+        camera_kind=args.camera,
+        supersampling=args.supersampling,
     )
     write_robot_file(identified, report, args.out)
     summary = {**report.summary(), "out": args.out}
@@ -432,6 +434,16 @@ def parser() -> argparse.ArgumentParser:
         default="thesis",
         choices=("thesis", "free"),
         help="nacelle: offsets γ x_b − H z_p (4.29) or a free vector",
+    )
+    calibrate.add_argument(
+        "--camera",
+        default="analytic",
+        choices=CAMERAS,
+        help="analytic: limbs and target poses computed (plus the noise options); rendered: "
+        "measured in images rendered by Drake",
+    )
+    calibrate.add_argument(
+        "--supersampling", type=int, default=2, help="rendered camera: subpixels per side"
     )
     calibrate.add_argument("--seed", type=int, default=0)
     calibrate.add_argument("--out", required=True, help="robot file to write")

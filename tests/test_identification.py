@@ -194,3 +194,27 @@ def test_calibrate_nacelle_writes_a_robot_file_the_loop_runs_on(tmp_path, capsys
     assert np.abs(moved).max() > 0.0
     result = linearize_at_goal(make_setup(Scenario(robot="par4", estimated_robot=str(path))))
     assert np.isfinite(result.margin)
+
+
+@pytest.mark.parametrize(
+    ("robot", "method", "bound_m"),
+    [
+        ("gough-stewart", "joint-invariant", 5e-3),
+        ("gough-stewart", "pose-joint", 2e-2),
+        ("par4", "nacelle", 1e-2),
+    ],
+)
+def test_identification_from_rendered_images(robot, method, bound_m, tmp_path, capsys):
+    """``calibrate --camera rendered``: limbs and target poses measured in rendered images (no
+    added noise) identify the geometry to millimetres — the nacelle offsets too, which 0.2° of
+    limb noise leaves unidentifiable — and the identified file is one the loop runs on."""
+    out = tmp_path / "identified.yaml"
+    argv = ["calibrate", "--robot", robot, "--method", method, "--camera", "rendered"]
+    assert main([*argv, "--configurations", "24", "--out", str(out), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["camera"] == "rendered" and summary["configurations_used"] >= 12
+    assert 0.0 < summary["max_parameter_error_m"] < bound_m, summary
+    setup = make_setup(Scenario(robot=robot, estimated_robot=str(out)))
+    assert linearize_at_goal(setup).stable
+    assert main([*argv, "--noise-deg", "0.2", "--out", str(out)]) == 2
+    assert "noise comes from its pixels" in capsys.readouterr().err

@@ -28,12 +28,23 @@ import json
 import numpy as np
 from scipy.optimize import least_squares
 
-from drake_servo.diagrams.scenario import Scenario, ScenarioError, check_pose, make_setup
+from drake_servo.diagrams.rendered import TEACHING_PASSES
+from drake_servo.diagrams.scenario import (
+    CAMERAS,
+    Scenario,
+    ScenarioError,
+    check_pose,
+    make_setup,
+)
+from drake_servo.features.limb_tracking import LegStatus, track_limbs
 from drake_servo.features.limbs import limb_noise_rotations
-from drake_servo.math.lines import cylinder_limbs
+from drake_servo.features.target_detection import TargetStatus, estimate_target_pose
+from drake_servo.math.lines import camera_line_from_image_line, cylinder_limbs
 from drake_servo.math.rotation import rotation_from_theta_u
 from drake_servo.robots.description import RobotDescription, load_robot_description
 from drake_servo.systems.camera import analytic_target_pose
+from drake_servo.systems.limb_extractor import grey_image, predicted_limb_tracks
+from drake_servo.systems.rendered_camera import build_rendered_camera
 
 METHODS = ("pose-joint", "joint-invariant", "nacelle")
 OFFSET_MODELS = ("thesis", "free")
@@ -323,6 +334,8 @@ class CalibrationReport:
         max_parameter_error_m: the largest error of any identified coordinate (m) against the
             true model: base points (joint-invariant, pose-joint), platform points
             (pose-joint), the nacelle offsets d = A¹2a − A¹2b in B (nacelle).
+        camera: "analytic" (computed, noise added) or "rendered" (measured in images).
+        configurations_used: the configurations whose features were all measured.
         nacelle_parameters: per pair of legs, the identified and true (γ, H) of (4.29), m.
         point_error_rms_m: nacelle: rms error (x, y, z in the camera frame) of the points cA¹2i
             of every configuration by (4.31) with the nacelle's design offsets (the thesis's
@@ -336,6 +349,8 @@ class CalibrationReport:
     pose_noise_rad: float
     rms_residual: float
     max_parameter_error_m: float
+    camera: str = "analytic"
+    configurations_used: int | None = None
     joint_offsets: list[float] | None = None
     nacelle_parameters: list[dict] | None = None
     point_error_rms_m: list[float] | None = None
@@ -374,16 +389,54 @@ def thesis_offset_basis(model, R_CB: np.ndarray, a: int, b: int) -> np.ndarray:
     return R_CB @ basis_B
 
 
-def _pose_joint(model, camera, xs, seed, pose_noise_m, pose_noise_rad, description):
+def rendered_measurements(model, camera, xs: np.ndarray, supersampling: int = 2):
+    """What the rendered camera measures at the configurations xs: camera-frame limb normals
+    (N, legs, 2, 3) tracked in each image (from the nominal model's prediction, three passes),
+    the target poses R_CP (N, 3, 3), p_CP (N, 3) by PnP, and which legs (N, legs) and targets
+    (N,) were measured. Pixels only: the renderer's labels are not read."""
+    diagram = build_rendered_camera(model, camera, supersampling=supersampling)
+    context = diagram.CreateDefaultContext()
+    normals, legs_valid, R_CP, p_CP, target_valid = [], [], [], [], []
+    for x in xs:
+        diagram.GetInputPort("platform_pose").FixValue(context, x)
+        grey = grey_image(diagram.GetOutputPort("color_image").Eval(context))
+        tracks = predicted_limb_tracks(model, camera, x)
+        for _ in range(TEACHING_PASSES):
+            tracks = track_limbs(grey, tracks)
+        normals.append(camera_line_from_image_line(tracks.limbs, camera.K))
+        legs_valid.append(tracks.status == LegStatus.VALID)
+        target = estimate_target_pose(
+            grey,
+            camera.K,
+            model.target_points_P,
+            model.target_dot_radius,
+            *analytic_target_pose(model, camera, x),
+        )
+        R_CP.append(target.R_CP)
+        p_CP.append(target.p_CP)
+        target_valid.append(target.status == TargetStatus.VALID)
+    return (
+        np.array(normals),
+        np.array(legs_valid),
+        np.array(R_CP),
+        np.array(p_CP),
+        np.array(target_valid),
+    )
+
+
+def _pose_joint(model, camera, xs, seed, pose_noise_m, pose_noise_rad, description, poses=None):
     X_CB = camera.X_CB
     R_BC, p_BC = camera.X_BC.rotation().matrix(), camera.X_BC.translation()
     true_b_C = model.base_points_B @ X_CB.rotation().matrix().T + X_CB.translation()
-    poses = [analytic_target_pose(model, camera, x) for x in xs]
-    noise = np.random.default_rng([seed, 2])
-    R_CP = np.array(
-        [p[0] @ rotation_from_theta_u(pose_noise_rad * noise.normal(size=3)) for p in poses]
-    )
-    p_CP = np.array([p[1] + pose_noise_m * noise.normal(size=3) for p in poses])
+    if poses is None:  # the analytic target pose with Gaussian errors
+        poses = [analytic_target_pose(model, camera, x) for x in xs]
+        noise = np.random.default_rng([seed, 2])
+        R_CP = np.array(
+            [p[0] @ rotation_from_theta_u(pose_noise_rad * noise.normal(size=3)) for p in poses]
+        )
+        p_CP = np.array([p[1] + pose_noise_m * noise.normal(size=3) for p in poses])
+    else:
+        R_CP, p_CP = poses
     q = np.array([model.main_joints(model.joint_positions(x)) for x in xs])
     R_EP, p_EP = model.X_EP.rotation().matrix(), model.X_EP.translation()
     true_a_P = (model.nacelle.platform_points - p_EP) @ R_EP
@@ -470,9 +523,15 @@ def calibrate(
     pose_noise_m: float = 0.0,
     pose_noise_rad: float = 0.0,
     offset_model: str = "thesis",
+    camera_kind: str = "analytic",
+    supersampling: int = 2,
 ):
     """Simulate the measurements of ``configurations`` configurations with the true robot and
     camera, identify with ``method``, and return (identified description, report).
+
+    ``camera_kind`` "rendered": the limbs and target poses are measured in rendered images
+    (:func:`rendered_measurements`) instead of computed; configurations where a leg or the
+    target is not measured are left out (``configurations_used``).
 
     Noise: the limb model (``noise_deg``) for the joint-invariant and nacelle methods; Gaussian
     errors of the measured target pose (``pose_noise_m`` per coordinate, ``pose_noise_rad`` per
@@ -498,14 +557,27 @@ def calibrate(
             f"{method} identification needs legs whose length is the joint (Gough-Stewart, "
             f"Space); the {model.name}'s are '{model.actuator_kind}'"
         )
+    if camera_kind not in CAMERAS:
+        raise ScenarioError(f"unknown camera {camera_kind!r}; available: {', '.join(CAMERAS)}")
+    rendered = camera_kind == "rendered"
+    if rendered and (noise_deg > 0.0 or pose_noise_m > 0.0 or pose_noise_rad > 0.0):
+        raise ScenarioError("a rendered camera's noise comes from its pixels: no added noise")
     xs = design_configurations(setup, configurations, spread_m, spread_rad, seed)
     description = load_robot_description(robot)
+    poses = normals = None
+    if rendered:
+        normals, legs_valid, R_CP, p_CP, target_valid = rendered_measurements(
+            model, camera, xs, supersampling
+        )
+        kept = target_valid if method == "pose-joint" else np.all(legs_valid, axis=1)
+        xs, normals, poses = xs[kept], normals[kept], (R_CP[kept], p_CP[kept])
     if method == "pose-joint":
         legs, rms, error, extras = _pose_joint(
-            model, camera, xs, seed, pose_noise_m, pose_noise_rad, description
+            model, camera, xs, seed, pose_noise_m, pose_noise_rad, description, poses
         )
     else:
-        normals = simulated_limbs(model, camera.X_CB, xs, noise_deg, seed)
+        if normals is None:
+            normals = simulated_limbs(model, camera.X_CB, xs, noise_deg, seed)
         if method == "joint-invariant":
             legs, rms, error, extras = _joint_invariant(model, camera, normals, description)
         else:
@@ -518,8 +590,8 @@ def calibrate(
         legs=legs,
         sources={
             **description.sources,
-            what: f"identified by {method} from {configurations} "
-            f"simulated configurations (seed {seed}, limb noise {noise_deg}°)",
+            what: f"identified by {method} from {len(xs)} {camera_kind}-camera "
+            f"configurations (seed {seed}, limb noise {noise_deg}°)",
         },
     )
     report = CalibrationReport(
@@ -530,6 +602,8 @@ def calibrate(
         pose_noise_rad,
         rms,
         float(error),
+        camera=camera_kind,
+        configurations_used=len(xs),
         **extras,
     )
     return identified, report
