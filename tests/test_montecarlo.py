@@ -181,3 +181,9 @@ def test_the_studys_integrator_settings_agree_with_a_single_runs():
             assert quick[key] == pytest.approx(reference[key], rel=0.02)
         if reference["converged"]:
             assert abs(quick["time_to_converge_s"] - reference["time_to_converge_s"]) < 0.05
+
+
+def test_a_sample_over_its_wall_time_limit_is_recorded_failed_not_stalled():
+    study = MonteCarloStudy(samples=1, seed=0, duration=10.0, max_wall_time_s=1e-9)
+    row = run_sample(study.to_json(), 0)
+    assert not row["converged"] and "s of wall time" in row["failure"], row

@@ -291,3 +291,9 @@ def test_camera_inside_a_leg_cylinder_is_a_clear_error(gough_setup):
     )
     with pytest.raises(ScenarioError, match="optical centre"):
         check_pose(dc.replace(gough_setup, camera=camera), gough_setup.goal, "goal")
+
+
+def test_a_run_over_its_wall_time_limit_stops_and_says_why():
+    s = simulate(Scenario(max_wall_time_s=1e-9)).summary
+    assert not s["converged"] and "s of wall time" in s["failure"], s
+    assert s["simulated_time_s"] < 1.0

@@ -78,6 +78,9 @@ class MonteCarloStudy:
             (1e-8, 0.1 s): the step is then set by the error control, ~6× fewer steps on a
             noiseless loop, with final errors within 1 % and the same verdicts
             (tests/test_montecarlo.py); 1e-8 and 0.1 give the single run's settings.
+        max_wall_time_s: a sample whose simulation takes longer than this (wall time, s) is
+            stopped and recorded as failed with that reason, so one crawling integrator cannot
+            stall a study.
     """
 
     robot: str = "gough-stewart"
@@ -94,6 +97,7 @@ class MonteCarloStudy:
     start_spread_rad: float = 0.1
     accuracy: float = 1e-6
     max_step_size: float = 1.0
+    max_wall_time_s: float = 60.0
 
     def to_json(self) -> str:
         return json.dumps(dc.asdict(self), sort_keys=True)
@@ -181,6 +185,7 @@ def run_sample(study_json: str, index: int) -> dict:
         limb_noise_deg=study.limb_noise_deg,
         noise_seed=inputs["noise_seed"],
         start=inputs["start"],
+        max_wall_time_s=study.max_wall_time_s,
         simulator=SimulatorConfig(
             integration_scheme="runge_kutta5",
             accuracy=study.accuracy,

@@ -49,12 +49,16 @@ def time_to_converge(times: np.ndarray, errors: np.ndarray, tolerance: float) ->
     return float(times[0] if outside.size == 0 else times[outside[-1] + 1])
 
 
-def _failure_monitor(diagram, setup: ServoSetup, failure: list[str]):
-    """Stop the run when the controller stops the robot (features lost, rank deficiency) or a
-    joint leaves its range. A leg leaving the image alone does not: the controller goes on
-    with the others while they determine the twist."""
+def _failure_monitor(
+    diagram, setup: ServoSetup, failure: list[str], wall_limit_s: float | None = None
+):
+    """Stop the run when the controller stops the robot (features lost, rank deficiency), a
+    joint leaves its range, or the run has taken more than ``wall_limit_s`` of wall time (an
+    integrator crawling near a singularity). A leg leaving the image alone does not: the
+    controller goes on with the others while they determine the twist."""
     controller = diagram.GetSubsystemByName("controller")
     plant = diagram.GetSubsystemByName("plant")
+    wall_start = time.perf_counter()
 
     def monitor(root_context):
         context = controller.GetMyContextFromRoot(root_context)
@@ -67,6 +71,11 @@ def _failure_monitor(diagram, setup: ServoSetup, failure: list[str]):
             )
         elif limits:
             failure.append(f"at t = {t:.4g} s, {'; '.join(limits)}")
+        elif wall_limit_s is not None and time.perf_counter() - wall_start > wall_limit_s:
+            failure.append(
+                f"at t = {t:.4g} s the run was stopped after {wall_limit_s:g} s of wall time "
+                "(the integrator's steps had become tiny)"
+            )
         else:
             return EventStatus.Succeeded()
         return EventStatus.ReachedTermination(controller, failure[-1])
@@ -94,7 +103,7 @@ def simulate(
     simulator = Simulator(diagram)
     ApplySimulatorConfig(scenario.simulator, simulator)
     failure: list[str] = []
-    simulator.set_monitor(_failure_monitor(diagram, setup, failure))
+    simulator.set_monitor(_failure_monitor(diagram, setup, failure, scenario.max_wall_time_s))
 
     wall_start = time.perf_counter()
     if meshcat is not None:

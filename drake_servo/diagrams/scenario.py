@@ -63,6 +63,8 @@ class Scenario:
         latency_frames: delay of the features, in frames, for a sampled or rendered camera.
         estimated_robot: robot file with the geometry the controller and IK believe in (their
             "hats"); empty: the true geometry.
+        max_wall_time_s: stop the run (a failure, with that reason) after this much wall time;
+            None: no limit.
         simulator: Drake's integrator settings. The default (5th-order Runge–Kutta, accuracy
             1e-8, steps of at most 0.1 s) reaches the 1e-6 tolerance; signals are logged at
             every step.
@@ -85,6 +87,7 @@ class Scenario:
     sampled_camera: bool = False
     latency_frames: int = 0
     estimated_robot: str = ""
+    max_wall_time_s: float | None = None
     simulator: SimulatorConfig = dc.field(
         default_factory=lambda: SimulatorConfig(
             integration_scheme="runge_kutta5", accuracy=1e-8, max_step_size=0.1
