@@ -28,7 +28,7 @@ import json
 import numpy as np
 from scipy.optimize import least_squares
 
-from drake_servo.diagrams.rendered import TEACHING_PASSES
+from drake_servo.diagrams.rendered import measure_in_image
 from drake_servo.diagrams.scenario import (
     CAMERAS,
     Scenario,
@@ -36,14 +36,14 @@ from drake_servo.diagrams.scenario import (
     check_pose,
     make_setup,
 )
-from drake_servo.features.limb_tracking import LegStatus, track_limbs
+from drake_servo.features.limb_tracking import LegStatus
 from drake_servo.features.limbs import limb_noise_rotations
-from drake_servo.features.target_detection import TargetStatus, estimate_target_pose
+from drake_servo.features.target_detection import TargetStatus
 from drake_servo.math.lines import camera_line_from_image_line, cylinder_limbs
 from drake_servo.math.rotation import rotation_from_theta_u
 from drake_servo.robots.description import RobotDescription, load_robot_description
 from drake_servo.systems.camera import analytic_target_pose
-from drake_servo.systems.limb_extractor import grey_image, predicted_limb_tracks
+from drake_servo.systems.limb_extractor import grey_image
 from drake_servo.systems.rendered_camera import build_rendered_camera
 
 METHODS = ("pose-joint", "joint-invariant", "nacelle")
@@ -391,7 +391,8 @@ def thesis_offset_basis(model, R_CB: np.ndarray, a: int, b: int) -> np.ndarray:
 
 def rendered_measurements(model, camera, xs: np.ndarray, supersampling: int = 2):
     """What the rendered camera measures at the configurations xs: camera-frame limb normals
-    (N, legs, 2, 3) tracked in each image (from the nominal model's prediction, three passes),
+    (N, legs, 2, 3) tracked in each image (from the nominal model's prediction,
+    diagrams.rendered.measure_in_image),
     the target poses R_CP (N, 3, 3), p_CP (N, 3) by PnP, and which legs (N, legs) and targets
     (N,) were measured. Pixels only: the renderer's labels are not read."""
     diagram = build_rendered_camera(model, camera, supersampling=supersampling)
@@ -400,18 +401,9 @@ def rendered_measurements(model, camera, xs: np.ndarray, supersampling: int = 2)
     for x in xs:
         diagram.GetInputPort("platform_pose").FixValue(context, x)
         grey = grey_image(diagram.GetOutputPort("color_image").Eval(context))
-        tracks = predicted_limb_tracks(model, camera, x)
-        for _ in range(TEACHING_PASSES):
-            tracks = track_limbs(grey, tracks)
+        tracks, target = measure_in_image(grey, model, camera, x)
         normals.append(camera_line_from_image_line(tracks.limbs, camera.K))
         legs_valid.append(tracks.status == LegStatus.VALID)
-        target = estimate_target_pose(
-            grey,
-            camera.K,
-            model.target_points_P,
-            model.target_dot_radius,
-            *analytic_target_pose(model, camera, x),
-        )
         R_CP.append(target.R_CP)
         p_CP.append(target.p_CP)
         target_valid.append(target.status == TargetStatus.VALID)

@@ -77,6 +77,20 @@ def estimated_start(setup: ServoSetup) -> np.ndarray:
         ) from None
 
 
+def measure_in_image(grey: np.ndarray, model, camera, x) -> tuple:
+    """(limb tracks, target pose estimate) measured in a still image of the robot at x by
+    extraction that believes in ``model`` and ``camera``: the limbs tracked from the predicted
+    ones (TEACHING_PASSES passes), the target from its predicted pose."""
+    tracks = predicted_limb_tracks(model, camera, x)
+    for _ in range(TEACHING_PASSES):
+        tracks = track_limbs(grey, tracks)
+    R_CP, p_CP = analytic_target_pose(model, camera, x)
+    target = estimate_target_pose(
+        grey, camera.K, model.target_points_P, model.target_dot_radius, R_CP, p_CP
+    )
+    return tracks, target
+
+
 def rendered_goal_features(setup: ServoSetup) -> TaughtFeatures:
     """Teaching by showing: the limbs and the target pose measured in an image rendered at the
     goal (TRUE geometry and camera), by extraction that believes in the ESTIMATED ones.
@@ -91,15 +105,8 @@ def rendered_goal_features(setup: ServoSetup) -> TaughtFeatures:
     diagram.GetInputPort("platform_pose").FixValue(context, setup.goal)
     grey = grey_image(diagram.GetOutputPort("color_image").Eval(context))
     model_hat, camera_hat = setup.estimated_model, setup.estimated_camera
-    prediction = predicted_limb_tracks(model_hat, camera_hat, setup.goal)
-    tracks = prediction
-    for _ in range(TEACHING_PASSES):
-        tracks = track_limbs(grey, tracks)
+    tracks, target = measure_in_image(grey, model_hat, camera_hat, setup.goal)
     measured = tracks.status == LegStatus.VALID
-    R_CP, p_CP = analytic_target_pose(model_hat, camera_hat, setup.goal)
-    target = estimate_target_pose(
-        grey, camera_hat.K, model_hat.target_points_P, model_hat.target_dot_radius, R_CP, p_CP
-    )
     if setup.law == "pose" and target.status != TargetStatus.VALID:
         raise ScenarioError(
             f"the target is not measured in the goal image ({target.status.name}): the pose "
@@ -107,6 +114,7 @@ def rendered_goal_features(setup: ServoSetup) -> TaughtFeatures:
         )
     if setup.law != "pose" and not np.any(measured):
         raise ScenarioError("no leg is measured in the goal image: the law cannot be taught")
+    prediction = predicted_limb_tracks(model_hat, camera_hat, setup.goal)
     limbs = np.where(measured[:, None, None], tracks.limbs, prediction.limbs)
     return TaughtFeatures(limbs, target.R_CP, target.p_CP, measured)
 

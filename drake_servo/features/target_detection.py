@@ -29,6 +29,8 @@ import enum
 import cv2
 import numpy as np
 
+from drake_servo.math.rotation import theta_u_from_rotation
+
 # Points on a dot's rim used to predict its image ellipse.
 RIM_POINTS = 24
 
@@ -152,10 +154,6 @@ def find_dot(grey: np.ndarray, rim: np.ndarray, parameters: DotDetectionParamete
     )
 
 
-def _rotation_angle(R: np.ndarray) -> float:
-    return float(np.arccos(np.clip(0.5 * (np.trace(R) - 1.0), -1.0, 1.0)))
-
-
 def solve_target_pose(
     centres: np.ndarray,
     points_P: np.ndarray,
@@ -175,7 +173,8 @@ def solve_target_pose(
 
     def distance(k: int) -> float:
         R = cv2.Rodrigues(rvecs[k])[0]
-        return _rotation_angle(R.T @ R_guess) + np.linalg.norm(tvecs[k].ravel() - p_guess)
+        angle = np.linalg.norm(theta_u_from_rotation(R.T @ R_guess))
+        return angle + np.linalg.norm(tvecs[k].ravel() - p_guess)
 
     k = min(range(count), key=distance)
     rvec, tvec = cv2.solvePnPRefineLM(object_points, image_points, K, None, rvecs[k], tvecs[k])
