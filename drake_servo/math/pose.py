@@ -15,6 +15,12 @@ from drake_servo.math.rotation import theta_u_from_rotation
 from drake_servo.math.scalar import is_float_array
 
 
+# Drake's instantiations per scalar, looked up once: a template lookup costs more than the call.
+_RIGID_TRANSFORM = {T: RigidTransform_[T] for T in (float, AutoDiffXd)}
+_ROLL_PITCH_YAW = {T: RollPitchYaw_[T] for T in (float, AutoDiffXd)}
+_ROTATION_MATRIX = {T: RotationMatrix_[T] for T in (float, AutoDiffXd)}
+
+
 def scalar_type_of(a: np.ndarray) -> type:
     """``float`` for float arrays, ``AutoDiffXd`` for object arrays."""
     return float if is_float_array(a) else AutoDiffXd
@@ -26,20 +32,20 @@ def pose_from_xyz_rpy(x) -> RigidTransform_:
     if x.dtype != object:
         x = x.astype(float)
     T = scalar_type_of(x)
-    return RigidTransform_[T](RollPitchYaw_[T](x[3:6]), x[0:3])
+    return _RIGID_TRANSFORM[T](_ROLL_PITCH_YAW[T](x[3:6]), x[0:3])
 
 
 def xyz_rpy_from_pose(X) -> np.ndarray:
     """Inverse of :func:`pose_from_xyz_rpy`."""
-    T = float if isinstance(X, RigidTransform_[float]) else AutoDiffXd
-    rpy = RollPitchYaw_[T](X.rotation()).vector()
+    T = float if isinstance(X, _RIGID_TRANSFORM[float]) else AutoDiffXd
+    rpy = _ROLL_PITCH_YAW[T](X.rotation()).vector()
     return np.concatenate([X.translation(), rpy])
 
 
 def rpy_from_rotation_matrix(R: np.ndarray) -> np.ndarray:
     """Roll-pitch-yaw of a rotation matrix (float or AutoDiffXd), Drake's convention."""
     T = scalar_type_of(np.asarray(R))
-    return RollPitchYaw_[T](RotationMatrix_[T](R)).vector()
+    return _ROLL_PITCH_YAW[T](_ROTATION_MATRIX[T](R)).vector()
 
 
 def angular_velocity_from_rpy_rate_matrix(rpy: np.ndarray) -> np.ndarray:
@@ -56,7 +62,7 @@ def angular_velocity_from_rpy_rate_matrix(rpy: np.ndarray) -> np.ndarray:
 def rpy_rate_from_angular_velocity(rpy: np.ndarray, w: np.ndarray) -> np.ndarray:
     """d(rpy)/dt for the angular velocity ``w`` expressed in the parent frame (Drake's formula)."""
     T = scalar_type_of(np.concatenate([rpy, w]))
-    return RollPitchYaw_[T](rpy).CalcRpyDtFromAngularVelocityInParent(w)
+    return _ROLL_PITCH_YAW[T](rpy).CalcRpyDtFromAngularVelocityInParent(w)
 
 
 def pose_error(X_actual, X_desired) -> tuple[float, float]:
@@ -87,9 +93,9 @@ def pose_from_coordinates(x, dof: int) -> RigidTransform_:
         return pose_from_xyz_rpy(x)
     T = scalar_type_of(x)
     if dof == 4:
-        return RigidTransform_[T](RotationMatrix_[T].MakeZRotation(x[3]), x[:3])
+        return _RIGID_TRANSFORM[T](_ROTATION_MATRIX[T].MakeZRotation(x[3]), x[:3])
     if dof == 3:
-        return RigidTransform_[T](x[:3])
+        return _RIGID_TRANSFORM[T](x[:3])
     raise ValueError(f"unsupported number of degrees of freedom: {dof}")
 
 

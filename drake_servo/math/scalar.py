@@ -57,7 +57,8 @@ def norm(v: np.ndarray):
 
 def smallest_value(a) -> float:
     """The smallest float value in a scalar or array (for checks on AutoDiffXd data too)."""
-    return float(np.min(values_of(np.atleast_1d(a))))
+    a = np.asarray(a)
+    return float(a.min() if is_float_array(a) else np.min(values_of(np.atleast_1d(a))))
 
 
 def normalized(v: np.ndarray) -> np.ndarray:

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-from pydrake.systems.framework import LeafSystem_
+from pydrake.common.value import Value
+from pydrake.systems.framework import LeafSystem_, ValueProducer
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_servo.features.limbs import LIMBS_PER_LEG, leg_image_limbs
@@ -13,8 +14,12 @@ from drake_servo.systems import SCALARS
 
 def analytic_image_limbs(model, camera, x) -> np.ndarray:
     """Image limbs (legs, 2, 3) of every observed leg cylinder at coordinates x (3.8–3.9, 3.7)."""
-    legs = model.legs(x, X_FB=camera.X_CB)
-    return leg_image_limbs(legs.p_FA1, legs.u_F, model.leg_radius, camera.K)
+    return image_limbs_of_legs(model, camera, model.legs(x, X_FB=camera.X_CB))
+
+
+def image_limbs_of_legs(model, camera, legs_C) -> np.ndarray:
+    """Image limbs (legs, 2, 3) of the observed elements ``legs_C`` (in the camera frame)."""
+    return leg_image_limbs(legs_C.p_FA1, legs_C.u_F, model.leg_radius, camera.K)
 
 
 def analytic_target_pose(model, camera, x) -> tuple[np.ndarray, np.ndarray]:
@@ -33,8 +38,12 @@ def analytic_target_visibility(model, camera, x) -> bool:
 
 def analytic_leg_visibility(model, camera, x) -> np.ndarray:
     """Per leg: both ends of the observed element in front of the camera and inside the image."""
-    legs = model.legs(x, X_FB=camera.X_CB)
-    return camera.sees(values_of(legs.p_FA1)) & camera.sees(values_of(legs.p_FA2))
+    return visibility_of_legs(camera, model.legs(x, X_FB=camera.X_CB))
+
+
+def visibility_of_legs(camera, legs_C) -> np.ndarray:
+    """Per leg of ``legs_C`` (camera frame): both ends in front of the camera and in the image."""
+    return camera.sees(values_of(legs_C.p_FA1)) & camera.sees(values_of(legs_C.p_FA2))
 
 
 @TemplateSystem.define("AnalyticCamera_", T_list=SCALARS)
@@ -60,11 +69,18 @@ def AnalyticCamera_(T):
             self.camera = camera
             self._pose = self.DeclareVectorInputPort("platform_pose", model.dof)
             ticket = {self._pose.ticket()}
+            # The legs in C, computed once per pose for the limbs and the visibility.
+            self._legs_C = self.DeclareCacheEntry(
+                "observed elements in the camera frame",
+                ValueProducer(allocate=lambda: Value[object](None), calc=self._calc_legs),
+                prerequisites_of_calc=ticket,
+            )
+            legs_ticket = {self._legs_C.ticket()}
             self.DeclareVectorOutputPort(
                 "image_limbs",
                 3 * LIMBS_PER_LEG * model.leg_count,
                 self._calc_limbs,
-                prerequisites_of_calc=ticket,
+                prerequisites_of_calc=legs_ticket,
             )
             self.DeclareVectorOutputPort(
                 "target_pose", 12, self._calc_target_pose, prerequisites_of_calc=ticket
@@ -73,14 +89,17 @@ def AnalyticCamera_(T):
                 "leg_visibility",
                 model.leg_count,
                 self._calc_visibility,
-                prerequisites_of_calc=ticket,
+                prerequisites_of_calc=legs_ticket,
             )
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other.model, other.camera, converter=converter)
 
+        def _calc_legs(self, context, value):
+            value.set_value(self.model.legs(self._pose.Eval(context), X_FB=self.camera.X_CB))
+
         def _calc_limbs(self, context, output):
-            limbs = analytic_image_limbs(self.model, self.camera, self._pose.Eval(context))
+            limbs = image_limbs_of_legs(self.model, self.camera, self._legs_C.Eval(context))
             output.SetFromVector(limbs.reshape(-1))
 
         def _calc_target_pose(self, context, output):
@@ -88,7 +107,7 @@ def AnalyticCamera_(T):
             output.SetFromVector(np.concatenate([p_CP, R_CP.reshape(-1)]))
 
         def _calc_visibility(self, context, output):
-            seen = analytic_leg_visibility(self.model, self.camera, self._pose.Eval(context))
+            seen = visibility_of_legs(self.camera, self._legs_C.Eval(context))
             output.SetFromVector(seen.astype(float))
 
     return Impl

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-from pydrake.systems.framework import LeafSystem_
+from pydrake.common.value import Value
+from pydrake.systems.framework import LeafSystem_, ValueProducer
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_servo.features.limbs import LIMBS_PER_LEG
@@ -70,11 +71,18 @@ def ServoController_(T):
                 self._target.ticket(),
                 self._validity.ticket(),
             }
+            # (valid rows, L̂ on them, why they do not determine the twist): once per input.
+            self._valid = self.DeclareCacheEntry(
+                "interaction matrix of the valid features",
+                ValueProducer(allocate=lambda: Value[object](None), calc=self._calc_valid),
+                prerequisites_of_calc=tickets,
+            )
+            valid_ticket = {self._valid.ticket()}
             self.DeclareVectorOutputPort(
-                TWIST_PORT, model.dof, self._calc_twist, prerequisites_of_calc=tickets
+                TWIST_PORT, model.dof, self._calc_twist, prerequisites_of_calc=valid_ticket
             )
             self.DeclareVectorOutputPort(
-                "servo_status", 1, self._calc_status, prerequisites_of_calc=tickets
+                "servo_status", 1, self._calc_status, prerequisites_of_calc=valid_ticket
             )
             self.DeclareVectorOutputPort(
                 "feature_error",
@@ -129,6 +137,12 @@ def ServoController_(T):
 
         def _valid_interaction(self, context):
             """(rows of the valid legs, L̂ on them, '' or why they do not determine the twist)."""
+            return self._valid.Eval(context)
+
+        def _calc_valid(self, context, value):
+            value.set_value(self._evaluate_valid_interaction(context))
+
+        def _evaluate_valid_interaction(self, context):
             rows = self._valid_rows(context)
             L = self.interaction_matrix(context)[rows]
             if self.task.name == "pose" and not self._target_seen(context):

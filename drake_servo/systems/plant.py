@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-from pydrake.systems.framework import BasicVector_, LeafSystem_
+from pydrake.common.value import Value
+from pydrake.systems.framework import BasicVector_, LeafSystem_, ValueProducer
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_servo.math.pose import coordinate_rates
@@ -37,6 +38,12 @@ def KinematicPlant_(T):
             self._q_dot = self.DeclareVectorInputPort(
                 "actuated_joint_velocities", model.actuator_count
             )
+            # (legs, q, G_1, G^1_2, D_inv, M) at the state, once for the joints and ẋ.
+            self._kinematics = self.DeclareCacheEntry(
+                "kinematics at the state",
+                ValueProducer(allocate=lambda: Value[object](None), calc=self._calc_kinematics),
+                prerequisites_of_calc={self.xc_ticket()},
+            )
             self.DeclareVectorOutputPort(
                 "platform_pose",
                 model.dof,
@@ -47,7 +54,7 @@ def KinematicPlant_(T):
                 "joint_positions",
                 model.actuator_count,
                 self._calc_joint_positions,
-                prerequisites_of_calc={self.xc_ticket()},
+                prerequisites_of_calc={self._kinematics.ticket()},
             )
 
         def _construct_copy(self, other, converter=None):
@@ -56,9 +63,12 @@ def KinematicPlant_(T):
         def _pose(self, context):
             return context.get_continuous_state_vector().CopyToVector()
 
+        def _calc_kinematics(self, context, value):
+            value.set_value(self.model.kinematics(self._pose(context)))
+
         def DoCalcTimeDerivatives(self, context, derivatives):
             x = self._pose(context)
-            D = self.model.kinematics(x)[4]
+            D = self._kinematics.Eval(context)[4]
             q_dot = self._q_dot.Eval(context)
             if is_float_array(D):
                 cond = condition_number(D)
@@ -79,7 +89,7 @@ def KinematicPlant_(T):
             output.SetFromVector(self._pose(context))
 
         def _calc_joint_positions(self, context, output):
-            output.SetFromVector(self.model.joint_positions(self._pose(context)))
+            output.SetFromVector(self._kinematics.Eval(context)[1])
 
     return Impl
 
