@@ -14,7 +14,6 @@ from pydrake.math import RigidTransform_, RollPitchYaw_, RotationMatrix_
 from drake_servo.math.rotation import theta_u_from_rotation
 from drake_servo.math.scalar import is_float_array
 
-
 # Drake's instantiations per scalar, looked up once: a template lookup costs more than the call.
 _RIGID_TRANSFORM = {T: RigidTransform_[T] for T in (float, AutoDiffXd)}
 _ROLL_PITCH_YAW = {T: RollPitchYaw_[T] for T in (float, AutoDiffXd)}
