@@ -73,12 +73,12 @@ def _size(value: float | None, family: ErrorFamily) -> str:
 
 def family_table(studies: list[Study], index: int, seed: int) -> str:
     """Critical sizes along the named directions, the worst direction of the map, and the
-    largest |Drake − model| margin difference over the map."""
+    largest margin difference |Drake − model| / max(1, |Drake|) over the map."""
     reference = next(s for s in studies if len(families_of(s, seed)) > index)
     family = families_of(reference, seed)[index]
     names = list(family.named)
     rows = [
-        f"| robot | law | {' | '.join(names)} | worst map direction | max abs(Drake − model) |",
+        f"| robot | law | {' | '.join(names)} | worst map direction | Drake vs model |",
         "| --- | --- | " + " | ".join("---" for _ in names) + " | --- | --- |",
     ]
     for study in studies:
@@ -186,7 +186,10 @@ def page(command: str, args, tables: list[str], pictures: list[str], wall_time: 
         "narrower than a grid step can be missed. The model's margin is the largest real part "
         "of the eigenvalues of −λ D_inv⁻¹ D̂_inv L̂⁺ L (true D_inv and L, the hats as the "
         "blocks evaluate them; `predicted_closed_loop_matrix`); the last column gives its largest "
-        "difference with Drake's over the map, leaving out the points where Drake's margin is "
+        "difference with Drake's over the map, |Drake − model| / max(1, |Drake|) — relative "
+        "where the loop is strongly unstable: there the estimated L̂ is nearly singular and "
+        "both margins, of tens to hundreds per second, carry the rounding of L̂⁺ amplified by "
+        "its condition number — leaving out the points where Drake's margin is "
         "exactly 0 (counted in brackets: the controller's rank check stops the robot at the "
         "goal with those estimates, a loop the formula does not describe; such points count as "
         "unstable). For the direction law under focal errors the measured directions "

@@ -14,6 +14,7 @@ import dask.distributed as distributed
 import pandas as pd
 import pytest
 
+from drake_servo.analysis import montecarlo
 from drake_servo.analysis.montecarlo import (
     MonteCarloStudy,
     ParameterErrors,
@@ -56,8 +57,10 @@ def test_sample_inputs_depend_only_on_seed_and_index():
     assert sample_inputs(STUDY, 4) != sample_inputs(STUDY, 5)
 
 
-def test_same_seed_same_results_with_one_two_workers_and_dask(tmp_path):
+def test_same_seed_same_results_with_one_two_workers_and_dask(tmp_path, monkeypatch):
     serial = run_study(STUDY, tmp_path / "serial.db", workers=1, progress=None)
+    # Workers replaced every 2 samples (montecarlo.SAMPLES_PER_WORKER): the results do not move.
+    monkeypatch.setattr(montecarlo, "SAMPLES_PER_WORKER", 2)
     run_study(STUDY, tmp_path / "pool.db", workers=2, progress=None)
     with (
         distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True) as cluster,

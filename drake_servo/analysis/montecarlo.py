@@ -362,6 +362,13 @@ def read_export(path: str | Path):
 
 
 # Running -------------------------------------------------------------------------------------
+# A local pool's worker is replaced after this many samples. pydrake 1.51 never frees a Python
+# LeafSystem that declares a port (RobotLocomotion/drake#22515, #24162), so every diagram built
+# stays in memory: about 2 MB per sample (its loop and its linearization). A fresh pool (fork)
+# costs a fraction of a second against its workers' 250 samples each.
+SAMPLES_PER_WORKER = 250
+
+
 def _progress(done: int, total: int, start: float, stream=sys.stderr) -> None:
     elapsed = time.perf_counter() - start
     rate = done / elapsed if elapsed > 0 else 0.0
@@ -392,17 +399,26 @@ def run_study(
     start = time.perf_counter()
     if executor is None and workers <= 1:
         results = (run_sample(text, i) for i in todo)
+    elif executor is None:
+        results = _local_pool_results(text, todo, workers)
     else:
-        owned = None if executor is not None else ProcessPoolExecutor(workers)
-        pool = executor or owned
-        results = _as_completed_results(
-            pool, [pool.submit(run_sample, text, i) for i in todo], owned
-        )
+        futures = [executor.submit(run_sample, text, i) for i in todo]
+        results = _as_completed_results(executor, futures, None)
     for done, row in enumerate(results, start=1):
         store.add(study_id, row)
         if progress:
             progress(done, len(todo), start)
     return summarize(store.rows(study_id), study, time.perf_counter() - start, len(todo))
+
+
+def _local_pool_results(text: str, todo: list[int], workers: int):
+    """The samples on local process pools of ``workers``, a fresh pool for every
+    SAMPLES_PER_WORKER samples per worker (Python 3.11's ``max_tasks_per_child`` > 1 deadlocks)."""
+    wave = workers * SAMPLES_PER_WORKER
+    for begin in range(0, len(todo), wave):
+        pool = ProcessPoolExecutor(workers)
+        futures = [pool.submit(run_sample, text, i) for i in todo[begin : begin + wave]]
+        yield from _as_completed_results(pool, futures, pool)
 
 
 def _as_completed_results(pool: Executor, futures, owned: Executor | None):

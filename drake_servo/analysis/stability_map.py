@@ -200,12 +200,14 @@ class StabilityMap:
         return self.margins == 0.0
 
     def model_discrepancy(self) -> float:
-        """max |Drake − model| over the points where both are finite and the loop is not
-        stopped (NaN if none)."""
+        """max |Drake − model| / max(1, |Drake|) over the points where both are finite and the
+        loop is not stopped (NaN if none): relative where the margin is large, because there
+        (an estimate near a singular L̂, margins of tens to hundreds per second) both carry the
+        rounding of L̂⁺ amplified by its condition number."""
         both = np.isfinite(self.margins) & np.isfinite(self.model_margins) & ~self.stopped()
-        return (
-            float(np.max(np.abs(self.margins - self.model_margins)[both])) if both.any() else np.nan
-        )
+        scale = np.maximum(1.0, np.abs(self.margins))
+        difference = np.abs(self.margins - self.model_margins) / scale
+        return float(np.max(difference[both])) if both.any() else np.nan
 
 
 def stability_map(
