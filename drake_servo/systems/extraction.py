@@ -80,7 +80,7 @@ def LimbFeatureExtraction_(T):
                 )
                 self.DeclareInitializationDiscreteUpdateEvent(self._sample_frame)
                 ticket = target_ticket = {self.discrete_state_ticket(self._held)}
-            self.DeclareVectorOutputPort(
+            self._limbs_out = self.DeclareVectorOutputPort(
                 "limbs",
                 3 * LIMBS_PER_LEG * leg_count,
                 self._calc_limbs,
@@ -152,7 +152,8 @@ def LimbFeatureExtraction_(T):
             output.SetFromVector(self._limbs(context).reshape(-1))
 
         def _calc_directions(self, context, output):
-            u = leg_direction_from_image_limbs(self._limbs(context), self.K_estimated)
+            limbs = self._limbs_out.Eval(context).reshape(self.leg_count, LIMBS_PER_LEG, 3)
+            u = leg_direction_from_image_limbs(limbs, self.K_estimated)
             output.SetFromVector(u.reshape(-1))
 
     return Impl
