@@ -39,6 +39,7 @@ nav:
           - Pose-and-joint (2.44): identification_pose_joint.md
           - Joint-invariant (3.75–3.77): identification_joint_invariant.md
           - Nacelle (4.26–4.31): identification_nacelle.md
+          - From rendered images: identification_rendered.md
   - Rendered camera: rendering.md
   - Watching a run: visualization.md
   - Command line: cli.md

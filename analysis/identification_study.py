@@ -10,6 +10,10 @@ calibrate(..., seed=s): the study is reproducible whatever runs it.
 
     python analysis/identification_study.py [--seeds 50] [--robots par4,h4] [--methods nacelle]
         [--workers 2] [--docs docs]
+
+With ``--camera rendered`` the limbs and target poses are measured in Drake-rendered images (no
+added noise: the pixels are the noise) and the acceptance table alone is written, to
+docs/identification_rendered.md and docs/identification_rendered.json.
 """
 
 from __future__ import annotations
@@ -59,23 +63,28 @@ def run_case(
     noise: dict | None = None,
     loop: bool = True,
     simulate_loop: bool = True,
+    camera: str = "analytic",
 ) -> dict:
-    """One seed: identify, then (loop) linearize and (simulate_loop) simulate the loop on the
-    identified robot file."""
+    """One seed: identify (limbs and poses from the ``camera``: "analytic" or "rendered"), then
+    (loop) linearize and (simulate_loop) simulate the loop on the identified robot file."""
     from drake_servo.analysis.linearization import linearize_at_goal
     from drake_servo.analysis.simulation import simulate
     from drake_servo.diagrams.scenario import Scenario, make_setup
 
-    noise = NOISE[method] if noise is None else noise
+    if noise is None:
+        noise = NOISE[method] if camera == "analytic" else {}
     row = {"robot": robot, "method": method, "seed": seed, "configurations": configurations}
     try:
-        identified, report = calibrate(robot, method, configurations, seed=seed, **noise)
+        identified, report = calibrate(
+            robot, method, configurations, seed=seed, camera_kind=camera, **noise
+        )
     except IdentificationError as error:
         return {**row, "error": str(error)}
     row.update(
         max_parameter_error_m=report.max_parameter_error_m,
         rms_residual=report.rms_residual,
         point_error_rms_m=report.point_error_rms_m,
+        configurations_used=report.configurations_used,
     )
     if not loop:
         return row
@@ -116,9 +125,13 @@ def _mm(values) -> str:
     return f"{1e3 * np.mean(values):.3g} | {1e3 * np.percentile(values, 95):.3g}"
 
 
-def acceptance_table(rows: list[dict], seeds: int) -> list[str]:
+def acceptance_table(rows: list[dict], seeds: int, camera: str = "analytic") -> list[str]:
+    """Per robot and method: the largest parameter error (mean, p95 over the seeds), the loops
+    that converged, the linearized margin (mean, worst); the rendered camera's table says how
+    many configurations were measured instead of the noise."""
     lines = [
-        "| robot | method | noise | largest parameter error, mm: mean | p95 | loop converged "
+        f"| robot | method | {'noise' if camera == 'analytic' else 'configurations measured'} "
+        "| largest parameter error, mm: mean | p95 | loop converged "
         "| linearized margin, 1/s: mean | worst |",
         "| --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
@@ -127,8 +140,13 @@ def acceptance_table(rows: list[dict], seeds: int) -> list[str]:
             case = [r for r in rows if r["robot"] == robot and r["method"] == method]
             if not case:
                 continue
-            noise = ", ".join(f"{k} = {v:g}" for k, v in NOISE[method].items())
             ok = [r for r in case if "error" not in r]
+            if camera == "analytic":
+                noise = ", ".join(f"{k} = {v:g}" for k, v in NOISE[method].items())
+            else:
+                used = sorted({r["configurations_used"] for r in ok}) or ["–"]
+                span = f"{used[0]}" if len(used) == 1 else f"{used[0]}–{used[-1]}"
+                noise = f"{span} of {case[0]['configurations']}"
             if not ok:
                 reason = case[0]["error"].split(":")[0]
                 lines.append(
@@ -343,8 +361,9 @@ def write_pages(
         "`drake-servo calibrate --robot R --method M --noise-deg D --out FILE` writes the "
         "identified robot file; `drake-servo simulate --robot R --estimates FILE` runs the loop "
         "on it. With noise-free data every method recovers the true parameters to rounding "
-        "(`tests/test_identification.py`: < 1e-8 m). Identification from rendered pixels is not "
-        "done yet: the measurements are the analytic camera's limbs with the thesis's noise.\n\n"
+        "(`tests/test_identification.py`: < 1e-8 m). The measurements here are the analytic "
+        "camera's limbs and poses with the thesis's noise; the same table measured in rendered "
+        "images is on [Identification from rendered images](identification_rendered.md).\n\n"
         + "\n".join(table)
         + "\n\n"
         f"![errors]({figure.format('errors')})\n\n"
@@ -377,6 +396,82 @@ def write_pages(
         (docs / name).write_text(page)
 
 
+RENDERED_PAGE = (
+    "# Identification from rendered images\n\n"
+    "`drake-servo calibrate --camera rendered` measures what the "
+    "[analytic rows](identification.md) simulate: each of the N = 64 configurations (the same "
+    "design as there: seed s, ±6 cm and ±0.15 rad around the goal) is rendered by Drake "
+    "(supersampling 2, the robot file's camera), "
+    "the limbs are tracked in the image from the nominal model's prediction and the target's "
+    "pose is estimated by PnP; no noise is added — the pixels are the noise. Configurations "
+    "where a leg (or, for the pose-and-joint method, the target) is not measured are left out. "
+    "Then, as for the analytic rows, the limb law (joint sensors, λ = 1, analytic camera) on the "
+    "identified robot file: linearized margin for every seed, simulated for 30 s for the first "
+    "{loop_seeds} seeds (converged: final pose error ≤ 1e-6 m and rad).\n\n"
+    "One seed of one row:\n\n"
+    "    drake-servo calibrate --robot gough-stewart --method joint-invariant --camera rendered "
+    "--configurations 64 --seed 0 --out id.yaml --json\n"
+    "    drake-servo simulate --robot gough-stewart --estimates id.yaml\n\n"
+    "The table, {seeds} seeds per row: produced by `{command}` ({minutes:.0f} min on this "
+    "machine); `docs/identification_rendered.json` holds every run.\n\n"
+    "{table}\n\n"
+    "The tracked limbs (0.02 px median, about 0.003° on these segments, "
+    "[rendering](rendering.md)) are far more precise than the thesis's 0.2° noise model: the "
+    "joint-invariant method does about ten times better from pixels than the analytic rows "
+    "with that noise, and the nacelle offsets, not identifiable at 0.2°, come within a few "
+    "centimetres. The pose-and-joint method rests on PnP: millimetres on the Gough-Stewart, "
+    "whose target is 1 m from the camera, but centimetres on the Space, whose camera is about "
+    "2 m from its target — PnP's depth error grows with the square of the distance, and this "
+    "method is the weakest on the Space with analytic poses too. The joint-invariant errors "
+    "that remain are biases of edge location on a rendered, staircased image, which a "
+    "least-squares fit over the workspace does not average out: they vary little from seed to "
+    "seed (mean close to p95). The loop on every identified file is stable (linearized, every "
+    "seed) and converges where simulated. "
+    "`tests/test_identification.py` runs each method on 24 rendered configurations and checks "
+    "that the identified file servoes stably.\n"
+)
+
+
+def rendered_study(cases, seeds, loop_seeds, workers, docs: Path, command: str) -> None:
+    """The acceptance table from rendered images: docs/identification_rendered.{md,json}."""
+    start = time.perf_counter()
+    with ProcessPoolExecutor(workers) as pool:
+        jobs = [
+            (r, m, s, 64, None, True, s < loop_seeds, "rendered")
+            for r, m in cases
+            for s in range(seeds)
+        ]
+        print(f"rendered: {len(jobs)} identifications and loops", file=sys.stderr)
+        rows = _run_all(pool, jobs, "rendered")
+    wall = time.perf_counter() - start
+    (docs / "identification_rendered.json").write_text(
+        json.dumps(
+            {"rows": rows, "wall_time_s": wall, "command": command.strip()},
+            indent=1,
+            default=float,
+        )
+    )
+    print(write_rendered_page(docs, seeds, loop_seeds))
+    print(f"wall time {wall:.0f} s", file=sys.stderr)
+
+
+def write_rendered_page(docs: Path, seeds: int, loop_seeds: int) -> str:
+    """docs/identification_rendered.md from the runs in docs/identification_rendered.json;
+    returns the table."""
+    runs = json.loads((docs / "identification_rendered.json").read_text())
+    table = "\n".join(acceptance_table(runs["rows"], seeds, camera="rendered"))
+    (docs / "identification_rendered.md").write_text(
+        RENDERED_PAGE.format(
+            loop_seeds=loop_seeds,
+            seeds=seeds,
+            command=runs["command"],
+            minutes=runs["wall_time_s"] / 60,
+            table=table,
+        )
+    )
+    return table
+
+
 def main(argv=None) -> None:
     arguments = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -390,10 +485,20 @@ def main(argv=None) -> None:
         "--loop-seeds", type=int, default=10, help="seeds whose loop is simulated (all: linearized)"
     )
     arguments.add_argument("--docs", default="docs", help="folder of the pages (and figures/)")
+    arguments.add_argument(
+        "--camera",
+        choices=("analytic", "rendered"),
+        default="analytic",
+        help="rendered: measure in Drake-rendered images; the acceptance table only",
+    )
     args = arguments.parse_args(argv)
     methods = [m for m in args.methods.split(",") if m]
     robots = set(args.robots.split(",")) if args.robots else None
     cases = [(r, m) for m in methods for r in ROBOTS[m] if robots is None or r in robots]
+    command = "python analysis/identification_study.py " + " ".join(argv or sys.argv[1:])
+    if args.camera == "rendered":
+        rendered_study(cases, args.seeds, args.loop_seeds, args.workers, Path(args.docs), command)
+        return
     start = time.perf_counter()
     with ProcessPoolExecutor(args.workers) as pool:
         jobs = [
@@ -443,7 +548,6 @@ def main(argv=None) -> None:
     docs = Path(args.docs)
     figures(rows, growth, sweep, docs / "figures")
     wall = time.perf_counter() - start
-    command = "python analysis/identification_study.py " + " ".join(argv or sys.argv[1:])
     write_pages(
         docs,
         rows,
