@@ -125,7 +125,7 @@ def _mm(values) -> str:
     return f"{1e3 * np.mean(values):.3g} | {1e3 * np.percentile(values, 95):.3g}"
 
 
-def acceptance_table(rows: list[dict], seeds: int, camera: str = "analytic") -> list[str]:
+def acceptance_table(rows: list[dict], camera: str = "analytic") -> list[str]:
     """Per robot and method: the largest parameter error (mean, p95 over the seeds), the loops
     that converged, the linearized margin (mean, worst); the rendered camera's table says how
     many configurations were measured instead of the noise."""
@@ -339,7 +339,7 @@ def write_pages(
     docs: Path, rows, growth, sweep, seeds, growth_seeds, loop_seeds, command, wall
 ) -> None:
     """docs/identification.md (the acceptance table) and a page per method."""
-    table = acceptance_table(rows, seeds)
+    table = acceptance_table(rows)
     figure = "figures/identification_{}.png"
     header = (
         f"Produced by `{command}` ({wall / 60:.1f} min on this machine); "
@@ -459,7 +459,7 @@ def write_rendered_page(docs: Path, seeds: int, loop_seeds: int) -> str:
     """docs/identification_rendered.md from the runs in docs/identification_rendered.json;
     returns the table."""
     runs = json.loads((docs / "identification_rendered.json").read_text())
-    table = "\n".join(acceptance_table(runs["rows"], seeds, camera="rendered"))
+    table = "\n".join(acceptance_table(runs["rows"], camera="rendered"))
     (docs / "identification_rendered.md").write_text(
         RENDERED_PAGE.format(
             loop_seeds=loop_seeds,
@@ -571,7 +571,7 @@ def main(argv=None) -> None:
             default=float,
         )
     )
-    print("\n".join(acceptance_table(rows, args.seeds)))
+    print("\n".join(acceptance_table(rows)))
     print(f"wall time {wall:.0f} s", file=sys.stderr)
 
 

@@ -403,7 +403,7 @@ def run_study(
         results = _local_pool_results(text, todo, workers)
     else:
         futures = [executor.submit(run_sample, text, i) for i in todo]
-        results = _as_completed_results(executor, futures, None)
+        results = _as_completed_results(futures, None)
     for done, row in enumerate(results, start=1):
         store.add(study_id, row)
         if progress:
@@ -418,10 +418,10 @@ def _local_pool_results(text: str, todo: list[int], workers: int):
     for begin in range(0, len(todo), wave):
         pool = ProcessPoolExecutor(workers)
         futures = [pool.submit(run_sample, text, i) for i in todo[begin : begin + wave]]
-        yield from _as_completed_results(pool, futures, pool)
+        yield from _as_completed_results(futures, pool)
 
 
-def _as_completed_results(pool: Executor, futures, owned: Executor | None):
+def _as_completed_results(futures, owned: Executor | None):
     try:
         for future in as_completed(futures):
             yield future.result()

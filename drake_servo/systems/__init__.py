@@ -6,5 +6,20 @@ Every block of the analytic loop is a ``TemplateSystem`` instantiated for float 
 """
 
 from pydrake.autodiffutils import AutoDiffXd
+from pydrake.common.value import Value
+from pydrake.systems.framework import CacheEntry, ValueProducer
 
 SCALARS = [float, AutoDiffXd]
+
+
+def declare_cached_value(system, description: str, compute, prerequisites) -> CacheEntry:
+    """A cache entry of ``system`` holding ``compute(context)`` (any Python object), recomputed
+    only when a prerequisite changes: for what several output ports of a block need."""
+    return system.DeclareCacheEntry(
+        description,
+        ValueProducer(
+            allocate=lambda: Value[object](None),
+            calc=lambda context, value: value.set_value(compute(context)),
+        ),
+        prerequisites_of_calc=prerequisites,
+    )

@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
-from pydrake.common.value import Value
-from pydrake.systems.framework import LeafSystem_, ValueProducer
+from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_servo.features.limbs import LIMBS_PER_LEG, leg_image_limbs
 from drake_servo.math.scalar import values_of
-from drake_servo.systems import SCALARS
+from drake_servo.systems import SCALARS, declare_cached_value
 
 
 def analytic_image_limbs(model, camera, x) -> np.ndarray:
@@ -70,10 +69,11 @@ def AnalyticCamera_(T):
             self._pose = self.DeclareVectorInputPort("platform_pose", model.dof)
             ticket = {self._pose.ticket()}
             # The legs in C, computed once per pose for the limbs and the visibility.
-            self._legs_C = self.DeclareCacheEntry(
+            self._legs_C = declare_cached_value(
+                self,
                 "observed elements in the camera frame",
-                ValueProducer(allocate=lambda: Value[object](None), calc=self._calc_legs),
-                prerequisites_of_calc=ticket,
+                lambda context: model.legs(self._pose.Eval(context), X_FB=camera.X_CB),
+                ticket,
             )
             legs_ticket = {self._legs_C.ticket()}
             self.DeclareVectorOutputPort(
@@ -94,9 +94,6 @@ def AnalyticCamera_(T):
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other.model, other.camera, converter=converter)
-
-        def _calc_legs(self, context, value):
-            value.set_value(self.model.legs(self._pose.Eval(context), X_FB=self.camera.X_CB))
 
         def _calc_limbs(self, context, output):
             limbs = image_limbs_of_legs(self.model, self.camera, self._legs_C.Eval(context))

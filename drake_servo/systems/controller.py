@@ -3,15 +3,14 @@
 from __future__ import annotations
 
 import numpy as np
-from pydrake.common.value import Value
-from pydrake.systems.framework import LeafSystem_, ValueProducer
+from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_servo.features.limbs import LIMBS_PER_LEG
 from drake_servo.features.tasks import AdaptiveGain, Measurements
 from drake_servo.math.scalar import condition_number, left_pseudo_inverse, values_of
 from drake_servo.robots.model import SINGULAR_CONDITION_NUMBER
-from drake_servo.systems import SCALARS
+from drake_servo.systems import SCALARS, declare_cached_value
 from drake_servo.systems.estimation import estimated_kinematics, measurements_from_ports
 
 # The controller's twist: the platform's reduced twist V (6 DOF: [v; ω], 4 DOF: [v; ω_z] with ω_z
@@ -72,10 +71,11 @@ def ServoController_(T):
                 self._validity.ticket(),
             }
             # (valid rows, L̂ on them, why they do not determine the twist): once per input.
-            self._valid = self.DeclareCacheEntry(
+            self._valid = declare_cached_value(
+                self,
                 "interaction matrix of the valid features",
-                ValueProducer(allocate=lambda: Value[object](None), calc=self._calc_valid),
-                prerequisites_of_calc=tickets,
+                self._evaluate_valid_interaction,
+                tickets,
             )
             valid_ticket = {self._valid.ticket()}
             self.DeclareVectorOutputPort(
@@ -138,9 +138,6 @@ def ServoController_(T):
         def _valid_interaction(self, context):
             """(rows of the valid legs, L̂ on them, '' or why they do not determine the twist)."""
             return self._valid.Eval(context)
-
-        def _calc_valid(self, context, value):
-            value.set_value(self._evaluate_valid_interaction(context))
 
         def _evaluate_valid_interaction(self, context):
             rows = self._valid_rows(context)

@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 import numpy as np
-from pydrake.common.value import Value
-from pydrake.systems.framework import BasicVector_, LeafSystem_, ValueProducer
+from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_servo.math.pose import coordinate_rates
 from drake_servo.math.scalar import condition_number, inv, is_float_array
 from drake_servo.robots.model import SINGULAR_CONDITION_NUMBER, SingularConfigurationError
-from drake_servo.systems import SCALARS
+from drake_servo.systems import SCALARS, declare_cached_value
 
 
 @TemplateSystem.define("KinematicPlant_", T_list=SCALARS)
@@ -39,10 +38,11 @@ def KinematicPlant_(T):
                 "actuated_joint_velocities", model.actuator_count
             )
             # (legs, q, G_1, G^1_2, D_inv, M) at the state, once for the joints and ẋ.
-            self._kinematics = self.DeclareCacheEntry(
+            self._kinematics = declare_cached_value(
+                self,
                 "kinematics at the state",
-                ValueProducer(allocate=lambda: Value[object](None), calc=self._calc_kinematics),
-                prerequisites_of_calc={self.xc_ticket()},
+                lambda context: model.kinematics(self._pose(context)),
+                {self.xc_ticket()},
             )
             self.DeclareVectorOutputPort(
                 "platform_pose",
@@ -62,9 +62,6 @@ def KinematicPlant_(T):
 
         def _pose(self, context):
             return context.get_continuous_state_vector().CopyToVector()
-
-        def _calc_kinematics(self, context, value):
-            value.set_value(self.model.kinematics(self._pose(context)))
 
         def DoCalcTimeDerivatives(self, context, derivatives):
             x = self._pose(context)
