@@ -27,11 +27,12 @@ def block_costs(setup, evaluations: int = 2000) -> dict[str, float]:
     context = diagram.CreateDefaultContext()
     blocks = {
         name: diagram.GetSubsystemByName(name)
-        for name in ("camera", "extraction", "controller", "inverse_kinematics")
+        for name in ("camera", "extraction", "estimation", "controller", "inverse_kinematics")
     }
     ports = {
         "camera": ["image_limbs"],
         "extraction": ["limbs", "leg_directions_C"],
+        "estimation": ["estimated_kinematics"],
         "controller": [TWIST_PORT],
         "inverse_kinematics": ["actuated_joint_velocities"],
     }

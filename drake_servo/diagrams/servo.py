@@ -1,4 +1,4 @@
-"""The servo-loop builder: camera → feature extraction → controller → IK → plant."""
+"""The servo-loop builder: camera → feature extraction → estimation → controller → IK → plant."""
 
 from __future__ import annotations
 
@@ -18,6 +18,7 @@ from drake_servo.systems.camera import (
     analytic_target_pose,
 )
 from drake_servo.systems.controller import TWIST_PORT, ServoController
+from drake_servo.systems.estimation import ESTIMATED_KINEMATICS_PORT, KinematicsEstimation
 from drake_servo.systems.extraction import LimbFeatureExtraction
 from drake_servo.systems.inverse_kinematics import InverseKinematics
 from drake_servo.systems.plant import KinematicPlant
@@ -113,9 +114,10 @@ def build_servo_diagram(
     publish_period: float = 1 / 30,
     recording: FrameRecording | None = None,
 ) -> Diagram:
-    """The closed loop of a leg servo law as a Diagram of five named blocks.
+    """The closed loop of a servo law as a Diagram of six named blocks.
 
-    ``plant`` and ``camera`` use the true geometry; ``extraction``, ``controller`` and
+    ``plant`` and ``camera`` use the true geometry; ``extraction``, ``estimation`` (the
+    kinematics the controller and IK believe, evaluated once for both), ``controller`` and
     ``inverse_kinematics`` the estimated one. With ``setup.rendered_camera`` the camera renders
     images and the features are measured in them (diagrams.rendered): ``camera`` is then the
     RgbdSensor, followed by ``limb_extractor`` and ``target_estimator``. With loggers,
@@ -146,20 +148,21 @@ def build_servo_diagram(
             latency,
         ),
     )
-    controller = builder.AddNamedSystem(
-        "controller",
-        ServoController(
-            model_hat, camera_hat, servo_task(setup, taught), setup.gain_law, setup.joint_sensors
-        ),
-    )
-    ik = builder.AddNamedSystem(
-        "inverse_kinematics",
-        InverseKinematics(
+    estimation = builder.AddNamedSystem(
+        "estimation",
+        KinematicsEstimation(
             model_hat,
             camera_hat,
             from_target_pose=setup.law == "pose",
             joint_sensors=setup.joint_sensors,
         ),
+    )
+    controller = builder.AddNamedSystem(
+        "controller",
+        ServoController(model_hat, servo_task(setup, taught), setup.gain_law),
+    )
+    ik = builder.AddNamedSystem(
+        "inverse_kinematics", InverseKinematics(model_hat.actuator_count, model_hat.dof)
     )
 
     if setup.rendered_camera:
@@ -191,14 +194,16 @@ def build_servo_diagram(
         builder.Connect(
             camera.GetOutputPort("leg_visibility"), controller.GetInputPort("leg_validity")
         )
+    for block in (estimation, controller):
+        for port in ("limbs", "leg_directions_C", "target_pose_C"):
+            builder.Connect(extraction.GetOutputPort(port), block.GetInputPort(port))
+    builder.Connect(
+        plant.GetOutputPort("joint_positions"), estimation.GetInputPort("joint_positions")
+    )
     for block in (controller, ik):
         builder.Connect(
-            extraction.GetOutputPort("target_pose_C"), block.GetInputPort("target_pose_C")
-        )
-        for port in ("limbs", "leg_directions_C"):
-            builder.Connect(extraction.GetOutputPort(port), block.GetInputPort(port))
-        builder.Connect(
-            plant.GetOutputPort("joint_positions"), block.GetInputPort("joint_positions")
+            estimation.GetOutputPort(ESTIMATED_KINEMATICS_PORT),
+            block.GetInputPort(ESTIMATED_KINEMATICS_PORT),
         )
     builder.Connect(controller.GetOutputPort(TWIST_PORT), ik.GetInputPort(TWIST_PORT))
     builder.Connect(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from pydrake.common.value import Value
 from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
@@ -11,7 +12,7 @@ from drake_servo.features.tasks import AdaptiveGain, Measurements
 from drake_servo.math.scalar import condition_number, left_pseudo_inverse, values_of
 from drake_servo.robots.model import SINGULAR_CONDITION_NUMBER
 from drake_servo.systems import SCALARS, declare_cached_value
-from drake_servo.systems.estimation import estimated_kinematics, measurements_from_ports
+from drake_servo.systems.estimation import ESTIMATED_KINEMATICS_PORT, measurements_from_ports
 
 # The controller's twist: the platform's reduced twist V (6 DOF: [v; ω], 4 DOF: [v; ω_z] with ω_z
 # about the base z axis, 3 DOF: v), measured in B (= C, the camera is fixed), v and ω expressed in
@@ -25,16 +26,17 @@ def ServoController_(T):
         """V = −λ L̂⁺ e for a task (features.tasks): the leg-limb law (3.73) with a LimbTask,
         the leg-direction law (3.59) with a DirectionTask, the 3D pose law (2.24) with a PoseTask.
 
-        MEASURES the image limbs ⁱᵐnᵢʲ and leg directions ᶜuᵢ (extraction block) and the joint
-        positions q (joint sensors). ESTIMATES the robot geometry and the camera pose X̂_CB:
-        Â1i = A1i(q) from the geometry, Â2i = Â1i + L ûᵢ ((4.23)), the nacelle's internal
-        configuration fitted to the Â2i; L̂ is evaluated at those.
+        MEASURES the image limbs ⁱᵐnᵢʲ and leg directions ᶜuᵢ (extraction block). L̂ is evaluated
+        at the ESTIMATED kinematics of the ``estimation`` block (systems.estimation): with joint
+        sensors Â1i = A1i(q) from the geometry, Â2i = Â1i + L ûᵢ ((4.23)), the nacelle's
+        internal configuration fitted to the Â2i.
 
-        Inputs ``limbs`` (legs × 2 × 3), ``leg_directions_C`` (legs × 3), ``joint_positions``,
-        ``target_pose_C`` (the measured target pose), ``leg_validity`` (1 where a leg's features
-        are valid) and, optionally, ``target_validity`` (1 when the target's pose was measured;
-        unconnected: always). Outputs ``platform_twist_at_Co_in_C`` V (see TWIST_PORT),
-        ``servo_status`` (1, or 0 when it stopped the robot) and ``feature_error`` e.
+        Inputs ``limbs`` (legs × 2 × 3), ``leg_directions_C`` (legs × 3), ``target_pose_C`` (the
+        measured target pose), ``estimated_kinematics`` (the estimation block's output),
+        ``leg_validity`` (1 where a leg's features are valid) and, optionally,
+        ``target_validity`` (1 when the target's pose was measured; unconnected: always).
+        Outputs ``platform_twist_at_Co_in_C`` V (see TWIST_PORT), ``servo_status`` (1, or 0 when
+        it stopped the robot) and ``feature_error`` e.
 
         Lost features: the rows of legs whose features are invalid are left out of L̂ and e; if
         the remaining ones no longer determine the twist, or the pose law's target is not seen,
@@ -42,32 +44,30 @@ def ServoController_(T):
 
         Args:
             model: the ParallelRobotModel with the ESTIMATED geometry.
-            camera: the ESTIMATED camera (K̂, X̂_BC).
-            task: the task, with its desired features.
+            task: the task, with its desired features (and the estimated intrinsics K̂).
             gain: λ, 1/s: a number or an AdaptiveGain λ(‖e‖).
-            joint_sensors: whether the joint positions are used (systems.estimation).
         """
 
-        def _construct(self, model, camera, task, gain, joint_sensors=True, converter=None):
+        def _construct(self, model, task, gain, converter=None):
             LeafSystem_[T].__init__(self, converter)
             self.model = model
-            self.camera = camera
             self.task = task
-            self.joint_sensors = joint_sensors
             self.gain = gain if isinstance(gain, AdaptiveGain) else AdaptiveGain.constant(gain)
             n = model.leg_count
             self._limbs = self.DeclareVectorInputPort("limbs", 3 * LIMBS_PER_LEG * n)
             self._u = self.DeclareVectorInputPort("leg_directions_C", 3 * n)
-            self._q = self.DeclareVectorInputPort("joint_positions", model.actuator_count)
             self._target = self.DeclareVectorInputPort("target_pose_C", 12)
+            self._kinematics = self.DeclareAbstractInputPort(
+                ESTIMATED_KINEMATICS_PORT, Value[object]()
+            )
             self._validity = self.DeclareVectorInputPort("leg_validity", n)
             self._target_validity = self.DeclareVectorInputPort("target_validity", 1)
             tickets = {
                 self._target_validity.ticket(),
                 self._limbs.ticket(),
                 self._u.ticket(),
-                self._q.ticket(),
                 self._target.ticket(),
+                self._kinematics.ticket(),
                 self._validity.ticket(),
             }
             # (valid rows, L̂ on them, why they do not determine the twist): once per input.
@@ -96,15 +96,7 @@ def ServoController_(T):
             )
 
         def _construct_copy(self, other, converter=None):
-            Impl._construct(
-                self,
-                other.model,
-                other.camera,
-                other.task,
-                other.gain,
-                other.joint_sensors,
-                converter=converter,
-            )
+            Impl._construct(self, other.model, other.task, other.gain, converter=converter)
 
         def _measurements(self, context) -> Measurements:
             return measurements_from_ports(
@@ -116,16 +108,8 @@ def ServoController_(T):
 
         def interaction_matrix(self, context) -> np.ndarray:
             """L̂ (ė = L̂ V) at the current measurements."""
-            measured = self._measurements(context)
-            legs, _, G12, _, M = estimated_kinematics(
-                self.model,
-                self.camera,
-                measured,
-                self._q.Eval(context),
-                self.task.name == "pose",
-                self.joint_sensors,
-            )
-            return self.task.interaction(measured, legs, G12, M)
+            legs, _, G12, _, M = self._kinematics.Eval(context)
+            return self.task.interaction(self._measurements(context), legs, G12, M)
 
         def _valid_rows(self, context) -> np.ndarray:
             """The rows of L and e that come from legs whose features are valid."""

@@ -1,7 +1,7 @@
 """What the controller and IK blocks believe: the kinematics evaluated from measurements.
 
-One function for both blocks, so that they evaluate L̂ and D̂_inv at the same estimated
-configuration. The variants are the thesis's:
+One function, evaluated once per measurement by the ``estimation`` block for both blocks, so
+that they evaluate L̂ and D̂_inv at the same estimated configuration. The variants are the thesis's:
 
 - leg laws with joint sensors (§4.1, §4.2.2.1): A1i from the joints, u_i from vision,
   A2i = A1i + L u_i (4.23);
@@ -12,13 +12,20 @@ configuration. The variants are the thesis's:
 from __future__ import annotations
 
 import numpy as np
+from pydrake.common.value import Value
+from pydrake.systems.framework import LeafSystem_
+from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_servo.features.limbs import LIMBS_PER_LEG
 from drake_servo.features.tasks import Measurements
 from drake_servo.math.lines import camera_line_from_image_line
+from drake_servo.systems import SCALARS
 
 # The twist between controller and IK: see controller.TWIST_PORT.
 TWIST_ORIGIN_C = np.zeros(3)
+
+# The estimation block's output, read by the controller and the IK blocks.
+ESTIMATED_KINEMATICS_PORT = "estimated_kinematics"
 
 
 def measurements_from_ports(limbs, directions, target_pose, leg_count: int) -> Measurements:
@@ -47,3 +54,77 @@ def estimated_kinematics(
     n_C = camera_line_from_image_line(measured.limbs, camera.K)
     x_hat = model.coordinates_from_limbs(n_C, X_CB)
     return model.kinematics_from_pose(x_hat, X_CB, TWIST_ORIGIN_C)
+
+
+@TemplateSystem.define("KinematicsEstimation_", T_list=SCALARS)
+def KinematicsEstimation_(T):
+    class Impl(LeafSystem_[T]):
+        """The kinematics the controller and IK believe, evaluated once per measurement for both
+        (:func:`estimated_kinematics`), with the ESTIMATED geometry and camera.
+
+        Inputs ``limbs`` (legs × 2 × 3), ``leg_directions_C`` (legs × 3), ``joint_positions``
+        and ``target_pose_C`` (12), from the extraction block and the joint sensors. Output
+        ``estimated_kinematics``: (legs, G_1, G^1_2, D̂_inv, M) in the estimated camera frame,
+        twist at its origin (an abstract value).
+
+        Args:
+            model: the ParallelRobotModel with the ESTIMATED geometry.
+            camera: the ESTIMATED camera (K̂, X̂_BC).
+            from_target_pose: evaluate at the measured target pose (pose law).
+            joint_sensors: use the joint sensors, or estimate by vision alone.
+        """
+
+        def _construct(
+            self, model, camera, from_target_pose=False, joint_sensors=True, converter=None
+        ):
+            LeafSystem_[T].__init__(self, converter)
+            self.model = model
+            self.camera = camera
+            self.from_target_pose = from_target_pose
+            self.joint_sensors = joint_sensors
+            n = model.leg_count
+            self._limbs = self.DeclareVectorInputPort("limbs", 3 * LIMBS_PER_LEG * n)
+            self._u = self.DeclareVectorInputPort("leg_directions_C", 3 * n)
+            self._q = self.DeclareVectorInputPort("joint_positions", model.actuator_count)
+            self._target = self.DeclareVectorInputPort("target_pose_C", 12)
+            self.DeclareAbstractOutputPort(
+                ESTIMATED_KINEMATICS_PORT,
+                lambda: Value[object](None),
+                self._calc_kinematics,
+                prerequisites_of_calc={
+                    port.ticket() for port in (self._limbs, self._u, self._q, self._target)
+                },
+            )
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(
+                self,
+                other.model,
+                other.camera,
+                other.from_target_pose,
+                other.joint_sensors,
+                converter=converter,
+            )
+
+        def _calc_kinematics(self, context, value):
+            measured = measurements_from_ports(
+                self._limbs.Eval(context),
+                self._u.Eval(context),
+                self._target.Eval(context),
+                self.model.leg_count,
+            )
+            value.set_value(
+                estimated_kinematics(
+                    self.model,
+                    self.camera,
+                    measured,
+                    self._q.Eval(context),
+                    self.from_target_pose,
+                    self.joint_sensors,
+                )
+            )
+
+    return Impl
+
+
+KinematicsEstimation = KinematicsEstimation_[None]

@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import numpy as np
+from pydrake.common.value import Value
 from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-from drake_servo.features.limbs import LIMBS_PER_LEG
 from drake_servo.systems import SCALARS
 from drake_servo.systems.controller import TWIST_PORT
-from drake_servo.systems.estimation import estimated_kinematics, measurements_from_ports
+from drake_servo.systems.estimation import ESTIMATED_KINEMATICS_PORT
 
 
 @TemplateSystem.define("InverseKinematics_", T_list=SCALARS)
@@ -25,69 +25,36 @@ def InverseKinematics_(T):
           (2.40) or without them (2.43);
         - by vision alone (leg laws without joint sensors): the configuration fitted to the limbs.
 
-        Inputs ``platform_twist_at_Co_in_C`` V, ``limbs``, ``leg_directions_C``,
-        ``joint_positions``, ``target_pose_C``. Output ``actuated_joint_velocities`` q̇.
+        Inputs ``platform_twist_at_Co_in_C`` V and ``estimated_kinematics`` (the estimation
+        block's output, systems.estimation, which evaluates D̂_inv in one of those ways). Output
+        ``actuated_joint_velocities`` q̇.
 
         Args:
-            model: the ParallelRobotModel with the ESTIMATED geometry.
-            camera: the ESTIMATED camera (X̂_BC).
-            from_target_pose: evaluate D̂_inv at the measured target pose (pose law).
-            joint_sensors: use the joint sensors, or estimate by vision alone (systems.estimation).
+            actuator_count: the number of actuated joints.
+            dof: the size of the reduced twist V.
         """
 
-        def _construct(
-            self, model, camera, from_target_pose=False, joint_sensors=True, converter=None
-        ):
+        def _construct(self, actuator_count, dof, converter=None):
             LeafSystem_[T].__init__(self, converter)
-            self.model = model
-            self.camera = camera
-            self.from_target_pose = from_target_pose
-            self.joint_sensors = joint_sensors
-            self._twist = self.DeclareVectorInputPort(TWIST_PORT, model.dof)
-            self._limbs = self.DeclareVectorInputPort("limbs", 3 * LIMBS_PER_LEG * model.leg_count)
-            self._u = self.DeclareVectorInputPort("leg_directions_C", 3 * model.leg_count)
-            self._q = self.DeclareVectorInputPort("joint_positions", model.actuator_count)
-            self._target = self.DeclareVectorInputPort("target_pose_C", 12)
-            tickets = {
-                self._limbs.ticket(),
-                self._twist.ticket(),
-                self._u.ticket(),
-                self._q.ticket(),
-                self._target.ticket(),
-            }
+            self.actuator_count = actuator_count
+            self.dof = dof
+            self._twist = self.DeclareVectorInputPort(TWIST_PORT, dof)
+            self._kinematics = self.DeclareAbstractInputPort(
+                ESTIMATED_KINEMATICS_PORT, Value[object]()
+            )
             self.DeclareVectorOutputPort(
                 "actuated_joint_velocities",
-                model.actuator_count,
+                actuator_count,
                 self._calc_q_dot,
-                prerequisites_of_calc=tickets,
+                prerequisites_of_calc={self._twist.ticket(), self._kinematics.ticket()},
             )
 
         def _construct_copy(self, other, converter=None):
-            Impl._construct(
-                self,
-                other.model,
-                other.camera,
-                other.from_target_pose,
-                other.joint_sensors,
-                converter=converter,
-            )
+            Impl._construct(self, other.actuator_count, other.dof, converter=converter)
 
         def inverse_kinematic_matrix(self, context) -> np.ndarray:
             """D̂_inv at the current measurements."""
-            measured = measurements_from_ports(
-                self._limbs.Eval(context),
-                self._u.Eval(context),
-                self._target.Eval(context),
-                self.model.leg_count,
-            )
-            return estimated_kinematics(
-                self.model,
-                self.camera,
-                measured,
-                self._q.Eval(context),
-                self.from_target_pose,
-                self.joint_sensors,
-            )[3]
+            return self._kinematics.Eval(context)[3]
 
         def _calc_q_dot(self, context, output):
             output.SetFromVector(self.inverse_kinematic_matrix(context) @ self._twist.Eval(context))
