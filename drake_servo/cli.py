@@ -288,6 +288,7 @@ def _run_montecarlo(args: argparse.Namespace) -> int:
             camera_rotation_rad=args.camera_rotation_error,
             focal_relative=args.focal_error,
         ),
+        **({"batch_size": args.batch_size} if args.batch_size else {}),
     )
     executor = None
     if args.scheduler:
@@ -400,6 +401,13 @@ def parser() -> argparse.ArgumentParser:
     montecarlo.add_argument("--seed", type=int, default=0)
     montecarlo.add_argument("--db", required=True, help="SQLite file of the results")
     montecarlo.add_argument("--workers", type=int, default=1, help="local processes")
+    montecarlo.add_argument(
+        "--batch-size",
+        type=int,
+        default=None,
+        help="samples integrated together, evaluated at once by the blocks (leg laws with "
+        "joint sensors; default 32; 1: one by one)",
+    )
     montecarlo.add_argument("--scheduler", default="", help="a Dask scheduler's address")
     montecarlo.add_argument("--resume", action="store_true", help="finish an interrupted study")
     montecarlo.add_argument("--duration", type=float, default=None, help="s (default 15/λ)")

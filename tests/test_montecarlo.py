@@ -91,6 +91,8 @@ def test_killed_study_resumes_with_every_sample_exactly_once(tmp_path):
         "5",
         "--duration",
         "2",
+        "--batch-size",
+        "2",
         "--db",
         str(db),
         "--base-point-error",

@@ -5,13 +5,16 @@ A study is data (:class:`MonteCarloStudy`). Sample i's inputs depend only on (se
 estimated robot and camera (the hats), the start pose and the noise seed. Samples run through any
 ``concurrent.futures.Executor``: inline (1 worker), a local process pool, or Dask distributed
 (``dask.distributed.Client(address).get_executor()``); the diagram is built inside the worker
-(diagrams cannot be pickled).
+(diagrams cannot be pickled). The unit of work is a batch of consecutive samples
+(``batch_size``), integrated together (analysis.simulation.simulate_batch) where the law allows
+it; batches are fixed by the sample indices, so results do not depend on what runs them.
 """
 
 from __future__ import annotations
 
 import dataclasses as dc
 import functools
+import itertools
 import json
 import sqlite3
 import sys
@@ -25,8 +28,9 @@ from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.systems.analysis import SimulatorConfig
 
 from drake_servo.analysis.linearization import linearize_at_goal
-from drake_servo.analysis.simulation import SimulationResult, simulate
+from drake_servo.analysis.simulation import SimulationResult, simulate, simulate_batch
 from drake_servo.diagrams.scenario import (
+    BATCH_LAWS,
     Scenario,
     ScenarioError,
     ServoSetup,
@@ -81,6 +85,10 @@ class MonteCarloStudy:
         max_wall_time_s: a sample whose simulation takes longer than this (wall time, s) is
             stopped and recorded as failed with that reason, so one crawling integrator cannot
             stall a study.
+        batch_size: samples i with the same i // batch_size run as one batch: one diagram whose
+            blocks evaluate them all at once (leg laws with joint sensors; the others run one
+            by one). Each is integrated at least as accurately as alone (the batch takes the
+            steps of its most demanding sample); 1 runs every sample alone.
     """
 
     robot: str = "gough-stewart"
@@ -98,6 +106,7 @@ class MonteCarloStudy:
     accuracy: float = 1e-6
     max_step_size: float = 1.0
     max_wall_time_s: float = 60.0
+    batch_size: int = 32
 
     def to_json(self) -> str:
         return json.dumps(dc.asdict(self), sort_keys=True)
@@ -172,9 +181,14 @@ def sample_inputs(study: MonteCarloStudy, index: int) -> dict:
 
 
 def run_sample(study_json: str, index: int) -> dict:
-    """Run one sample (in a worker): its inputs, outcome and linearized margin at the goal."""
+    """Run one sample alone (in a worker): its inputs, outcome and linearized margin."""
+    return run_batch(study_json, [index], batch=False)[0]
+
+
+def run_batch(study_json: str, indices: list[int], batch: bool = True) -> list[dict]:
+    """Run samples (in a worker), together as one batch when the law allows it: per sample its
+    inputs, outcome and linearized margin at the goal (Drake's Linearize of its own loop)."""
     study = _study_from_json(study_json)
-    inputs = sample_inputs(study, index)
     scenario = Scenario(
         robot=study.robot,
         law=study.law,
@@ -183,8 +197,6 @@ def run_sample(study_json: str, index: int) -> dict:
         tolerance=study.tolerance,
         joint_sensors=study.joint_sensors,
         limb_noise_deg=study.limb_noise_deg,
-        noise_seed=inputs["noise_seed"],
-        start=inputs["start"],
         max_wall_time_s=study.max_wall_time_s,
         simulator=SimulatorConfig(
             integration_scheme="runge_kutta5",
@@ -192,7 +204,39 @@ def run_sample(study_json: str, index: int) -> dict:
             max_step_size=study.max_step_size,
         ),
     )
-    # The start was checked (reachable, regular, seen) by sample_inputs on the same set-up.
+    inputs = [sample_inputs(study, index) for index in indices]
+    setups = [_sample_setup(study, sample) for sample in inputs]
+    rows = []
+    for index, sample, setup in zip(indices, inputs, setups, strict=True):
+        row = {"sample": index, "inputs": sample}
+        try:
+            row["linearized_margin"] = linearize_at_goal(
+                dc.replace(setup, limb_noise_deg=0.0)
+            ).margin
+        except Exception as error:  # Linearize surfaces failures as SystemExit too (DESIGN.md §9)
+            row["linearized_margin"] = float("nan")
+            row["margin_failure"] = str(error)
+        rows.append(row)
+    if batch and study.law in BATCH_LAWS and study.joint_sensors:
+        results = simulate_batch(scenario, setups)
+    else:
+        results = [simulate(scenario, setup) for setup in setups]
+    for row, result in zip(rows, results, strict=True):
+        summary = result.summary
+        row.update(
+            converged=summary["converged"],
+            final_translation_error_m=summary["final_translation_error_m"],
+            final_rotation_error_rad=summary["final_rotation_error_rad"],
+            time_to_converge_s=interpolated_time_to_converge(result, study.tolerance),
+            failure=summary["failure"],
+            wall_time_s=summary["wall_time_s"],
+        )
+    return rows
+
+
+def _sample_setup(study: MonteCarloStudy, inputs: dict) -> ServoSetup:
+    """The set-up of a sample: the study's, with the sample's start, noise seed and estimates.
+    (The start was checked, reachable, regular and seen, by sample_inputs on the same set-up.)"""
     setup = dc.replace(
         _reference_setup(study),
         start=np.asarray(inputs["start"], dtype=float),
@@ -206,25 +250,7 @@ def run_sample(study_json: str, index: int) -> dict:
         K=np.array(inputs["camera_K"]),
         X_BC=RigidTransform(np.array(inputs["camera_X_BC"])),
     )
-    setup = setup.with_estimates(model_hat, camera_hat)
-    row = {"sample": index, "inputs": inputs}
-    try:
-        margin = linearize_at_goal(dc.replace(setup, limb_noise_deg=0.0)).margin
-    except Exception as error:  # Linearize surfaces failures as SystemExit too (DESIGN.md §9)
-        margin = float("nan")
-        row["margin_failure"] = str(error)
-    result = simulate(scenario, setup)
-    summary = result.summary
-    row.update(
-        converged=summary["converged"],
-        final_translation_error_m=summary["final_translation_error_m"],
-        final_rotation_error_rad=summary["final_rotation_error_rad"],
-        time_to_converge_s=interpolated_time_to_converge(result, study.tolerance),
-        linearized_margin=margin,
-        failure=summary["failure"],
-        wall_time_s=summary["wall_time_s"],
-    )
-    return row
+    return setup.with_estimates(model_hat, camera_hat)
 
 
 def interpolated_time_to_converge(result: SimulationResult, tolerance: float) -> float | None:
@@ -267,8 +293,8 @@ CREATE TABLE IF NOT EXISTS samples (
 
 
 class StudyStore:
-    """One SQLite file of studies and their samples (one row per sample, written as it arrives;
-    each row is its own transaction, so a killed run leaves only whole rows)."""
+    """One SQLite file of studies and their samples (one row per sample, written as its batch
+    arrives; each batch is its own transaction, so a killed run leaves only whole batches)."""
 
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
@@ -298,22 +324,26 @@ class StudyStore:
         rows = self.connection.execute("SELECT sample FROM samples WHERE study = ?", (study_id,))
         return {r[0] for r in rows}
 
-    def add(self, study_id: int, row: dict) -> None:
+    def add(self, study_id: int, rows: list[dict]) -> None:
+        """Store rows (a batch's) in one transaction: all of them or, killed, none."""
         with self.connection:
-            self.connection.execute(
+            self.connection.executemany(
                 "INSERT OR REPLACE INTO samples VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                (
-                    study_id,
-                    row["sample"],
-                    json.dumps(row["inputs"]),
-                    int(row["converged"]),
-                    row["final_translation_error_m"],
-                    row["final_rotation_error_rad"],
-                    row["time_to_converge_s"],
-                    row["linearized_margin"],
-                    row["failure"],
-                    row["wall_time_s"],
-                ),
+                [
+                    (
+                        study_id,
+                        row["sample"],
+                        json.dumps(row["inputs"]),
+                        int(row["converged"]),
+                        row["final_translation_error_m"],
+                        row["final_rotation_error_rad"],
+                        row["time_to_converge_s"],
+                        row["linearized_margin"],
+                        row["failure"],
+                        row["wall_time_s"],
+                    )
+                    for row in rows
+                ],
             )
 
     def rows(self, study_id: int) -> list[dict]:
@@ -362,10 +392,10 @@ def read_export(path: str | Path):
 
 
 # Running -------------------------------------------------------------------------------------
-# A local pool's worker is replaced after this many samples. pydrake 1.51 never frees a Python
-# LeafSystem that declares a port (RobotLocomotion/drake#22515, #24162), so every diagram built
-# stays in memory: about 2 MB per sample (its loop and its linearization). A fresh pool (fork)
-# costs a fraction of a second against its workers' 250 samples each.
+# A local pool's worker is replaced after about this many samples (whole batches). pydrake 1.51
+# never frees a Python LeafSystem that declares a port (RobotLocomotion/drake#22515, #24162), so
+# every diagram built stays in memory: about 1 MB per sample (its linearization) and 2 MB per
+# batch. A fresh pool (fork) costs a fraction of a second against its workers' 250 samples each.
 SAMPLES_PER_WORKER = 250
 
 
@@ -395,29 +425,35 @@ def run_study(
     store = StudyStore(db)
     study_id = store.study_id(study, resume)
     todo = sorted(set(range(study.samples)) - store.completed(study_id))
+    batches = [
+        list(batch) for _, batch in itertools.groupby(todo, key=lambda i: i // study.batch_size)
+    ]
     text = study.to_json()
     start = time.perf_counter()
     if executor is None and workers <= 1:
-        results = (run_sample(text, i) for i in todo)
+        results = (run_batch(text, batch) for batch in batches)
     elif executor is None:
-        results = _local_pool_results(text, todo, workers)
+        waves = max(1, SAMPLES_PER_WORKER // study.batch_size)
+        results = _local_pool_results(text, batches, workers, waves)
     else:
-        futures = [executor.submit(run_sample, text, i) for i in todo]
+        futures = [executor.submit(run_batch, text, batch) for batch in batches]
         results = _as_completed_results(futures, None)
-    for done, row in enumerate(results, start=1):
-        store.add(study_id, row)
+    done = 0
+    for rows in results:
+        store.add(study_id, rows)
+        done += len(rows)
         if progress:
             progress(done, len(todo), start)
     return summarize(store.rows(study_id), study, time.perf_counter() - start, len(todo))
 
 
-def _local_pool_results(text: str, todo: list[int], workers: int):
-    """The samples on local process pools of ``workers``, a fresh pool for every
-    SAMPLES_PER_WORKER samples per worker (Python 3.11's ``max_tasks_per_child`` > 1 deadlocks)."""
-    wave = workers * SAMPLES_PER_WORKER
-    for begin in range(0, len(todo), wave):
+def _local_pool_results(text: str, batches: list[list[int]], workers: int, per_worker: int):
+    """The batches on local process pools of ``workers``, a fresh pool for every ``per_worker``
+    batches per worker (Python 3.11's ``max_tasks_per_child`` > 1 deadlocks)."""
+    wave = workers * per_worker
+    for begin in range(0, len(batches), wave):
         pool = ProcessPoolExecutor(workers)
-        futures = [pool.submit(run_sample, text, i) for i in todo[begin : begin + wave]]
+        futures = [pool.submit(run_batch, text, batch) for batch in batches[begin : begin + wave]]
         yield from _as_completed_results(futures, pool)
 
 

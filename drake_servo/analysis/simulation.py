@@ -10,7 +10,13 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import EventStatus
 
 from drake_servo.analysis.observability import require_observable
-from drake_servo.diagrams.scenario import Scenario, ServoSetup, default_duration, make_setup
+from drake_servo.diagrams.scenario import (
+    Scenario,
+    ServoSetup,
+    default_duration,
+    make_setup,
+    stacked_setup,
+)
 from drake_servo.diagrams.servo import LOGGED_SIGNALS, build_servo_diagram
 from drake_servo.math.pose import pose_error, pose_from_coordinates
 from drake_servo.robots.model import SingularConfigurationError
@@ -125,13 +131,32 @@ def simulate(
             "video": str(recording.video) if recording.video is not None else None,
         }
     wall_time = time.perf_counter() - wall_start
-
     context = simulator.get_context()
+    run = _Run(context.get_time(), wall_time, simulator.get_num_steps_taken(), failure[-1:])
+    return _result(scenario, setup, _logs(diagram, context), run, recorded)
+
+
+@dc.dataclass
+class _Run:
+    """How a simulation went: simulated and wall time, steps, and the failure if any."""
+
+    simulated_time_s: float
+    wall_time_s: float
+    integrator_steps: int
+    failure: list[str]
+
+
+def _logs(diagram, context) -> dict[str, SignalLog]:
     logs = {}
     for name in LOGGED_SIGNALS:
         log = diagram.GetSubsystemByName(name).FindLog(context)
         logs[name] = SignalLog(log.sample_times().copy(), log.data().T.copy())
+    return logs
 
+
+def _result(
+    scenario: Scenario, setup: ServoSetup, logs: dict[str, SignalLog], run: _Run, recorded: dict
+) -> SimulationResult:
     pose_log = logs["pose_log"]
     dof = setup.model.dof
     errors = _pose_errors(pose_log.values, setup.goal, dof)
@@ -139,7 +164,7 @@ def simulate(
         pose_from_coordinates(setup.start, dof), pose_from_coordinates(setup.goal, dof)
     )
     final = errors[-1]
-    converged = not failure and bool(np.all(final <= scenario.tolerance))
+    converged = not run.failure and bool(np.all(final <= scenario.tolerance))
     summary = {
         "robot": setup.robot,
         "law": setup.law,
@@ -160,10 +185,67 @@ def simulate(
         "time_to_converge_s": (
             time_to_converge(pose_log.times, errors, scenario.tolerance) if converged else None
         ),
-        "simulated_time_s": float(context.get_time()),
-        "wall_time_s": wall_time,
-        "integrator_steps": simulator.get_num_steps_taken(),
-        "failure": failure[-1] if failure else None,
+        "simulated_time_s": float(run.simulated_time_s),
+        "wall_time_s": run.wall_time_s,
+        "integrator_steps": run.integrator_steps,
+        "failure": run.failure[-1] if run.failure else None,
         **recorded,
     }
     return SimulationResult(summary=summary, logs=logs, setup=setup)
+
+
+def simulate_batch(scenario: Scenario, setups: list[ServoSetup]) -> list[SimulationResult]:
+    """Run the loops of set-ups that differ only in their estimates, starts and noise seeds
+    together: one diagram whose blocks evaluate every loop at once (diagrams.scenario.
+    stacked_setup), integrated with ``scenario.simulator``; one result per set-up, as
+    :func:`simulate` gives it within the integrator's accuracy (the batch takes the steps of its
+    most demanding loop, so each loop is integrated at least as accurately as alone).
+
+    A loop that its controller stopped or whose joints left their range, and every loop of a
+    batch that met an error (a singular or unreachable configuration) or the wall-time limit,
+    is run again alone with :func:`simulate`: its result and failure are then simulate's.
+    """
+    if len(setups) == 1:
+        return [simulate(scenario, setups[0])]
+    require_observable(setups[0])  # the true geometry's property, shared by the batch
+    batch = stacked_setup(setups)
+    diagram = build_servo_diagram(batch)
+    simulator = Simulator(diagram)
+    ApplySimulatorConfig(scenario.simulator, simulator)
+    wall_start = time.perf_counter()
+    limit = scenario.max_wall_time_s
+
+    def monitor(root_context):
+        if limit is not None and time.perf_counter() - wall_start > limit:
+            return EventStatus.ReachedTermination(diagram, "wall-time limit")
+        return EventStatus.Succeeded()
+
+    simulator.set_monitor(monitor)
+    simulator.Initialize()
+    try:
+        simulator.AdvanceTo(default_duration(scenario))
+    except (SingularConfigurationError, ValueError):
+        return [simulate(scenario, setup) for setup in setups]
+    context = simulator.get_context()
+    if context.get_time() < default_duration(scenario):  # stopped by the wall-time limit
+        return [simulate(scenario, setup) for setup in setups]
+    logs = _logs(diagram, context)
+    count = len(setups)
+    run = _Run(
+        context.get_time(),
+        (time.perf_counter() - wall_start) / count,
+        simulator.get_num_steps_taken(),
+        [],
+    )
+    results = []
+    for k, setup in enumerate(setups):
+        own = {
+            name: SignalLog(log.times, log.values.reshape(len(log.times), count, -1)[:, k])
+            for name, log in logs.items()
+        }
+        stopped = np.any(own["status_log"].values < 0.5)
+        if stopped or not np.all(setup.model.joints_in_range(own["joint_log"].values)):
+            results.append(simulate(scenario, setup))
+        else:
+            results.append(_result(scenario, setup, own, run, {}))
+    return results

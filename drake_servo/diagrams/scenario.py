@@ -9,7 +9,7 @@ from pydrake.systems.analysis import SimulatorConfig
 
 from drake_servo.features.tasks import AdaptiveGain
 from drake_servo.math.pose import COORDINATE_NAMES
-from drake_servo.robots.camera import PinholeCamera
+from drake_servo.robots.camera import CameraStack, PinholeCamera
 from drake_servo.robots.description import load_robot_description
 from drake_servo.robots.model import ParallelRobotModel
 from drake_servo.systems.camera import (
@@ -19,6 +19,8 @@ from drake_servo.systems.camera import (
 )
 
 LAWS = ("limbs", "directions", "pose")
+# The laws whose blocks evaluate a batch of loops at once (stacked_setup).
+BATCH_LAWS = ("limbs", "directions")
 CAMERAS = ("analytic", "rendered")
 
 # Default convergence tolerance on the final pose error, in m for the translation and rad for
@@ -135,6 +137,53 @@ class ServoSetup:
             estimated_model=model or self.estimated_model,
             estimated_camera=camera or self.estimated_camera,
         )
+
+
+    @property
+    def samples(self) -> tuple[int, ...]:
+        """() for one loop; (count,) for a batch of loops (:func:`stacked_setup`)."""
+        return self.start.shape[:-1]
+
+
+def stacked_setup(setups: list[ServoSetup]) -> ServoSetup:
+    """One set-up for a batch of independent loops (analysis.batch): setups[0] with the starts,
+    noise seeds, estimated models (ParallelRobotModel.stacked) and estimated cameras
+    (CameraStack) of all of them stacked along a leading sample axis.
+
+    The set-ups must share everything else: the same true model and camera objects (set-ups
+    made from one with ``dc.replace`` or ``with_estimates``), robot, law, gain and options. The
+    law must evaluate its kinematics batch-wise: the leg laws (limbs,
+    directions) with joint sensors and the analytic, continuous or sampled camera.
+    """
+    reference = setups[0]
+    if reference.law not in BATCH_LAWS or not reference.joint_sensors:
+        raise ScenarioError(
+            f"the {reference.law} law{'' if reference.joint_sensors else ' by vision alone'} "
+            f"does not run in batches: only {', '.join(BATCH_LAWS)} with joint sensors do"
+        )
+    if reference.rendered_camera:
+        raise ScenarioError("a rendered camera does not run in batches (images, one per loop)")
+    shared = ("robot", "law", "goal", "gain", "joint_sensors", "adaptive_gain", "limb_noise_deg")
+    shared += ("frame_rate_hz", "sampled_camera", "latency_frames")
+    for setup in setups[1:]:
+        different = [
+            name
+            for name in ("model", "camera")
+            if getattr(setup, name) is not getattr(reference, name)
+        ] + [
+            name
+            for name in shared
+            if not np.array_equal(getattr(setup, name), getattr(reference, name))
+        ]
+        if different:
+            raise ScenarioError(f"a batch's set-ups differ in {', '.join(different)}")
+    return dc.replace(
+        reference,
+        estimated_model=ParallelRobotModel.stacked([s.estimated_model for s in setups]),
+        estimated_camera=CameraStack.stacked([s.estimated_camera for s in setups]),
+        start=np.stack([s.start for s in setups]),
+        noise_seed=np.array([s.noise_seed for s in setups]),
+    )
 
 
 def _pose_vector(values, fallback, dof: int, what: str) -> np.ndarray:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder, TriggerType
 from pydrake.systems.primitives import LogVectorOutput
 
@@ -10,7 +11,7 @@ from drake_servo.diagrams.rendered import (
     add_rendered_front_end,
     rendered_goal_features,
 )
-from drake_servo.diagrams.scenario import ServoSetup
+from drake_servo.diagrams.scenario import ScenarioError, ServoSetup
 from drake_servo.features.tasks import DirectionTask, LimbTask, PoseTask
 from drake_servo.systems.camera import (
     AnalyticCamera,
@@ -32,6 +33,7 @@ LOGGED_SIGNALS = {
     "twist_log": ("controller", TWIST_PORT),
     "feature_error_log": ("controller", "feature_error"),
     "visibility_log": ("camera", "leg_visibility"),
+    "status_log": ("controller", "servo_status"),
 }
 
 
@@ -59,7 +61,10 @@ def servo_task(
     if setup.law == "limbs":
         return LimbTask(taught.limbs, setup.estimated_camera.K)
     if setup.law == "directions":
-        return DirectionTask.from_limbs(taught.limbs, setup.estimated_camera.K)
+        K = setup.estimated_camera.K
+        return DirectionTask.from_limbs(
+            np.broadcast_to(taught.limbs, K.shape[:-2] + taught.limbs.shape), K
+        )
     if setup.law == "pose":
         model_hat = setup.estimated_model
         return PoseTask(
@@ -125,9 +130,15 @@ def build_servo_diagram(
     a ``meshcat``, a MeshcatServoView draws the robot, the camera and the goal ghost live.
     With a ``recording`` (rendered camera), a ``frame_recorder`` keeps frames with the measured
     features drawn over them (visualization.camera_frames).
+
+    A batch set-up (diagrams.scenario.stacked_setup) gives the same blocks, each evaluating
+    every loop of the batch at once (every port holds all samples, sample-major).
     """
     builder = DiagramBuilder()
     model_hat, camera_hat = setup.estimated_model, setup.estimated_camera
+    samples = setup.samples[0] if setup.samples else None
+    if samples is not None and meshcat is not None:
+        raise ScenarioError("a batch of loops cannot be drawn in Meshcat: draw one of them")
     taught = taught_features(setup)
     plant = builder.AddNamedSystem("plant", KinematicPlant(setup.model, setup.start))
     if setup.rendered_camera:
@@ -155,14 +166,16 @@ def build_servo_diagram(
             camera_hat,
             from_target_pose=setup.law == "pose",
             joint_sensors=setup.joint_sensors,
+            samples=samples,
         ),
     )
     controller = builder.AddNamedSystem(
         "controller",
-        ServoController(model_hat, servo_task(setup, taught), setup.gain_law),
+        ServoController(model_hat, servo_task(setup, taught), setup.gain_law, samples),
     )
     ik = builder.AddNamedSystem(
-        "inverse_kinematics", InverseKinematics(model_hat.actuator_count, model_hat.dof)
+        "inverse_kinematics",
+        InverseKinematics(model_hat.actuator_count, model_hat.dof, samples),
     )
 
     if setup.rendered_camera:
@@ -186,7 +199,9 @@ def build_servo_diagram(
         if recording is not None:
             _add_frame_recorder(builder, setup, front, taught, recording)
     else:
-        camera = builder.AddNamedSystem("camera", AnalyticCamera(setup.model, setup.camera))
+        camera = builder.AddNamedSystem(
+            "camera", AnalyticCamera(setup.model, setup.camera, samples)
+        )
         builder.Connect(plant.GetOutputPort("platform_pose"), camera.GetInputPort("platform_pose"))
         for port in ("image_limbs", "target_pose"):
             builder.Connect(camera.GetOutputPort(port), extraction.GetInputPort(port))

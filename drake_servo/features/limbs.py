@@ -80,7 +80,8 @@ def limb_servo_matrix(
     M: np.ndarray,
 ) -> np.ndarray:
     """Stacked N (3.72) of all limbs, shape (3·m, dof), m = LIMBS_PER_LEG · legs, rows in the
-    order leg, limb, component (the order of :func:`limb_error` flattened).
+    order leg, limb, component (the order of :func:`limb_error` flattened); (S..., 3·m, dof)
+    for a batch (leading sample axes of every argument but n_im_desired).
 
     Args:
         n_im: current image limbs, (legs, 2, 3).
@@ -93,8 +94,12 @@ def limb_servo_matrix(
     """
     n_C = camera_line_from_image_line(n_im, K)
     L_C = limb_velocity_matrix(
-        n_C, u_C[:, None, :], p_CA2[:, None, :], G12[:, None, :, :], M[:, None, :, :]
+        n_C,
+        u_C[..., None, :],
+        p_CA2[..., None, :],
+        G12[..., None, :, :],
+        M[..., None, :, :],
     )
     L_im = image_line_jacobian(n_im, K) @ L_C
     N = -skew(n_im_desired) @ L_im
-    return N.reshape(-1, N.shape[-1])
+    return N.reshape(*N.shape[:-4], -1, N.shape[-1])

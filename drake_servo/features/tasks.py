@@ -24,7 +24,7 @@ from drake_servo.features.pose import (
     target_twist_matrix,
 )
 from drake_servo.math.rotation import skew
-from drake_servo.math.scalar import cross, value_of
+from drake_servo.math.scalar import cross, dot, value_of
 
 
 @dc.dataclass(frozen=True)
@@ -50,10 +50,11 @@ class LimbTask:
 
     @property
     def error_size(self) -> int:
-        return 3 * LIMBS_PER_LEG * len(self.desired_limbs)
+        return 3 * LIMBS_PER_LEG * self.desired_limbs.shape[-3]
 
     def error(self, measured: Measurements) -> np.ndarray:
-        return limb_error(measured.limbs, self.desired_limbs).reshape(-1)
+        e = limb_error(measured.limbs, self.desired_limbs)
+        return e.reshape(*e.shape[:-3], -1)
 
     def interaction(self, measured: Measurements, legs, G12, M) -> np.ndarray:
         return limb_servo_matrix(
@@ -65,7 +66,7 @@ class LimbTask:
 class DirectionTask:
     """Leg-direction servo: eᵢ = ᶜuᵢ × ᶜuᵢ* (3.54), ė = L V with Lᵢ = −[ᶜuᵢ*]× Mᵢ (3.57–3.58)."""
 
-    desired_directions: np.ndarray  # (legs, 3)
+    desired_directions: np.ndarray  # (legs, 3), or (samples, legs, 3) for a batch
 
     name = "directions"
     rows_per_leg = 3
@@ -77,14 +78,15 @@ class DirectionTask:
 
     @property
     def error_size(self) -> int:
-        return 3 * len(self.desired_directions)
+        return 3 * self.desired_directions.shape[-2]
 
     def error(self, measured: Measurements) -> np.ndarray:
-        return cross(measured.directions, self.desired_directions).reshape(-1)
+        e = cross(measured.directions, self.desired_directions)
+        return e.reshape(*e.shape[:-2], -1)
 
     def interaction(self, measured: Measurements, legs, G12, M) -> np.ndarray:
         L = -skew(self.desired_directions) @ M
-        return L.reshape(-1, L.shape[-1])
+        return L.reshape(*L.shape[:-3], -1, L.shape[-1])
 
 
 @dc.dataclass(frozen=True)
@@ -141,8 +143,9 @@ class AdaptiveGain:
         return cls(gain, gain, 0.0)
 
     def __call__(self, error: np.ndarray):
-        squared = error @ error
-        if self.slope == 0.0 or value_of(squared) == 0.0:
+        """λ of an error (size,), or of each sample's error (S..., size) of a float batch."""
+        squared = dot(error, error)
+        if self.slope == 0.0 or (squared.ndim == 0 and value_of(squared[()]) == 0.0):
             return self.at_zero
         return self.at_infinity + (self.at_zero - self.at_infinity) * np.exp(
             -self.slope * np.sqrt(squared)

@@ -2,14 +2,25 @@
 
 A line of the image is the unit normal n of its interpretation plane (3.4): the plane through
 the optical centre that contains the line. Camera-frame normals ``n_C`` and image (pixel)
-normals ``n_im`` are related by (3.7). Vector arguments may be stacks (..., 3).
+normals ``n_im`` are related by (3.7). Vector arguments may be stacks (..., 3); an intrinsic
+matrix K is (3, 3), or one per sample (S..., 3, 3) for stacks (S..., ..., 3) of a batch.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from drake_servo.math.scalar import cross, norm, outer, smallest_value, values_of
+from drake_servo.math.scalar import (
+    aligned,
+    cross,
+    matrix_from_entries,
+    norm,
+    outer,
+    row_times,
+    smallest_value,
+    transposed,
+    values_of,
+)
 
 
 def plucker_normal(p_CA: np.ndarray, u_C: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -61,33 +72,35 @@ def direction_from_limbs(n1_C: np.ndarray, n2_C: np.ndarray) -> np.ndarray:
 
 
 def intrinsic_matrix_inverse(K: np.ndarray) -> np.ndarray:
-    """Closed-form inverse of the upper-triangular intrinsic matrix K (2.4)."""
-    au, auv, u0 = K[0, 0], K[0, 1], K[0, 2]
-    av, v0 = K[1, 1], K[1, 2]
+    """Closed-form inverse of the upper-triangular intrinsic matrix K (2.4) (of each, for one
+    per sample)."""
+    K = np.asarray(K)
+    au, auv, u0 = K[..., 0, 0], K[..., 0, 1], K[..., 0, 2]
+    av, v0 = K[..., 1, 1], K[..., 1, 2]
     zero = 0.0 * au
-    return np.array(
+    return matrix_from_entries(
         [
             [1.0 / au, -auv / (au * av), (auv * v0 - av * u0) / (au * av)],
             [zero, 1.0 / av, -v0 / av],
             [zero, zero, zero + 1.0],
-        ],
-        dtype=np.asarray(K).dtype,
+        ]
     )
 
 
 def image_line_from_camera_line(n_C: np.ndarray, K: np.ndarray) -> np.ndarray:
     """ⁱᵐn = K⁻ᵀ ᶜn / ‖K⁻ᵀ ᶜn‖ (3.7)."""
-    m = n_C @ intrinsic_matrix_inverse(K)  # row form of K⁻ᵀ n
+    m = row_times(n_C, intrinsic_matrix_inverse(K))  # row form of K⁻ᵀ n
     return m / norm(m)[..., None]
 
 
 def camera_line_from_image_line(n_im: np.ndarray, K: np.ndarray) -> np.ndarray:
     """ᶜn = Kᵀ ⁱᵐn / ‖Kᵀ ⁱᵐn‖ (3.7)."""
-    m = n_im @ K  # row form of Kᵀ n
+    m = row_times(n_im, K)  # row form of Kᵀ n
     return m / norm(m)[..., None]
 
 
 def image_line_jacobian(n_im: np.ndarray, K: np.ndarray) -> np.ndarray:
     """ⁱᵐJ_c = ‖Kᵀ ⁱᵐn‖ (I − ⁱᵐn ⁱᵐnᵀ) K⁻ᵀ (3.69): ⁱᵐṅ = ⁱᵐJ_c ᶜṅ for unit ᶜn."""
-    scale = norm(n_im @ K)[..., None, None]
-    return scale * (np.eye(3) - outer(n_im, n_im)) @ intrinsic_matrix_inverse(K).T
+    scale = norm(row_times(n_im, K))[..., None, None]
+    K_inverse_T = aligned(transposed(intrinsic_matrix_inverse(K)), n_im, 2)
+    return scale * (np.eye(3) - outer(n_im, n_im)) @ K_inverse_T

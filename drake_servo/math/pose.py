@@ -12,7 +12,7 @@ from pydrake.autodiffutils import AutoDiffXd
 from pydrake.math import RigidTransform_, RollPitchYaw_, RotationMatrix_
 
 from drake_servo.math.rotation import theta_u_from_rotation
-from drake_servo.math.scalar import is_float_array
+from drake_servo.math.scalar import is_float_array, matrix_from_entries
 
 # Drake's instantiations per scalar, looked up once: a template lookup costs more than the call.
 _RIGID_TRANSFORM = {T: RigidTransform_[T] for T in (float, AutoDiffXd)}
@@ -58,10 +58,30 @@ def angular_velocity_from_rpy_rate_matrix(rpy: np.ndarray) -> np.ndarray:
     )
 
 
+def rotation_from_rpy(rpy: np.ndarray) -> np.ndarray:
+    """R = Rz(yaw) Ry(pitch) Rx(roll) (Drake's ``RollPitchYaw``) of (a stack of) roll-pitch-yaw
+    vectors (..., 3): shape (..., 3, 3)."""
+    rpy = np.asarray(rpy)
+    cr, cp, cy = np.cos(rpy[..., 0]), np.cos(rpy[..., 1]), np.cos(rpy[..., 2])
+    sr, sp, sy = np.sin(rpy[..., 0]), np.sin(rpy[..., 1]), np.sin(rpy[..., 2])
+    return matrix_from_entries(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+
+
 def rpy_rate_from_angular_velocity(rpy: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """d(rpy)/dt for the angular velocity ``w`` expressed in the parent frame (Drake's formula)."""
-    T = scalar_type_of(np.concatenate([rpy, w]))
-    return _ROLL_PITCH_YAW[T](rpy).CalcRpyDtFromAngularVelocityInParent(w)
+    """d(rpy)/dt = E(rpy)⁻¹ w for the angular velocity ``w`` expressed in the parent frame (the
+    inverse of :func:`angular_velocity_from_rpy_rate_matrix` in closed form; stacks (..., 3))."""
+    p, y = rpy[..., 1], rpy[..., 2]
+    cp, sp, cy, sy = np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    roll_rate = (cy * w[..., 0] + sy * w[..., 1]) / cp
+    return np.stack(
+        [roll_rate, -sy * w[..., 0] + cy * w[..., 1], w[..., 2] + sp * roll_rate], axis=-1
+    )
 
 
 def pose_error(X_actual, X_desired) -> tuple[float, float]:
@@ -105,9 +125,11 @@ def coordinates_from_pose(X, dof: int) -> np.ndarray:
 
 
 def coordinate_rates(x: np.ndarray, V_E_B: np.ndarray, dof: int) -> np.ndarray:
-    """ẋ from the reduced twist of E (at E, expressed in B): 6 dof uses d(rpy)/dt = E(rpy)⁻¹ω."""
+    """ẋ from the reduced twist of E (at E, expressed in B): 6 dof uses d(rpy)/dt = E(rpy)⁻¹ω.
+    Stacks (..., dof) too."""
     if dof == 6:
-        return np.concatenate([V_E_B[:3], rpy_rate_from_angular_velocity(x[3:6], V_E_B[3:])])
+        rates = rpy_rate_from_angular_velocity(x[..., 3:6], V_E_B[..., 3:])
+        return np.concatenate([V_E_B[..., :3], rates], axis=-1)
     return V_E_B
 
 

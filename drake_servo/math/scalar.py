@@ -3,7 +3,8 @@
 NumPy object arrays of ``AutoDiffXd`` support ``@`` (batched), broadcasting, ``np.sqrt`` and
 trigonometry, but not ``np.linalg.inv/solve/pinv``; :func:`inv` dispatches to
 ``pydrake.math.inv`` there. Vector helpers act on the last axis, so that every formula also
-applies to a stack of legs or limbs at once (one call instead of a Python loop).
+applies to a stack of legs or limbs at once (one call instead of a Python loop), and to a batch
+of samples: leading sample axes before the leg axis (float only; analysis.batch).
 """
 
 from __future__ import annotations
@@ -45,6 +46,43 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return out
 
 
+def transposed(A: np.ndarray) -> np.ndarray:
+    """Aᵀ of a matrix, or of each matrix of a stack (..., m, n)."""
+    return np.swapaxes(A, -1, -2)
+
+
+def matvec(A: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """A v for (stacks of) matrices (..., m, n) and vectors (..., n)."""
+    if A.ndim == 2:
+        return v @ A.T
+    return (A @ v[..., None])[..., 0]
+
+
+def aligned(A: np.ndarray, like: np.ndarray, core: int) -> np.ndarray:
+    """``A`` (S..., core axes) with singleton axes after its sample axes S, so that it broadcasts
+    against ``like`` (S..., stack..., last axis): a per-sample matrix against its legs or limbs."""
+    samples = A.ndim - core
+    if samples == 0:
+        return A
+    return A.reshape(A.shape[:samples] + (1,) * (like.ndim - 1 - samples) + A.shape[samples:])
+
+
+def row_times(v: np.ndarray, A: np.ndarray) -> np.ndarray:
+    """vᵀ A for (stacks of) row vectors v (S..., stack..., m) and a matrix A (m, n) or one per
+    sample (S..., m, n)."""
+    if A.ndim == 2:
+        return v @ A
+    return (v[..., None, :] @ aligned(A, v, 2))[..., 0, :]
+
+
+def matrix_from_entries(rows) -> np.ndarray:
+    """The matrix (m, n) of m rows of n scalar entries, or the stack (..., m, n) when the
+    entries are arrays of one shape (one matrix per sample)."""
+    if all(np.ndim(entry) == 0 for row in rows for entry in row):
+        return np.array(rows)
+    return np.stack([np.stack(np.broadcast_arrays(*row), axis=-1) for row in rows], axis=-2)
+
+
 def outer(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """a bᵀ for (stacks of) vectors: shape (..., len(a), len(b))."""
     return a[..., :, None] * b[..., None, :]
@@ -76,17 +114,35 @@ def inv(A: np.ndarray) -> np.ndarray:
     return drake_math.inv(A)
 
 
+def solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """x with A x = b, for a float matrix (LAPACK) or each matrix of a float stack (..., n, n)
+    and vectors (..., n)."""
+    if A.ndim == 2:
+        return np.linalg.solve(A, b)
+    return np.linalg.solve(A, b[..., None])[..., 0]
+
+
 def left_pseudo_inverse(A: np.ndarray) -> np.ndarray:
-    """``(AᵀA)⁻¹Aᵀ``: the Moore–Penrose inverse of a matrix of full column rank."""
-    return inv(A.T @ A) @ A.T
+    """``(AᵀA)⁻¹Aᵀ``: the Moore–Penrose inverse of a matrix (or of each matrix of a float
+    stack) of full column rank."""
+    At = transposed(A)
+    return inv(At @ A) @ At
 
 
 def singular_values(A: np.ndarray) -> np.ndarray:
-    """Singular values of the float values of ``A``, largest first."""
+    """Singular values of the float values of ``A`` (or of each matrix of a stack), largest
+    first."""
     return np.linalg.svd(values_of(A), compute_uv=False)
+
+
+def condition_numbers(A: np.ndarray) -> np.ndarray:
+    """2-norm condition number of the float values of each matrix of a stack (..., m, n) (inf
+    where rank-deficient)."""
+    s = singular_values(A)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(s[..., -1] > 0, s[..., 0] / s[..., -1], np.inf)
 
 
 def condition_number(A: np.ndarray) -> float:
     """2-norm condition number of the float values of ``A`` (inf when rank-deficient)."""
-    s = singular_values(A)
-    return float(s[0] / s[-1]) if s[-1] > 0 else float("inf")
+    return float(condition_numbers(A))

@@ -61,21 +61,47 @@ class PinholeCamera:
         return self.X_BC.inverse()
 
     def pixels(self, p_CP: np.ndarray) -> np.ndarray:
-        """Pixel coordinates of points (N×3, camera frame); NaN for points behind the camera."""
+        """Pixel coordinates of points (N×3, or any stack (..., 3), camera frame); NaN for
+        points behind the camera."""
         p = np.atleast_2d(np.asarray(p_CP, dtype=float))
         with np.errstate(divide="ignore", invalid="ignore"):
             uvw = p @ self.K.T
-            uv = uvw[:, :2] / uvw[:, 2:3]
-        uv[p[:, 2] <= 0.0] = np.nan
+            uv = uvw[..., :2] / uvw[..., 2:3]
+        uv[p[..., 2] <= 0.0] = np.nan
         return uv
 
     def sees(self, p_CP: np.ndarray, margin_px: float = 0.0) -> np.ndarray:
-        """For each point (N×3, camera frame): in front of the camera and inside the image."""
+        """For each point (N×3, or any stack (..., 3), camera frame): in front of the camera
+        and inside the image."""
         uv = self.pixels(p_CP)
         with np.errstate(invalid="ignore"):
             return (
-                (uv[:, 0] >= margin_px)
-                & (uv[:, 0] <= self.width - margin_px)
-                & (uv[:, 1] >= margin_px)
-                & (uv[:, 1] <= self.height - margin_px)
+                (uv[..., 0] >= margin_px)
+                & (uv[..., 0] <= self.width - margin_px)
+                & (uv[..., 1] >= margin_px)
+                & (uv[..., 1] <= self.height - margin_px)
             )
+
+
+@dc.dataclass(frozen=True)
+class CameraStack:
+    """The estimated cameras of a batch of samples (analysis.batch): what the estimation,
+    extraction and controller blocks use of each, stacked (S, ...).
+
+    Attributes: K (S, 3, 3); X_CB the pair (R_CB (S, 3, 3), p_CB (S, 3)), a frame per sample
+    (robots.model.frame_arrays).
+    """
+
+    K: np.ndarray
+    X_CB: tuple[np.ndarray, np.ndarray]
+
+    @classmethod
+    def stacked(cls, cameras: list[PinholeCamera]) -> CameraStack:
+        poses = [camera.X_CB for camera in cameras]
+        return cls(
+            K=np.stack([camera.K for camera in cameras]),
+            X_CB=(
+                np.stack([X.rotation().matrix() for X in poses]),
+                np.stack([X.translation() for X in poses]),
+            ),
+        )

@@ -31,14 +31,14 @@ class LegGeometry:
         """Legs joining each A1i to A2i (closure (3.15): L u = A2 − A1)."""
         d = p_FA2 - p_FA1
         length = norm(d)
-        return cls(p_FA1, p_FA2, d / length[:, None], length)
+        return cls(p_FA1, p_FA2, d / length[..., None], length)
 
     @classmethod
     def from_measured_directions(
         cls, p_FA1: np.ndarray, u_F: np.ndarray, length: np.ndarray
     ) -> LegGeometry:
         """Legs of known base points, measured directions and measured lengths: A2 = A1 + L u."""
-        return cls(p_FA1, p_FA1 + length[:, None] * u_F, u_F, length)
+        return cls(p_FA1, p_FA1 + length[..., None] * u_F, u_F, length)
 
 
 def rigid_nacelle_point_velocity_matrix(p_FA2: np.ndarray, p_FR: np.ndarray) -> np.ndarray:

@@ -11,11 +11,13 @@ scalar-generic (float and AutoDiffXd) unless they say otherwise.
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 from pydrake.math import RigidTransform, RollPitchYaw
 
 from drake_servo.math.pose import (
-    pose_from_coordinates,
+    rotation_from_rpy,
     rpy_from_rotation_matrix,
     twist_from_coordinate_rates_matrix,
 )
@@ -24,7 +26,9 @@ from drake_servo.math.scalar import (
     cross,
     dot,
     left_pseudo_inverse,
+    matvec,
     norm,
+    transposed,
     values_of,
 )
 from drake_servo.robots.description import NACELLE_KINDS, RobotDescription
@@ -43,6 +47,21 @@ class SingularConfigurationError(ValueError):
     """A configuration where the inverse kinematic matrix D_inv is (nearly) singular."""
 
 
+def frame_arrays(X_FB) -> tuple[np.ndarray, np.ndarray]:
+    """(R_FB, p_FB) of a RigidTransform, of None (the identity), or of a pair of arrays (one
+    frame per sample of a batch: (S..., 3, 3) and (S..., 3))."""
+    if X_FB is None:
+        return np.eye(3), np.zeros(3)
+    if isinstance(X_FB, tuple):
+        return X_FB
+    return X_FB.rotation().matrix(), X_FB.translation()
+
+
+def _in_frame(p_B: np.ndarray, R_FB: np.ndarray, p_FB: np.ndarray) -> np.ndarray:
+    """Points (S..., legs, 3) of B expressed in F."""
+    return p_B @ transposed(R_FB) + p_FB[..., None, :]
+
+
 def _unit_rows(rows) -> np.ndarray:
     rows = np.asarray(rows, dtype=float)
     return rows / np.linalg.norm(rows, axis=1, keepdims=True)
@@ -53,6 +72,11 @@ class ParallelRobotModel:
 
     Attributes: ``name``, ``dof`` (controlled DOF), ``leg_count``, ``actuator_count``,
     ``leg_radius``, ``actuator_kind``, ``nacelle`` and the per-leg arrays of the description.
+
+    Batches (analysis.batch): coordinates x (S..., dof), joints (S..., actuators) and legs
+    (S..., legs, 3) may carry leading sample axes, frames X_FB may be one per sample
+    (:func:`frame_arrays`), and :meth:`stacked` makes one model of several estimates whose
+    per-leg arrays differ (S, legs, ...).
     """
 
     def __init__(self, description: RobotDescription) -> None:
@@ -100,6 +124,19 @@ class ParallelRobotModel:
             [leg.platform_point for leg in legs], [leg.nacelle_lever for leg in legs]
         )
 
+    # Per-leg arrays that a batch of estimated models may stack (see :meth:`stacked`).
+    PER_LEG_ARRAYS = ("base_points_B", "lengths", "bar_offsets_B")
+
+    @classmethod
+    def stacked(cls, models: list[ParallelRobotModel]) -> ParallelRobotModel:
+        """One model for a batch of samples: models[0] with its per-leg arrays of
+        ``PER_LEG_ARRAYS`` stacked over the models (S, legs, ...). The models must differ in
+        those arrays only (as estimates with shifted base points do)."""
+        model = copy.copy(models[0])
+        for name in cls.PER_LEG_ARRAYS:
+            setattr(model, name, np.stack([getattr(m, name) for m in models]))
+        return model
+
     # Geometry ------------------------------------------------------------------------------------
     def _nacelle_points_B(self, x) -> np.ndarray:
         return self.nacelle.attachment_points(np.asarray(x))
@@ -107,12 +144,12 @@ class ParallelRobotModel:
     def arm_ends_B(self, q0) -> np.ndarray:
         """A1i of the observed elements for the main joint values q0 (legs,), in B."""
         if self.actuator_kind == "leg_length":
-            return self.base_points_B + 0.0 * q0[:, None]
+            return self.base_points_B + 0.0 * q0[..., None]
         if self.actuator_kind == "base_slide":
-            arm = q0[:, None] * self.axes_B
+            arm = q0[..., None] * self.axes_B
         else:  # base_revolute: A1i = A0i + l (cos q a + sin q b), (2.47), (A.2)
             arm = self.arm_lengths[:, None] * (
-                np.cos(q0)[:, None] * self.arm_zero_B + np.sin(q0)[:, None] * self.arm_normal_B
+                np.cos(q0)[..., None] * self.arm_zero_B + np.sin(q0)[..., None] * self.arm_normal_B
             )
         return self.base_points_B + arm + self.bar_offsets_B
 
@@ -135,7 +172,9 @@ class ParallelRobotModel:
 
     @staticmethod
     def _require(margin, what: str) -> None:
-        bad = np.flatnonzero(values_of(np.atleast_1d(margin)) < 0.0)
+        bad = np.flatnonzero(
+            np.any(values_of(np.atleast_1d(margin)) < 0.0, axis=tuple(range(np.ndim(margin) - 1)))
+        )
         if bad.size:
             legs = ", ".join(str(i + 1) for i in bad)
             raise UnreachablePoseError(f"leg(s) {legs}: {what}")
@@ -146,7 +185,7 @@ class ParallelRobotModel:
 
     def main_joints(self, q: np.ndarray) -> np.ndarray:
         """The q0i of a joint vector (every joint for one-actuator legs)."""
-        return q[0::2] if self.has_second_actuator else q
+        return q[..., 0::2] if self.has_second_actuator else q
 
     def legs(self, x, X_FB: RigidTransform | None = None) -> LegGeometry:
         """The observed elements [A1i A2i] at coordinates x, expressed in F (B by default)."""
@@ -159,22 +198,21 @@ class ParallelRobotModel:
         p_BA1 = self.arm_ends_B(q0)
         p_BA2 = p_BA2_nacelle + self.bar_offsets_B
         if self.has_second_actuator:
-            u = (p_BA2_nacelle - self.base_points_B) / q0[:, None]
+            u = (p_BA2_nacelle - self.base_points_B) / q0[..., None]
             alpha = np.arctan2(dot(u, self.second_normal_B), dot(u, self.second_zero_B))
-            q = np.stack([q0, alpha], axis=1).reshape(-1)
+            q = np.stack([q0, alpha], axis=-1).reshape(*q0.shape[:-1], -1)
         else:
             q = q0
         if X_FB is not None:
-            R_FB, p_FB = X_FB.rotation().matrix(), X_FB.translation()
-            p_BA1, p_BA2 = p_BA1 @ R_FB.T + p_FB, p_BA2 @ R_FB.T + p_FB
+            R_FB, p_FB = frame_arrays(X_FB)
+            p_BA1, p_BA2 = _in_frame(p_BA1, R_FB, p_FB), _in_frame(p_BA2, R_FB, p_FB)
         return LegGeometry.between(p_BA1, p_BA2), q
 
     def legs_from_joints(self, q, u_F: np.ndarray, X_FB: RigidTransform) -> LegGeometry:
         """Legs rebuilt from measurements (the controller's view): A1i from the joint sensors
         and this model's geometry, u_i from vision, A2i = A1i + L u_i ((4.23))."""
         q0 = self.main_joints(np.asarray(q))
-        R_FB, p_FB = X_FB.rotation().matrix(), X_FB.translation()
-        p_FA1 = self.arm_ends_B(q0) @ R_FB.T + p_FB
+        p_FA1 = _in_frame(self.arm_ends_B(q0), *frame_arrays(X_FB))
         length = q0 if self.actuator_kind == "leg_length" else self.lengths + 0.0 * q0
         return LegGeometry.from_measured_directions(p_FA1, u_F, length)
 
@@ -182,19 +220,15 @@ class ParallelRobotModel:
         """(R_BE, p_BE) of the tool frame E, which carries the target: the platform's pose
         (6 DOF), or the controlled point turned by κθ about z_B (4 DOF), or translated (3 DOF)."""
         x = np.asarray(x)
-        if self.dof == 4:
-            angle = self.tool_rotation_ratio * x[3]
-            c, s = np.cos(angle), np.sin(angle)
-            zero = 0.0 * angle
-            R = np.array([[c, -s, zero], [s, c, zero], [zero, zero, zero + 1.0]])
-            return R, x[:3]
-        X = pose_from_coordinates(x, self.dof)
-        return X.rotation().matrix(), X.translation()
+        if self.dof == 6:
+            return rotation_from_rpy(x[..., 3:6]), x[..., :3]
+        angle = self.tool_rotation_ratio * x[..., 3] if self.dof == 4 else 0.0 * x[..., 0]
+        return rotation_from_rpy(np.stack([0.0 * angle, 0.0 * angle, angle], axis=-1)), x[..., :3]
 
     def target_pose(self, x) -> tuple[np.ndarray, np.ndarray]:
         """(R_BP, p_BP) of the target frame P."""
         R_BE, p_BE = self.tool_pose(x)
-        return R_BE @ self.X_EP.rotation().matrix(), p_BE + R_BE @ self.X_EP.translation()
+        return R_BE @ self.X_EP.rotation().matrix(), p_BE + matvec(R_BE, self.X_EP.translation())
 
     def coordinates_from_target_pose(self, R_BP, p_BP) -> np.ndarray:
         """Inverse of :meth:`target_pose`: the coordinates x whose target pose this is."""
@@ -212,26 +246,25 @@ class ParallelRobotModel:
         """G_1i = −∂A1i/∂q0i (legs, 3) in F: −u_i (4.5), −x_pi (B.4, A.6), −l y_pi (4.16, A.4)."""
         if self.actuator_kind == "leg_length":
             return -legs.u_F
-        R_FB = np.eye(3) if X_FB is None else X_FB.rotation().matrix()
+        R_FB = frame_arrays(X_FB)[0]
         if self.actuator_kind == "base_slide":
-            return -(self.axes_B @ R_FB.T) + 0.0 * legs.u_F
+            return -(self.axes_B @ transposed(R_FB)) + 0.0 * legs.u_F
         q0 = self.main_joints(np.asarray(q))
-        y_p = -np.sin(q0)[:, None] * self.arm_zero_B + np.cos(q0)[:, None] * self.arm_normal_B
-        return -(self.arm_lengths[:, None] * y_p) @ R_FB.T
+        y_p = -np.sin(q0)[..., None] * self.arm_zero_B + np.cos(q0)[..., None] * self.arm_normal_B
+        return -(self.arm_lengths[:, None] * y_p) @ transposed(R_FB)
 
     def point_velocity_matrices(
         self, legs: LegGeometry, p_FR, X_FB: RigidTransform | None = None, x=None
     ) -> np.ndarray:
         """G^1_2i (legs, 3, dof) in F for the reduced twist at R (3.24–3.26, Tab. 4.1–4.3, A.1–A.2,
         B.1). At the coordinates x when given, else at those fitted to the legs' A2i (measured)."""
-        X_FB = X_FB or RigidTransform()
-        R_FB, p_FB = X_FB.rotation().matrix(), X_FB.translation()
+        R_FB, p_FB = frame_arrays(X_FB)
         if self.dof == 6:
             return self.nacelle.point_velocity_matrices(legs.p_FA2, None, None, R_FB, p_FR)
         if x is None:
-            p_BA2 = (legs.p_FA2 - p_FB) @ R_FB - self.bar_offsets_B
+            p_BA2 = (legs.p_FA2 - p_FB[..., None, :]) @ R_FB - self.bar_offsets_B
             x = self.nacelle.fit_coordinates(p_BA2)
-        p_FE = R_FB @ np.asarray(x)[:3] + p_FB
+        p_FE = matvec(R_FB, np.asarray(x)[..., :3]) + p_FB
         return self.nacelle.point_velocity_matrices(legs.p_FA2, p_FE, np.asarray(x), R_FB, p_FR)
 
     def direction_interaction_matrices(self, legs: LegGeometry, G1, G12) -> np.ndarray:
@@ -245,18 +278,18 @@ class ParallelRobotModel:
             return rows
         # u = Rot(a, α1) Rot(b, β1) z0 ⇒ u̇ = (a × u) α̇1 + (b × u) β̇1 with (a × u) ⊥ (b × u):
         # α̇1 = (a × u)ᵀ M V / ‖a × u‖² — (4.44)–(4.46) without their missing 1/cos β1.
-        R_FB = np.eye(3) if X_FB is None else X_FB.rotation().matrix()
-        a_cross_u = cross(self.second_axes_B @ R_FB.T, legs.u_F)
+        R_FB = frame_arrays(X_FB)[0]
+        a_cross_u = cross(self.second_axes_B @ transposed(R_FB), legs.u_F)
         M = self.direction_interaction_matrices(legs, G1, G12)
-        second = (a_cross_u[:, None, :] @ M)[:, 0, :] / dot(a_cross_u, a_cross_u)[:, None]
-        return np.stack([rows, second], axis=1).reshape(-1, self.dof)
+        second = (a_cross_u[..., None, :] @ M)[..., 0, :] / dot(a_cross_u, a_cross_u)[..., None]
+        return np.stack([rows, second], axis=-2).reshape(*rows.shape[:-2], -1, self.dof)
 
     def kinematics(self, x, X_FB: RigidTransform | None = None, p_FR=None):
         """(legs, q, G_1, G^1_2, D_inv, M) at the coordinates x, in F, twist at R (default E)."""
         legs, q = self._legs_and_joints(x, X_FB)
         if p_FR is None:
-            X = X_FB or RigidTransform()
-            p_FR = X.rotation().matrix() @ np.asarray(x)[:3] + X.translation()
+            R_FB, p_FB = frame_arrays(X_FB)
+            p_FR = (matvec(R_FB, np.asarray(x)[..., :3]) + p_FB)[..., None, :]
         G1 = self.actuated_joint_columns(legs, q, X_FB)
         G12 = self.point_velocity_matrices(legs, p_FR, X_FB, x)
         D = self.inverse_kinematic_matrix(legs, G1, G12, X_FB)
@@ -336,6 +369,18 @@ class ParallelRobotModel:
                 if not low <= value <= high:
                     problems.append(f"leg {i + 1}: {name} {value:.4f} outside [{low}, {high}]")
         return problems
+
+    def joints_in_range(self, q) -> np.ndarray:
+        """Whether every joint of q (float, (..., actuators)) is inside its range, per leading
+        index."""
+        q = np.asarray(q, dtype=float)
+        inside = (self.ranges[:, 0] <= self.main_joints(q)) & (
+            self.main_joints(q) <= self.ranges[:, 1]
+        )
+        if self.has_second_actuator:
+            second = q[..., 1::2]
+            inside &= (self.second_ranges[:, 0] <= second) & (second <= self.second_ranges[:, 1])
+        return np.all(inside, axis=-1)
 
     def check_reachable(self, x, what: str = "pose") -> None:
         """Raise :class:`UnreachablePoseError` when a joint is outside its range (float x)."""

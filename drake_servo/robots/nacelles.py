@@ -2,15 +2,16 @@
 
 A nacelle maps the robot's minimal coordinates x (drake_servo.math.pose) to the attachment
 points A2i in the base frame B, and gives G^1_2i (3.19–3.26): Ȧ2i = G^1_2i V for the reduced
-twist V of the controlled point E. All functions are scalar-generic and take every leg at once.
+twist V of the controlled point E. All functions are scalar-generic and take every leg at once,
+and a batch of samples (leading axes of x (S..., dof) and of the legs (S..., legs, 3)).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from drake_servo.math.pose import pose_from_coordinates
-from drake_servo.math.scalar import cross, left_pseudo_inverse
+from drake_servo.math.pose import rotation_from_rpy
+from drake_servo.math.scalar import cross, left_pseudo_inverse, transposed
 from drake_servo.robots.legs import rigid_nacelle_point_velocity_matrix
 
 Z_AXIS = np.array([0.0, 0.0, 1.0])
@@ -40,11 +41,12 @@ class Nacelle:
     def fit_coordinates(self, p_BA2: np.ndarray) -> np.ndarray:
         """The coordinates x whose attachment points best match measured ones (least squares):
         the linear model of :meth:`limb_constraint_rows` with the planes ⊥ x_B, y_B, z_B."""
-        m = np.broadcast_to(np.eye(3), (len(p_BA2), 3, 3))
+        m = np.broadcast_to(np.eye(3), (p_BA2.shape[-2], 3, 3))
         extra = self.limb_constraint_rows(m)
         A = np.concatenate([m, extra], axis=-1).reshape(-1, 3 + extra.shape[-1])
-        unknowns = left_pseudo_inverse(A) @ (p_BA2 - self.platform_points).reshape(-1)
-        return self.coordinates_from_linear_unknowns(unknowns[:3], unknowns[3:])
+        b = (p_BA2 - self.platform_points).reshape(*p_BA2.shape[:-2], -1)
+        unknowns = b @ transposed(left_pseudo_inverse(A))
+        return self.coordinates_from_linear_unknowns(unknowns[..., :3], unknowns[..., 3:])
 
     def limb_constraint_rows(self, m_B: np.ndarray) -> np.ndarray:
         """Rows of the linear model mᵀ A2i(y) = mᵀ (p + a_i) + (rows) · y for a plane normal m_B
@@ -63,8 +65,8 @@ class RigidNacelle(Nacelle):
     kind, dof = "rigid", 6
 
     def attachment_points(self, x):
-        X = pose_from_coordinates(x, 6)
-        return self.platform_points @ X.rotation().matrix().T + X.translation()
+        R = rotation_from_rpy(x[..., 3:6])
+        return self.platform_points @ transposed(R) + x[..., None, :3]
 
     def point_velocity_matrices(self, p_FA2, p_FE, x, R_FB, p_FR):
         return rigid_nacelle_point_velocity_matrix(p_FA2, p_FR)
@@ -76,13 +78,13 @@ class TranslatingNacelle(Nacelle):
     kind, dof = "translating", 3
 
     def attachment_points(self, x):
-        return self.platform_points + x[:3]
+        return self.platform_points + x[..., None, :3]
 
     def point_velocity_matrices(self, p_FA2, p_FE, x, R_FB, p_FR):
-        return np.broadcast_to(np.eye(3), (len(p_FA2), 3, 3)).astype(np.result_type(p_FA2))
+        return np.broadcast_to(np.eye(3), (*p_FA2.shape[:-1], 3, 3)).astype(np.result_type(p_FA2))
 
     def limb_constraint_rows(self, m_B):
-        return np.zeros((*m_B.shape[:2], 0), dtype=m_B.dtype)
+        return np.zeros((*m_B.shape[:-1], 0), dtype=m_B.dtype)
 
     def coordinates_from_linear_unknowns(self, p, y):
         return p
@@ -101,13 +103,14 @@ class _FourDofNacelle(Nacelle):
         raise NotImplementedError
 
     def attachment_points(self, x):
-        return self.platform_points + x[:3] + self._offsets(x[3])
+        return self.platform_points + x[..., None, :3] + self._offsets(x[..., 3])
 
     def point_velocity_matrices(self, p_FA2, p_FE, x, R_FB, p_FR):
-        z_F = R_FB @ Z_AXIS
-        column = cross(z_F, p_FE - p_FR) + self._offset_rates(x[3]) @ R_FB.T
-        identity = np.broadcast_to(np.eye(3), (len(p_FA2), 3, 3)).astype(column.dtype)
-        return np.concatenate([identity, column[:, :, None]], axis=-1)
+        z_F = (R_FB @ Z_AXIS)[..., None, :]
+        arm = p_FE[..., None, :] - p_FR
+        column = cross(z_F, arm) + self._offset_rates(x[..., 3]) @ transposed(R_FB)
+        identity = np.broadcast_to(np.eye(3), (*column.shape[:-1], 3, 3)).astype(column.dtype)
+        return np.concatenate([identity, column[..., None]], axis=-1)
 
 
 class RotatingLinkNacelle(_FourDofNacelle):
@@ -116,12 +119,12 @@ class RotatingLinkNacelle(_FourDofNacelle):
     kind = "rotating_link"
 
     def _offsets(self, theta):
-        y_e = np.array([-np.sin(theta), np.cos(theta), 0.0 * theta])
-        return self.levers[:, None] * y_e
+        y_e = np.stack([-np.sin(theta), np.cos(theta), 0.0 * theta], axis=-1)
+        return self.levers[:, None] * y_e[..., None, :]
 
     def _offset_rates(self, theta):
-        x_e = np.array([np.cos(theta), np.sin(theta), 0.0 * theta])
-        return -self.levers[:, None] * x_e
+        x_e = np.stack([np.cos(theta), np.sin(theta), 0.0 * theta], axis=-1)
+        return -self.levers[:, None] * x_e[..., None, :]
 
     def limb_constraint_rows(self, m_B):
         # mᵀ λ_i (−s, c, 0) = (λ_i m_y) c + (−λ_i m_x) s: unknowns y = (c, s).
@@ -129,7 +132,7 @@ class RotatingLinkNacelle(_FourDofNacelle):
         return np.stack([lever * m_B[..., 1], -lever * m_B[..., 0]], axis=-1)
 
     def coordinates_from_linear_unknowns(self, p, y):
-        return np.concatenate([p, [np.arctan2(y[1], y[0])]])
+        return np.concatenate([p, np.asarray(np.arctan2(y[..., 1], y[..., 0]))[..., None]], axis=-1)
 
 
 class RackAndPinionNacelle(_FourDofNacelle):
@@ -138,17 +141,20 @@ class RackAndPinionNacelle(_FourDofNacelle):
     kind = "rack_and_pinion"
 
     def _offsets(self, theta):
-        return -self.levers[:, None] * np.array([1.0, 0.0, 0.0]) * theta
+        return (
+            -self.levers[:, None] * np.array([1.0, 0.0, 0.0]) * np.asarray(theta)[..., None, None]
+        )
 
     def _offset_rates(self, theta):
-        return -self.levers[:, None] * np.array([1.0, 0.0, 0.0]) + 0.0 * theta
+        zero = 0.0 * np.asarray(theta)[..., None, None]
+        return -self.levers[:, None] * np.array([1.0, 0.0, 0.0]) + zero
 
     def limb_constraint_rows(self, m_B):
         # mᵀ (−λ_i θ x_B) = (−λ_i m_x) θ: unknown y = (θ,).
         return (-self.levers[:, None] * m_B[..., 0])[..., None]
 
     def coordinates_from_linear_unknowns(self, p, y):
-        return np.concatenate([p, y])
+        return np.concatenate([p, y], axis=-1)
 
 
 NACELLES = {

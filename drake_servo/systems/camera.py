@@ -26,7 +26,7 @@ def analytic_target_pose(model, camera, x) -> tuple[np.ndarray, np.ndarray]:
     the pose estimation of §2.1.1)."""
     R_BP, p_BP = model.target_pose(x)
     R_CB, p_CB = camera.X_CB.rotation().matrix(), camera.X_CB.translation()
-    return R_CB @ R_BP, R_CB @ p_BP + p_CB
+    return R_CB @ R_BP, p_BP @ R_CB.T + p_CB
 
 
 def analytic_target_visibility(model, camera, x) -> bool:
@@ -42,7 +42,8 @@ def analytic_leg_visibility(model, camera, x) -> np.ndarray:
 
 def visibility_of_legs(camera, legs_C) -> np.ndarray:
     """Per leg of ``legs_C`` (camera frame): both ends in front of the camera and in the image."""
-    return camera.sees(values_of(legs_C.p_FA1)) & camera.sees(values_of(legs_C.p_FA2))
+    ends = np.stack([values_of(legs_C.p_FA1), values_of(legs_C.p_FA2)], axis=-2)
+    return np.all(camera.sees(ends), axis=-1)
 
 
 @TemplateSystem.define("AnalyticCamera_", T_list=SCALARS)
@@ -60,52 +61,61 @@ def AnalyticCamera_(T):
         Args:
             model: the ParallelRobotModel (true geometry).
             camera: the PinholeCamera (true intrinsics and pose).
+            samples: for a batch of independent robots (float only, analysis.batch), their
+                number; every port then holds all samples, sample-major.
         """
 
-        def _construct(self, model, camera, converter=None):
+        def _construct(self, model, camera, samples=None, converter=None):
             LeafSystem_[T].__init__(self, converter)
             self.model = model
             self.camera = camera
-            self._pose = self.DeclareVectorInputPort("platform_pose", model.dof)
+            self.samples = () if samples is None else (samples,)
+            count = int(np.prod(self.samples))
+            self._pose = self.DeclareVectorInputPort("platform_pose", count * model.dof)
             ticket = {self._pose.ticket()}
             # The legs in C, computed once per pose for the limbs and the visibility.
             self._legs_C = declare_cached_value(
                 self,
                 "observed elements in the camera frame",
-                lambda context: model.legs(self._pose.Eval(context), X_FB=camera.X_CB),
+                lambda context: model.legs(self._coordinates(context), X_FB=camera.X_CB),
                 ticket,
             )
             legs_ticket = {self._legs_C.ticket()}
             self.DeclareVectorOutputPort(
                 "image_limbs",
-                3 * LIMBS_PER_LEG * model.leg_count,
+                count * 3 * LIMBS_PER_LEG * model.leg_count,
                 self._calc_limbs,
                 prerequisites_of_calc=legs_ticket,
             )
             self.DeclareVectorOutputPort(
-                "target_pose", 12, self._calc_target_pose, prerequisites_of_calc=ticket
+                "target_pose", count * 12, self._calc_target_pose, prerequisites_of_calc=ticket
             )
             self.DeclareVectorOutputPort(
                 "leg_visibility",
-                model.leg_count,
+                count * model.leg_count,
                 self._calc_visibility,
                 prerequisites_of_calc=legs_ticket,
             )
 
         def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.model, other.camera, converter=converter)
+            samples = other.samples[0] if other.samples else None
+            Impl._construct(self, other.model, other.camera, samples, converter=converter)
+
+        def _coordinates(self, context):
+            return self._pose.Eval(context).reshape(*self.samples, self.model.dof)
 
         def _calc_limbs(self, context, output):
             limbs = image_limbs_of_legs(self.model, self.camera, self._legs_C.Eval(context))
             output.SetFromVector(limbs.reshape(-1))
 
         def _calc_target_pose(self, context, output):
-            R_CP, p_CP = analytic_target_pose(self.model, self.camera, self._pose.Eval(context))
-            output.SetFromVector(np.concatenate([p_CP, R_CP.reshape(-1)]))
+            R_CP, p_CP = analytic_target_pose(self.model, self.camera, self._coordinates(context))
+            pose = np.concatenate([p_CP, R_CP.reshape(*self.samples, 9)], axis=-1)
+            output.SetFromVector(pose.reshape(-1))
 
         def _calc_visibility(self, context, output):
             seen = visibility_of_legs(self.camera, self._legs_C.Eval(context))
-            output.SetFromVector(seen.astype(float))
+            output.SetFromVector(seen.reshape(-1).astype(float))
 
     return Impl
 

@@ -9,7 +9,7 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_servo.features.limbs import LIMBS_PER_LEG
 from drake_servo.features.tasks import AdaptiveGain, Measurements
-from drake_servo.math.scalar import condition_number, left_pseudo_inverse, values_of
+from drake_servo.math.scalar import condition_numbers, left_pseudo_inverse, matvec, values_of
 from drake_servo.robots.model import SINGULAR_CONDITION_NUMBER
 from drake_servo.systems import SCALARS, declare_cached_value
 from drake_servo.systems.estimation import ESTIMATED_KINEMATICS_PORT, measurements_from_ports
@@ -46,21 +46,25 @@ def ServoController_(T):
             model: the ParallelRobotModel with the ESTIMATED geometry.
             task: the task, with its desired features (and the estimated intrinsics K̂).
             gain: λ, 1/s: a number or an AdaptiveGain λ(‖e‖).
+            samples: for a batch of independent loops (float only, analysis.batch), their
+                number: the task then holds one K̂ per sample and every port all samples.
         """
 
-        def _construct(self, model, task, gain, converter=None):
+        def _construct(self, model, task, gain, samples=None, converter=None):
             LeafSystem_[T].__init__(self, converter)
             self.model = model
             self.task = task
             self.gain = gain if isinstance(gain, AdaptiveGain) else AdaptiveGain.constant(gain)
+            self.samples = () if samples is None else (samples,)
+            count = int(np.prod(self.samples))
             n = model.leg_count
-            self._limbs = self.DeclareVectorInputPort("limbs", 3 * LIMBS_PER_LEG * n)
-            self._u = self.DeclareVectorInputPort("leg_directions_C", 3 * n)
-            self._target = self.DeclareVectorInputPort("target_pose_C", 12)
+            self._limbs = self.DeclareVectorInputPort("limbs", count * 3 * LIMBS_PER_LEG * n)
+            self._u = self.DeclareVectorInputPort("leg_directions_C", count * 3 * n)
+            self._target = self.DeclareVectorInputPort("target_pose_C", count * 12)
             self._kinematics = self.DeclareAbstractInputPort(
                 ESTIMATED_KINEMATICS_PORT, Value[object]()
             )
-            self._validity = self.DeclareVectorInputPort("leg_validity", n)
+            self._validity = self.DeclareVectorInputPort("leg_validity", count * n)
             self._target_validity = self.DeclareVectorInputPort("target_validity", 1)
             tickets = {
                 self._target_validity.ticket(),
@@ -70,7 +74,8 @@ def ServoController_(T):
                 self._kinematics.ticket(),
                 self._validity.ticket(),
             }
-            # (valid rows, L̂ on them, why they do not determine the twist): once per input.
+            # (row weights, L̂ on the valid rows, why they do not determine the twist, per
+            # sample): once per input.
             self._valid = declare_cached_value(
                 self,
                 "interaction matrix of the valid features",
@@ -79,14 +84,14 @@ def ServoController_(T):
             )
             valid_ticket = {self._valid.ticket()}
             self.DeclareVectorOutputPort(
-                TWIST_PORT, model.dof, self._calc_twist, prerequisites_of_calc=valid_ticket
+                TWIST_PORT, count * model.dof, self._calc_twist, prerequisites_of_calc=valid_ticket
             )
             self.DeclareVectorOutputPort(
-                "servo_status", 1, self._calc_status, prerequisites_of_calc=valid_ticket
+                "servo_status", count, self._calc_status, prerequisites_of_calc=valid_ticket
             )
             self.DeclareVectorOutputPort(
                 "feature_error",
-                task.error_size,
+                count * task.error_size,
                 self._calc_error,
                 prerequisites_of_calc={
                     self._limbs.ticket(),
@@ -96,7 +101,8 @@ def ServoController_(T):
             )
 
         def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.model, other.task, other.gain, converter=converter)
+            samples = other.samples[0] if other.samples else None
+            Impl._construct(self, other.model, other.task, other.gain, samples, converter=converter)
 
         def _measurements(self, context) -> Measurements:
             return measurements_from_ports(
@@ -104,68 +110,91 @@ def ServoController_(T):
                 self._u.Eval(context),
                 self._target.Eval(context),
                 self.model.leg_count,
+                self.samples,
             )
 
         def interaction_matrix(self, context) -> np.ndarray:
-            """L̂ (ė = L̂ V) at the current measurements."""
+            """L̂ (ė = L̂ V) at the current measurements ((samples, rows, dof) for a batch)."""
             legs, _, G12, _, M = self._kinematics.Eval(context)
             return self.task.interaction(self._measurements(context), legs, G12, M)
 
-        def _valid_rows(self, context) -> np.ndarray:
-            """The rows of L and e that come from legs whose features are valid."""
-            valid = values_of(self._validity.Eval(context)) > 0.5
+        def _leg_validity(self, context) -> np.ndarray:
+            validity = values_of(self._validity.Eval(context))
+            return validity.reshape(*self.samples, self.model.leg_count) > 0.5
+
+        def _row_weights(self, context) -> np.ndarray:
+            """1 for the rows of L and e that come from legs whose features are valid, else 0."""
             per_leg = self.task.rows_per_leg
             if per_leg == 0:
-                return np.ones(self.task.error_size, dtype=bool)
-            return np.repeat(valid, per_leg)
+                return np.ones((*self.samples, self.task.error_size))
+            return np.repeat(self._leg_validity(context), per_leg, axis=-1).astype(float)
 
         def _valid_interaction(self, context):
-            """(rows of the valid legs, L̂ on them, '' or why they do not determine the twist)."""
+            """(row weights, L̂ with the rows of invalid legs zeroed, and per sample '' or why
+            the valid rows do not determine the twist)."""
             return self._valid.Eval(context)
 
         def _evaluate_valid_interaction(self, context):
-            rows = self._valid_rows(context)
-            L = self.interaction_matrix(context)[rows]
+            # Zeroed rows leave (L̂ᵀL̂)⁻¹L̂ᵀ e and the singular values of the valid rows unchanged.
+            weights = self._row_weights(context)
+            L = self.interaction_matrix(context) * weights[..., None]
             if self.task.name == "pose" and not self._target_seen(context):
-                return rows, L, "the target is not fully seen: its pose is not measured"
-            validity = values_of(self._validity.Eval(context))
-            lost = [i + 1 for i, v in enumerate(validity) if v < 0.5]
-            if L.shape[0] < self.model.dof:
-                return rows, L, f"features of legs {lost} lost: too few left"
-            cond = condition_number(L)
-            if cond > SINGULAR_CONDITION_NUMBER:
-                because = f" (features of legs {lost} lost)" if lost else ""
-                return (
-                    rows,
-                    L,
-                    (
+                reason = "the target is not fully seen: its pose is not measured"
+                return weights, L, [reason] * int(np.prod(self.samples))
+            rows = weights.sum(axis=-1)
+            cond = condition_numbers(L)
+            valid = self._leg_validity(context)
+            reasons = []
+            for sample in np.ndindex(self.samples):
+                lost = [int(i) + 1 for i in np.flatnonzero(~valid[sample])]
+                if rows[sample] < self.model.dof:
+                    reasons.append(f"features of legs {lost} lost: too few left")
+                elif cond[sample] > SINGULAR_CONDITION_NUMBER:
+                    because = f" (features of legs {lost} lost)" if lost else ""
+                    reasons.append(
                         f"the {self.task.name} interaction matrix is rank-deficient{because}, "
-                        f"cond = {cond:.3g}: the features do not determine the platform twist"
-                    ),
-                )
-            return rows, L, ""
+                        f"cond = {cond[sample]:.3g}: the features do not determine the platform "
+                        "twist"
+                    )
+                else:
+                    reasons.append("")
+            return weights, L, reasons
 
         def _target_seen(self, context) -> bool:
             port = self._target_validity
             return not port.HasValue(context) or values_of(port.Eval(context))[0] > 0.5
 
         def _calc_twist(self, context, output):
-            rows, L, reason = self._valid_interaction(context)
-            if reason:  # stop the robot; the ``servo_status`` output says why
-                output.SetFromVector(np.zeros(self.model.dof))
-                return
-            error = self.task.error(self._measurements(context))[rows]
-            output.SetFromVector(-self.gain(error) * (left_pseudo_inverse(L) @ error))
+            weights, L, reasons = self._valid_interaction(context)
+            error = self.task.error(self._measurements(context)) * weights
+            if not self.samples:  # stop the robot on a reason; ``servo_status`` says why
+                stopped = bool(reasons[0])
+                V = np.zeros(self.model.dof)
+                if not stopped:
+                    V = -self.gain(error) * (left_pseudo_inverse(L) @ error)
+            else:
+                active = np.array([not reason for reason in reasons]).reshape(self.samples)
+                V = np.zeros((*self.samples, self.model.dof))
+                L, error = L[active], error[active]
+                V[active] = -np.asarray(self.gain(error))[..., None] * matvec(
+                    left_pseudo_inverse(L), error
+                )
+            output.SetFromVector(V.reshape(-1))
 
         def _calc_status(self, context, output):
-            output.SetFromVector([0.0 if self.stop_reason(context) else 1.0])
+            output.SetFromVector([0.0 if reason else 1.0 for reason in self.stop_reasons(context)])
 
-        def stop_reason(self, context) -> str:
-            """Why the controller stopped the robot ('' when it did not)."""
+        def stop_reasons(self, context) -> list[str]:
+            """Per sample, why the controller stopped the robot ('' when it did not)."""
             return self._valid_interaction(context)[2]
 
+        def stop_reason(self, context) -> str:
+            """Why the controller stopped the robot ('' when it did not; the first sample's for a
+            batch)."""
+            return self.stop_reasons(context)[0]
+
         def _calc_error(self, context, output):
-            output.SetFromVector(self.task.error(self._measurements(context)))
+            output.SetFromVector(self.task.error(self._measurements(context)).reshape(-1))
 
     return Impl
 

@@ -28,13 +28,16 @@ TWIST_ORIGIN_C = np.zeros(3)
 ESTIMATED_KINEMATICS_PORT = "estimated_kinematics"
 
 
-def measurements_from_ports(limbs, directions, target_pose, leg_count: int) -> Measurements:
-    """Measurements from the extraction block's flattened outputs."""
+def measurements_from_ports(
+    limbs, directions, target_pose, leg_count: int, samples: tuple = ()
+) -> Measurements:
+    """Measurements from the extraction block's flattened outputs (sample-major for a batch)."""
+    target_pose = target_pose.reshape(*samples, 12)
     return Measurements(
-        limbs.reshape(leg_count, LIMBS_PER_LEG, 3),
-        directions.reshape(leg_count, 3),
-        target_pose[3:].reshape(3, 3),
-        target_pose[:3],
+        limbs.reshape(*samples, leg_count, LIMBS_PER_LEG, 3),
+        directions.reshape(*samples, leg_count, 3),
+        target_pose[..., 3:].reshape(*samples, 3, 3),
+        target_pose[..., :3],
     )
 
 
@@ -72,21 +75,34 @@ def KinematicsEstimation_(T):
             camera: the ESTIMATED camera (K̂, X̂_BC).
             from_target_pose: evaluate at the measured target pose (pose law).
             joint_sensors: use the joint sensors, or estimate by vision alone.
+            samples: for a batch of independent loops (float only, analysis.batch), their
+                number: ``model`` and ``camera`` are then stacked estimates
+                (ParallelRobotModel.stacked, CameraStack) and every port holds all samples.
         """
 
         def _construct(
-            self, model, camera, from_target_pose=False, joint_sensors=True, converter=None
+            self,
+            model,
+            camera,
+            from_target_pose=False,
+            joint_sensors=True,
+            samples=None,
+            converter=None,
         ):
             LeafSystem_[T].__init__(self, converter)
             self.model = model
             self.camera = camera
             self.from_target_pose = from_target_pose
             self.joint_sensors = joint_sensors
+            self.samples = () if samples is None else (samples,)
+            count = int(np.prod(self.samples))
             n = model.leg_count
-            self._limbs = self.DeclareVectorInputPort("limbs", 3 * LIMBS_PER_LEG * n)
-            self._u = self.DeclareVectorInputPort("leg_directions_C", 3 * n)
-            self._q = self.DeclareVectorInputPort("joint_positions", model.actuator_count)
-            self._target = self.DeclareVectorInputPort("target_pose_C", 12)
+            self._limbs = self.DeclareVectorInputPort("limbs", count * 3 * LIMBS_PER_LEG * n)
+            self._u = self.DeclareVectorInputPort("leg_directions_C", count * 3 * n)
+            self._q = self.DeclareVectorInputPort(
+                "joint_positions", count * model.actuator_count
+            )
+            self._target = self.DeclareVectorInputPort("target_pose_C", count * 12)
             self.DeclareAbstractOutputPort(
                 ESTIMATED_KINEMATICS_PORT,
                 lambda: Value[object](None),
@@ -103,6 +119,7 @@ def KinematicsEstimation_(T):
                 other.camera,
                 other.from_target_pose,
                 other.joint_sensors,
+                other.samples[0] if other.samples else None,
                 converter=converter,
             )
 
@@ -112,13 +129,14 @@ def KinematicsEstimation_(T):
                 self._u.Eval(context),
                 self._target.Eval(context),
                 self.model.leg_count,
+                self.samples,
             )
             value.set_value(
                 estimated_kinematics(
                     self.model,
                     self.camera,
                     measured,
-                    self._q.Eval(context),
+                    self._q.Eval(context).reshape(*self.samples, -1),
                     self.from_target_pose,
                     self.joint_sensors,
                 )

@@ -38,10 +38,12 @@ def LimbFeatureExtraction_(T):
 
         Args:
             leg_count: number of observed legs.
-            K_estimated: the intrinsic matrix K̂ the controller believes in.
+            K_estimated: the intrinsic matrix K̂ the controller believes in; (samples, 3, 3) for
+                a batch of independent loops (float only, analysis.batch), every port then
+                holding all samples, sample-major.
             noise_deg: amplitude of the limb noise, degrees (the thesis used 0.2).
             frame_rate_hz: the camera's frame rate.
-            seed: the noise's seed.
+            seed: the noise's seed (one per sample for a batch).
             sampled: hold the features between frames even without noise.
             latency_frames: delay of the features, in frames (sampled camera).
         """
@@ -60,16 +62,18 @@ def LimbFeatureExtraction_(T):
             LeafSystem_[T].__init__(self, converter)
             self.leg_count = leg_count
             self.K_estimated = np.asarray(K_estimated, dtype=float)
+            self.samples = self.K_estimated.shape[:-2]
+            count = int(np.prod(self.samples))
             self.noise_deg = float(noise_deg)
             self.frame_rate_hz = float(frame_rate_hz)
-            self.seed = int(seed)
+            self.seed = np.asarray(seed, dtype=int)
             self.sampled = bool(sampled) or self.noise_deg > 0.0
             self.latency_frames = int(latency_frames)
-            self._frame_size = 3 * LIMBS_PER_LEG * leg_count + 12
+            self._frame_size = count * (3 * LIMBS_PER_LEG * leg_count + 12)
             self._image_limbs = self.DeclareVectorInputPort(
-                "image_limbs", 3 * LIMBS_PER_LEG * leg_count
+                "image_limbs", count * 3 * LIMBS_PER_LEG * leg_count
             )
-            self._target = self.DeclareVectorInputPort("target_pose", 12)
+            self._target = self.DeclareVectorInputPort("target_pose", count * 12)
             ticket = {self._image_limbs.ticket()}
             target_ticket = {self._target.ticket()}
             if self.sampled:
@@ -82,20 +86,20 @@ def LimbFeatureExtraction_(T):
                 ticket = target_ticket = {self.discrete_state_ticket(self._held)}
             self._limbs_out = self.DeclareVectorOutputPort(
                 "limbs",
-                3 * LIMBS_PER_LEG * leg_count,
+                count * 3 * LIMBS_PER_LEG * leg_count,
                 self._calc_limbs,
                 prerequisites_of_calc=ticket,
             )
             self.DeclareVectorOutputPort(
                 "leg_directions_C",
-                3 * leg_count,
+                count * 3 * leg_count,
                 self._calc_directions,
                 prerequisites_of_calc=ticket,
             )
 
             self.DeclareVectorOutputPort(
                 "target_pose_C",
-                12,
+                count * 12,
                 self._calc_target_pose,
                 prerequisites_of_calc=target_ticket,
             )
@@ -113,13 +117,25 @@ def LimbFeatureExtraction_(T):
                 converter=converter,
             )
 
+        def _image_limbs_of(self, context) -> np.ndarray:
+            limbs = self._image_limbs.Eval(context)
+            return limbs.reshape(*self.samples, self.leg_count, LIMBS_PER_LEG, 3)
+
         def _sample_frame(self, context, discrete_state):
-            n = self._image_limbs.Eval(context).reshape(self.leg_count, LIMBS_PER_LEG, 3)
+            n = self._image_limbs_of(context)
             if self.noise_deg > 0.0:
                 frame = round(context.get_time() * self.frame_rate_hz)
-                R = limb_noise_rotations(
-                    self.seed, frame, self.leg_count * LIMBS_PER_LEG, np.deg2rad(self.noise_deg)
-                ).reshape(self.leg_count, LIMBS_PER_LEG, 3, 3)
+                R = np.stack(
+                    [
+                        limb_noise_rotations(
+                            int(seed),
+                            frame,
+                            self.leg_count * LIMBS_PER_LEG,
+                            np.deg2rad(self.noise_deg),
+                        )
+                        for seed in self.seed.reshape(-1)
+                    ]
+                ).reshape((*n.shape, 3))
                 n_C = (R @ camera_line_from_image_line(n, self.K_estimated)[..., None])[..., 0]
                 n = image_line_from_camera_line(n_C, self.K_estimated)
             else:
@@ -137,14 +153,17 @@ def LimbFeatureExtraction_(T):
 
         def _limbs(self, context) -> np.ndarray:
             if self.sampled:
-                frame = self._delivered_frame(context)[: self._frame_size - 12]
-                return frame.reshape(self.leg_count, LIMBS_PER_LEG, 3)
-            n = self._image_limbs.Eval(context).reshape(self.leg_count, LIMBS_PER_LEG, 3)
-            return normalized(n)
+                frame = self._delivered_frame(context)[: self._limb_values]
+                return frame.reshape(*self.samples, self.leg_count, LIMBS_PER_LEG, 3)
+            return normalized(self._image_limbs_of(context))
+
+        @property
+        def _limb_values(self) -> int:
+            return self._frame_size - 12 * int(np.prod(self.samples))
 
         def _calc_target_pose(self, context, output):
             if self.sampled:
-                output.SetFromVector(self._delivered_frame(context)[-12:])
+                output.SetFromVector(self._delivered_frame(context)[self._limb_values :])
             else:
                 output.SetFromVector(self._target.Eval(context))
 
@@ -152,7 +171,9 @@ def LimbFeatureExtraction_(T):
             output.SetFromVector(self._limbs(context).reshape(-1))
 
         def _calc_directions(self, context, output):
-            limbs = self._limbs_out.Eval(context).reshape(self.leg_count, LIMBS_PER_LEG, 3)
+            limbs = self._limbs_out.Eval(context).reshape(
+                *self.samples, self.leg_count, LIMBS_PER_LEG, 3
+            )
             u = leg_direction_from_image_limbs(limbs, self.K_estimated)
             output.SetFromVector(u.reshape(-1))
 

@@ -7,6 +7,7 @@ from pydrake.common.value import Value
 from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
+from drake_servo.math.scalar import matvec
 from drake_servo.systems import SCALARS
 from drake_servo.systems.controller import TWIST_PORT
 from drake_servo.systems.estimation import ESTIMATED_KINEMATICS_PORT
@@ -32,32 +33,38 @@ def InverseKinematics_(T):
         Args:
             actuator_count: the number of actuated joints.
             dof: the size of the reduced twist V.
+            samples: for a batch of independent loops (float only, analysis.batch), their
+                number; every port then holds all samples, sample-major.
         """
 
-        def _construct(self, actuator_count, dof, converter=None):
+        def _construct(self, actuator_count, dof, samples=None, converter=None):
             LeafSystem_[T].__init__(self, converter)
             self.actuator_count = actuator_count
             self.dof = dof
-            self._twist = self.DeclareVectorInputPort(TWIST_PORT, dof)
+            self.samples = () if samples is None else (samples,)
+            count = int(np.prod(self.samples))
+            self._twist = self.DeclareVectorInputPort(TWIST_PORT, count * dof)
             self._kinematics = self.DeclareAbstractInputPort(
                 ESTIMATED_KINEMATICS_PORT, Value[object]()
             )
             self.DeclareVectorOutputPort(
                 "actuated_joint_velocities",
-                actuator_count,
+                count * actuator_count,
                 self._calc_q_dot,
                 prerequisites_of_calc={self._twist.ticket(), self._kinematics.ticket()},
             )
 
         def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.actuator_count, other.dof, converter=converter)
+            samples = other.samples[0] if other.samples else None
+            Impl._construct(self, other.actuator_count, other.dof, samples, converter=converter)
 
         def inverse_kinematic_matrix(self, context) -> np.ndarray:
             """D̂_inv at the current measurements."""
             return self._kinematics.Eval(context)[3]
 
         def _calc_q_dot(self, context, output):
-            output.SetFromVector(self.inverse_kinematic_matrix(context) @ self._twist.Eval(context))
+            V = self._twist.Eval(context).reshape(*self.samples, self.dof)
+            output.SetFromVector(matvec(self.inverse_kinematic_matrix(context), V).reshape(-1))
 
     return Impl
 

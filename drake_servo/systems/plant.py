@@ -7,7 +7,7 @@ from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_servo.math.pose import coordinate_rates
-from drake_servo.math.scalar import condition_number, inv, is_float_array
+from drake_servo.math.scalar import condition_numbers, inv, is_float_array, solve
 from drake_servo.robots.model import SINGULAR_CONDITION_NUMBER, SingularConfigurationError
 from drake_servo.systems import SCALARS, declare_cached_value
 
@@ -26,16 +26,19 @@ def KinematicPlant_(T):
 
         Args:
             model: the ParallelRobotModel with the true geometry.
-            initial_pose: default x at t = 0.
+            initial_pose: default x at t = 0; (samples, dof) for a batch of independent robots
+                (float only, analysis.batch), every port then holding all samples, sample-major.
         """
 
         def _construct(self, model, initial_pose, converter=None):
             LeafSystem_[T].__init__(self, converter)
             self.model = model
             self.initial_pose = np.asarray(initial_pose, dtype=float)
-            self.DeclareContinuousState(BasicVector_[T](self.initial_pose))
+            self.samples = self.initial_pose.shape[:-1]
+            count = int(np.prod(self.samples))
+            self.DeclareContinuousState(BasicVector_[T](self.initial_pose.reshape(-1)))
             self._q_dot = self.DeclareVectorInputPort(
-                "actuated_joint_velocities", model.actuator_count
+                "actuated_joint_velocities", count * model.actuator_count
             )
             # (legs, q, G_1, G^1_2, D_inv, M) at the state, once for the joints and ẋ.
             self._kinematics = declare_cached_value(
@@ -46,13 +49,13 @@ def KinematicPlant_(T):
             )
             self.DeclareVectorOutputPort(
                 "platform_pose",
-                model.dof,
+                count * model.dof,
                 self._calc_pose,
                 prerequisites_of_calc={self.xc_ticket()},
             )
             self.DeclareVectorOutputPort(
                 "joint_positions",
-                model.actuator_count,
+                count * model.actuator_count,
                 self._calc_joint_positions,
                 prerequisites_of_calc={self._kinematics.ticket()},
             )
@@ -61,32 +64,34 @@ def KinematicPlant_(T):
             Impl._construct(self, other.model, other.initial_pose, converter=converter)
 
         def _pose(self, context):
-            return context.get_continuous_state_vector().CopyToVector()
+            x = context.get_continuous_state_vector().CopyToVector()
+            return x.reshape(*self.samples, self.model.dof)
 
         def DoCalcTimeDerivatives(self, context, derivatives):
             x = self._pose(context)
             D = self._kinematics.Eval(context)[4]
-            q_dot = self._q_dot.Eval(context)
+            q_dot = self._q_dot.Eval(context).reshape(*self.samples, -1)
             if is_float_array(D):
-                cond = condition_number(D)
-                if cond > SINGULAR_CONDITION_NUMBER:
+                cond = condition_numbers(D)
+                worst = np.unravel_index(np.argmax(cond), cond.shape)
+                if cond[worst] > SINGULAR_CONDITION_NUMBER:
                     raise SingularConfigurationError(
                         f"the plant reached a singular configuration at t = "
-                        f"{context.get_time():.4g} s, pose {np.round(x, 6).tolist()}: "
-                        f"cond(D_inv) = {cond:.3g}"
+                        f"{context.get_time():.4g} s, pose {np.round(x[worst], 6).tolist()}: "
+                        f"cond(D_inv) = {cond[worst]:.3g}"
                     )
-                twist = np.linalg.solve(D, q_dot)
+                twist = solve(D, q_dot)
             else:
                 twist = inv(D) @ q_dot
             derivatives.get_mutable_vector().SetFromVector(
-                coordinate_rates(x, twist, self.model.dof)
+                coordinate_rates(x, twist, self.model.dof).reshape(-1)
             )
 
         def _calc_pose(self, context, output):
-            output.SetFromVector(self._pose(context))
+            output.SetFromVector(self._pose(context).reshape(-1))
 
         def _calc_joint_positions(self, context, output):
-            output.SetFromVector(self._kinematics.Eval(context)[1])
+            output.SetFromVector(self._kinematics.Eval(context)[1].reshape(-1))
 
     return Impl
 

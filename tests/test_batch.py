@@ -1,0 +1,160 @@
+"""Batches of loops (diagrams.scenario.stacked_setup, analysis.simulation.simulate_batch): the
+same blocks evaluating several independent loops at once give each loop what it gives alone."""
+
+from __future__ import annotations
+
+import dataclasses as dc
+
+import numpy as np
+import pytest
+from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.systems.analysis import Simulator
+
+from drake_servo.analysis.simulation import simulate, simulate_batch
+from drake_servo.diagrams.scenario import (
+    BATCH_LAWS,
+    Scenario,
+    ScenarioError,
+    make_setup,
+    stacked_setup,
+)
+from drake_servo.diagrams.servo import build_servo_diagram
+from drake_servo.robots.description import (
+    available_robots,
+    load_robot_description,
+    with_shifted_base_points,
+)
+from drake_servo.robots.model import ParallelRobotModel
+from drake_servo.systems.controller import TWIST_PORT
+
+BATCH = 4
+
+
+def estimated(setup, rng):
+    """The set-up with random estimates (base points, camera pose, focal, principal point) and
+    a random start near the goal."""
+    description = load_robot_description(setup.robot)
+    offsets = 0.004 * rng.normal(size=(len(description.legs), 3))
+    model_hat = ParallelRobotModel(with_shifted_base_points(description, offsets))
+    K = setup.camera.K.copy()
+    K[:2, :2] *= 1.0 + 0.01 * rng.normal()
+    K[:2, 2] += rng.normal(size=2)
+    dX = RigidTransform(RollPitchYaw(0.004 * rng.normal(size=3)), 0.003 * rng.normal(size=3))
+    camera_hat = dc.replace(setup.camera, K=K, X_BC=setup.camera.X_BC.multiply(dX))
+    dof = setup.model.dof
+    start = setup.goal + np.r_[0.01 * rng.normal(size=3), 0.02 * rng.normal(size=dof - 3)]
+    return dc.replace(setup.with_estimates(model_hat, camera_hat), start=start)
+
+
+def evaluated(setup) -> dict[str, np.ndarray]:
+    """ẋ and the blocks' outputs at the set-up's start, after the initialization events."""
+    diagram = build_servo_diagram(setup, with_loggers=False)
+    simulator = Simulator(diagram)
+    simulator.Initialize()
+    context = simulator.get_context()
+    outputs = {"derivatives": diagram.EvalTimeDerivatives(context).CopyToVector()}
+    for system, port in (
+        ("controller", TWIST_PORT),
+        ("controller", "feature_error"),
+        ("controller", "servo_status"),
+        ("inverse_kinematics", "actuated_joint_velocities"),
+        ("plant", "joint_positions"),
+        ("camera", "leg_visibility"),
+        ("extraction", "leg_directions_C"),
+    ):
+        block = diagram.GetSubsystemByName(system)
+        outputs[port] = block.GetOutputPort(port).Eval(block.GetMyContextFromRoot(context))
+    return outputs
+
+
+@pytest.mark.parametrize("law", BATCH_LAWS)
+@pytest.mark.parametrize("robot", available_robots())
+def test_a_batch_evaluates_every_loop_as_it_is_alone(robot, law):
+    rng = np.random.default_rng(abs(hash((robot, law))) % 2**32)
+    reference = make_setup(Scenario(robot=robot, law=law))
+    setups = [estimated(reference, rng) for _ in range(BATCH)]
+    together = evaluated(stacked_setup(setups))
+    for k, setup in enumerate(setups):
+        for name, alone in evaluated(setup).items():
+            mine = together[name].reshape(BATCH, -1)[k]
+            scale = max(1.0, np.max(np.abs(alone)))
+            np.testing.assert_allclose(mine, alone, rtol=0, atol=1e-11 * scale, err_msg=name)
+
+
+def test_a_noisy_sampled_batch_draws_each_loops_own_noise():
+    """Limb noise (sampled camera, one latency frame): each loop of the batch gets the frames
+    and the noise of its own seed."""
+    reference = make_setup(Scenario(limb_noise_deg=0.2, latency_frames=1))
+    rng = np.random.default_rng(7)
+    setups = [dc.replace(estimated(reference, rng), noise_seed=k) for k in range(BATCH)]
+    together = evaluated(stacked_setup(setups))
+    for k, setup in enumerate(setups):
+        for name, alone in evaluated(setup).items():
+            np.testing.assert_allclose(
+                together[name].reshape(BATCH, -1)[k], alone, rtol=0, atol=1e-11, err_msg=name
+            )
+
+
+def test_batch_results_agree_with_single_runs():
+    """Ten-second loops at the Monte Carlo settings: same verdicts, final errors within 2 %,
+    times to converge within 0.05 s (the batch's steps are those of its hardest loop)."""
+    scenario = Scenario(duration=10.0)
+    reference = make_setup(scenario)
+    rng = np.random.default_rng(3)
+    setups = [estimated(reference, rng) for _ in range(BATCH)]
+    for together, setup in zip(simulate_batch(scenario, setups), setups, strict=True):
+        alone = simulate(scenario, setup).summary
+        mine = together.summary
+        assert mine["converged"] == alone["converged"] and mine["failure"] is None
+        for key in ("final_translation_error_m", "final_rotation_error_rad"):
+            assert mine[key] == pytest.approx(alone[key], rel=0.02)
+        assert mine["time_to_converge_s"] == pytest.approx(alone["time_to_converge_s"], abs=0.05)
+        assert mine["start"] == alone["start"]
+        assert together.logs["pose_log"].values.shape[1] == reference.model.dof
+
+
+def test_loops_the_controller_stops_are_run_alone_and_say_why():
+    """Too many legs out of the image (principal point 400 px off): the batch's controller stops
+    every loop; each is run again alone, with simulate's result and reason."""
+    scenario = Scenario()
+    reference = make_setup(scenario)
+    K = reference.camera.K.copy()
+    K[1, 2] -= 400.0
+    camera = dc.replace(reference.camera, K=K)
+    shifted = dc.replace(reference, camera=camera, estimated_camera=camera)
+    nudge = np.array([0.002, 0.0, 0.0, 0.0, 0.0, 0.0])
+    setups = [dc.replace(shifted, start=shifted.start + k * nudge) for k in (0, 1)]
+    for together, setup in zip(simulate_batch(scenario, setups), setups, strict=True):
+        alone = simulate(scenario, setup).summary
+        assert "too few left" in together.summary["failure"]
+        assert together.summary["failure"] == alone["failure"]
+        assert together.summary["final_translation_error_m"] == alone["final_translation_error_m"]
+
+
+def test_a_batch_over_its_wall_time_limit_runs_its_loops_alone():
+    scenario = Scenario(duration=10.0, max_wall_time_s=1e-9)
+    reference = make_setup(scenario)
+    rng = np.random.default_rng(5)
+    for result in simulate_batch(scenario, [estimated(reference, rng) for _ in range(2)]):
+        assert "s of wall time" in result.summary["failure"]
+
+
+@pytest.mark.parametrize(
+    ("scenario", "message"),
+    [
+        (Scenario(law="pose"), "the pose law does not run in batches"),
+        (Scenario(robot="par4", joint_sensors=False), "by vision alone does not run in batches"),
+    ],
+)
+def test_what_does_not_batch_is_refused_clearly(scenario, message):
+    setup = make_setup(scenario)
+    with pytest.raises(ScenarioError, match=message):
+        stacked_setup([setup, setup])
+
+
+def test_a_batch_of_set_ups_that_differ_in_more_than_estimates_is_refused():
+    setup = make_setup(Scenario())
+    with pytest.raises(ScenarioError, match="differ in gain"):
+        stacked_setup([setup, dc.replace(setup, gain=2.0)])
+    with pytest.raises(ScenarioError, match="differ in model, camera"):
+        stacked_setup([setup, make_setup(Scenario())])
