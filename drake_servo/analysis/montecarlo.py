@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses as dc
 import functools
+import gc
 import itertools
 import json
 import sqlite3
@@ -450,10 +451,16 @@ def run_study(
 def _local_pool_results(text: str, batches: list[list[int]], workers: int, per_worker: int):
     """The batches on local process pools of ``workers``, a fresh pool for every ``per_worker``
     batches per worker (Python 3.11's ``max_tasks_per_child`` > 1 deadlocks)."""
+    study = _study_from_json(text)
+    _reference_setup(study)  # parsed here once: forked workers inherit the caches
     wave = workers * per_worker
     for begin in range(0, len(batches), wave):
+        # Frozen, this process's objects (the diagrams earlier studies leaked among them) are
+        # left alone by the workers' garbage collector, which would otherwise traverse them.
+        gc.freeze()
         pool = ProcessPoolExecutor(workers)
         futures = [pool.submit(run_batch, text, batch) for batch in batches[begin : begin + wave]]
+        gc.unfreeze()
         yield from _as_completed_results(futures, pool)
 
 

@@ -138,7 +138,6 @@ class ServoSetup:
             estimated_camera=camera or self.estimated_camera,
         )
 
-
     @property
     def samples(self) -> tuple[int, ...]:
         """() for one loop; (count,) for a batch of loops (:func:`stacked_setup`)."""

@@ -53,16 +53,19 @@ def limb_noise_rotations(seed: int, frame: int, count: int, amplitude_rad: float
 def limb_velocity_matrix(
     n_C: np.ndarray, u_C: np.ndarray, p_CA2: np.ndarray, G12: np.ndarray, M: np.ndarray
 ) -> np.ndarray:
-    """ᶜLᵢʲ of (3.51–3.52): ᶜṅᵢʲ = ᶜLᵢʲ τ, shape (..., 3, dof).
+    """ᶜLᵢʲ of (3.51–3.52): ᶜṅᵢʲ = ᶜLᵢʲ τ = R₁ G12 τ + R₂ M τ, shape (..., 3, dof), with
 
     R₁ = −(u × n) nᵀ / (A2ᵀ(u × n)),  R₂ = −(I − (u × n) A2ᵀ / (A2ᵀ(u × n))) u nᵀ,
-    with A2 any point of the leg axis whose velocity is G12 τ (the thesis takes A2i).
+
+    A2 any point of the leg axis whose velocity is G12 τ (the thesis takes A2i). Both are rank
+    one, so they are applied as w (nᵀG12)/a and c (nᵀM) (w = u × n, a = A2ᵀw,
+    c = u − w (A2ᵀu)/a), without forming them.
     """
     w = cross(u_C, n_C)
-    a = dot(p_CA2, w)[..., None, None]
-    R1 = -outer(w, n_C) / a
-    R2 = -(np.eye(3) - outer(w, p_CA2) / a) @ outer(u_C, n_C)
-    return R1 @ G12 + R2 @ M
+    a = dot(p_CA2, w)[..., None]
+    c = u_C - w * dot(p_CA2, u_C)[..., None] / a
+    n_row = n_C[..., None, :]
+    return -outer(w / a, (n_row @ G12)[..., 0, :]) - outer(c, (n_row @ M)[..., 0, :])
 
 
 def limb_error(n_im: np.ndarray, n_im_desired: np.ndarray) -> np.ndarray:

@@ -129,6 +129,16 @@ def left_pseudo_inverse(A: np.ndarray) -> np.ndarray:
     return inv(At @ A) @ At
 
 
+def least_squares_solution(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """A⁺ b = (AᵀA)⁻¹(Aᵀb) for a matrix of full column rank (or each matrix of a float stack
+    (..., m, n) and vectors (..., m)): :func:`left_pseudo_inverse` applied to b, without
+    forming A⁺ (a third of the products)."""
+    At = transposed(A)
+    if is_float_array(A):
+        return solve(At @ A, matvec(At, b))
+    return inv(At @ A) @ (At @ b)
+
+
 def singular_values(A: np.ndarray) -> np.ndarray:
     """Singular values of the float values of ``A`` (or of each matrix of a stack), largest
     first."""

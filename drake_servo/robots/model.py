@@ -286,14 +286,19 @@ class ParallelRobotModel:
 
     def kinematics(self, x, X_FB: RigidTransform | None = None, p_FR=None):
         """(legs, q, G_1, G^1_2, D_inv, M) at the coordinates x, in F, twist at R (default E)."""
+        legs, q, G1, G12, D = self.joint_kinematics(x, X_FB, p_FR)
+        return legs, q, G1, G12, D, self.direction_interaction_matrices(legs, G1, G12)
+
+    def joint_kinematics(self, x, X_FB: RigidTransform | None = None, p_FR=None):
+        """(legs, q, G_1, G^1_2, D_inv) at the coordinates x: :meth:`kinematics` without the
+        direction interaction M (what the plant needs)."""
         legs, q = self._legs_and_joints(x, X_FB)
         if p_FR is None:
             R_FB, p_FB = frame_arrays(X_FB)
             p_FR = (matvec(R_FB, np.asarray(x)[..., :3]) + p_FB)[..., None, :]
         G1 = self.actuated_joint_columns(legs, q, X_FB)
         G12 = self.point_velocity_matrices(legs, p_FR, X_FB, x)
-        D = self.inverse_kinematic_matrix(legs, G1, G12, X_FB)
-        return legs, q, G1, G12, D, self.direction_interaction_matrices(legs, G1, G12)
+        return legs, q, G1, G12, self.inverse_kinematic_matrix(legs, G1, G12, X_FB)
 
     def twist_from_coordinate_rates(self, x, X_FB: RigidTransform, p_FR) -> np.ndarray:
         """S (dof, dof) with V = S ẋ: the reduced twist at R, in F, of coordinate rates ẋ."""

@@ -9,7 +9,7 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_servo.features.limbs import LIMBS_PER_LEG
 from drake_servo.features.tasks import AdaptiveGain, Measurements
-from drake_servo.math.scalar import condition_numbers, left_pseudo_inverse, matvec, values_of
+from drake_servo.math.scalar import condition_numbers, least_squares_solution, values_of
 from drake_servo.robots.model import SINGULAR_CONDITION_NUMBER
 from drake_servo.systems import SCALARS, declare_cached_value
 from drake_servo.systems.estimation import ESTIMATED_KINEMATICS_PORT, measurements_from_ports
@@ -137,7 +137,9 @@ def ServoController_(T):
         def _evaluate_valid_interaction(self, context):
             # Zeroed rows leave (L̂ᵀL̂)⁻¹L̂ᵀ e and the singular values of the valid rows unchanged.
             weights = self._row_weights(context)
-            L = self.interaction_matrix(context) * weights[..., None]
+            L = self.interaction_matrix(context)
+            if not np.all(weights):
+                L = L * weights[..., None]
             if self.task.name == "pose" and not self._target_seen(context):
                 reason = "the target is not fully seen: its pose is not measured"
                 return weights, L, [reason] * int(np.prod(self.samples))
@@ -166,19 +168,20 @@ def ServoController_(T):
 
         def _calc_twist(self, context, output):
             weights, L, reasons = self._valid_interaction(context)
-            error = self.task.error(self._measurements(context)) * weights
+            error = self.task.error(self._measurements(context))
+            if not np.all(weights):
+                error = error * weights
             if not self.samples:  # stop the robot on a reason; ``servo_status`` says why
                 stopped = bool(reasons[0])
                 V = np.zeros(self.model.dof)
                 if not stopped:
-                    V = -self.gain(error) * (left_pseudo_inverse(L) @ error)
+                    V = -self.gain(error) * least_squares_solution(L, error)
             else:
                 active = np.array([not reason for reason in reasons]).reshape(self.samples)
                 V = np.zeros((*self.samples, self.model.dof))
                 L, error = L[active], error[active]
-                V[active] = -np.asarray(self.gain(error))[..., None] * matvec(
-                    left_pseudo_inverse(L), error
-                )
+                gain = np.asarray(self.gain(error))[..., None]
+                V[active] = -gain * least_squares_solution(L, error)
             output.SetFromVector(V.reshape(-1))
 
         def _calc_status(self, context, output):

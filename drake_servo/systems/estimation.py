@@ -99,9 +99,7 @@ def KinematicsEstimation_(T):
             n = model.leg_count
             self._limbs = self.DeclareVectorInputPort("limbs", count * 3 * LIMBS_PER_LEG * n)
             self._u = self.DeclareVectorInputPort("leg_directions_C", count * 3 * n)
-            self._q = self.DeclareVectorInputPort(
-                "joint_positions", count * model.actuator_count
-            )
+            self._q = self.DeclareVectorInputPort("joint_positions", count * model.actuator_count)
             self._target = self.DeclareVectorInputPort("target_pose_C", count * 12)
             self.DeclareAbstractOutputPort(
                 ESTIMATED_KINEMATICS_PORT,

@@ -40,11 +40,11 @@ def KinematicPlant_(T):
             self._q_dot = self.DeclareVectorInputPort(
                 "actuated_joint_velocities", count * model.actuator_count
             )
-            # (legs, q, G_1, G^1_2, D_inv, M) at the state, once for the joints and ẋ.
+            # (legs, q, G_1, G^1_2, D_inv) at the state, once for the joints and ẋ.
             self._kinematics = declare_cached_value(
                 self,
                 "kinematics at the state",
-                lambda context: model.kinematics(self._pose(context)),
+                lambda context: model.joint_kinematics(self._pose(context)),
                 {self.xc_ticket()},
             )
             self.DeclareVectorOutputPort(
