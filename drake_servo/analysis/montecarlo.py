@@ -395,8 +395,8 @@ def read_export(path: str | Path):
 # Running -------------------------------------------------------------------------------------
 # A local pool's worker is replaced after about this many samples (whole batches). pydrake 1.51
 # never frees a Python LeafSystem that declares a port (RobotLocomotion/drake#22515, #24162), so
-# every diagram built stays in memory: about 1 MB per sample (its linearization) and 2 MB per
-# batch. A fresh pool (fork) costs a fraction of a second against its workers' 250 samples each.
+# every diagram built stays in memory: 1.3 MB per sample in batches of 32 (mostly its
+# linearization). A fresh pool (fork) costs a fraction of a second against 250 samples a worker.
 SAMPLES_PER_WORKER = 250
 
 

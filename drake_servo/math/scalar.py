@@ -77,8 +77,8 @@ def row_times(v: np.ndarray, A: np.ndarray) -> np.ndarray:
 
 def matrix_from_entries(rows) -> np.ndarray:
     """The matrix (m, n) of m rows of n scalar entries, or the stack (..., m, n) when the
-    entries are arrays of one shape (one matrix per sample)."""
-    if all(np.ndim(entry) == 0 for row in rows for entry in row):
+    entries are arrays of one shape (one matrix per sample; told by the first entry)."""
+    if np.ndim(rows[0][0]) == 0:
         return np.array(rows)
     return np.stack([np.stack(np.broadcast_arrays(*row), axis=-1) for row in rows], axis=-2)
 
@@ -149,8 +149,8 @@ def condition_numbers(A: np.ndarray) -> np.ndarray:
     """2-norm condition number of the float values of each matrix of a stack (..., m, n) (inf
     where rank-deficient)."""
     s = singular_values(A)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(s[..., -1] > 0, s[..., 0] / s[..., -1], np.inf)
+    smallest = s[..., -1]
+    return np.divide(s[..., 0], smallest, out=np.full(smallest.shape, np.inf), where=smallest > 0)
 
 
 def condition_number(A: np.ndarray) -> float:
