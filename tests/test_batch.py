@@ -158,3 +158,11 @@ def test_a_batch_of_set_ups_that_differ_in_more_than_estimates_is_refused():
         stacked_setup([setup, dc.replace(setup, gain=2.0)])
     with pytest.raises(ScenarioError, match="differ in model, camera"):
         stacked_setup([setup, make_setup(Scenario())])
+
+
+def test_estimated_models_that_differ_in_more_than_per_leg_arrays_do_not_stack():
+    description = load_robot_description("gough-stewart")
+    thicker = dc.replace(description, leg_radius=2 * description.leg_radius)
+    models = [ParallelRobotModel(description), ParallelRobotModel(thicker)]
+    with pytest.raises(ValueError, match="not in leg_radius"):
+        ParallelRobotModel.stacked(models)

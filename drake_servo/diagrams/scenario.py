@@ -145,9 +145,9 @@ class ServoSetup:
 
 
 def stacked_setup(setups: list[ServoSetup]) -> ServoSetup:
-    """One set-up for a batch of independent loops (analysis.batch): setups[0] with the starts,
-    noise seeds, estimated models (ParallelRobotModel.stacked) and estimated cameras
-    (CameraStack) of all of them stacked along a leading sample axis.
+    """One set-up for a batch of independent loops (analysis.simulation.simulate_batch):
+    setups[0] with the starts, noise seeds, estimated models (ParallelRobotModel.stacked) and
+    estimated cameras (CameraStack) of all of them stacked along a leading sample axis.
 
     The set-ups must share everything else: the same true model and camera objects (set-ups
     made from one with ``dc.replace`` or ``with_estimates``), robot, law, gain and options. The

@@ -4,7 +4,7 @@ NumPy object arrays of ``AutoDiffXd`` support ``@`` (batched), broadcasting, ``n
 trigonometry, but not ``np.linalg.inv/solve/pinv``; :func:`inv` dispatches to
 ``pydrake.math.inv`` there. Vector helpers act on the last axis, so that every formula also
 applies to a stack of legs or limbs at once (one call instead of a Python loop), and to a batch
-of samples: leading sample axes before the leg axis (float only; analysis.batch).
+of samples: leading sample axes before the leg axis (float only; diagrams.scenario.stacked_setup).
 """
 
 from __future__ import annotations

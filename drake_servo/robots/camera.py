@@ -85,8 +85,8 @@ class PinholeCamera:
 
 @dc.dataclass(frozen=True)
 class CameraStack:
-    """The estimated cameras of a batch of samples (analysis.batch): what the estimation,
-    extraction and controller blocks use of each, stacked (S, ...).
+    """The estimated cameras of a batch of samples (diagrams.scenario.stacked_setup): what the
+    estimation, extraction and controller blocks use of each, stacked (S, ...).
 
     Attributes: K (S, 3, 3); X_CB the pair (R_CB (S, 3, 3), p_CB (S, 3)), a frame per sample
     (robots.model.frame_arrays).

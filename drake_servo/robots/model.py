@@ -62,6 +62,18 @@ def _in_frame(p_B: np.ndarray, R_FB: np.ndarray, p_FB: np.ndarray) -> np.ndarray
     return p_B @ transposed(R_FB) + p_FB[..., None, :]
 
 
+def _same(a, b) -> bool:
+    """Equal attributes of two models: arrays by value, transforms by matrix, nacelles by their
+    arrays."""
+    if isinstance(a, RigidTransform):
+        return np.array_equal(a.GetAsMatrix4(), b.GetAsMatrix4())
+    if hasattr(a, "platform_points"):  # a nacelle
+        return type(a) is type(b) and _same(vars(a), vars(b))
+    if isinstance(a, dict):
+        return a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
+    return np.array_equal(a, b)
+
+
 def _unit_rows(rows) -> np.ndarray:
     rows = np.asarray(rows, dtype=float)
     return rows / np.linalg.norm(rows, axis=1, keepdims=True)
@@ -73,10 +85,10 @@ class ParallelRobotModel:
     Attributes: ``name``, ``dof`` (controlled DOF), ``leg_count``, ``actuator_count``,
     ``leg_radius``, ``actuator_kind``, ``nacelle`` and the per-leg arrays of the description.
 
-    Batches (analysis.batch): coordinates x (S..., dof), joints (S..., actuators) and legs
-    (S..., legs, 3) may carry leading sample axes, frames X_FB may be one per sample
-    (:func:`frame_arrays`), and :meth:`stacked` makes one model of several estimates whose
-    per-leg arrays differ (S, legs, ...).
+    Batches (diagrams.scenario.stacked_setup): coordinates x (S..., dof), joints
+    (S..., actuators) and legs (S..., legs, 3) may carry leading sample axes, frames X_FB may be
+    one per sample (:func:`frame_arrays`), and :meth:`stacked` makes one model of several
+    estimates whose per-leg arrays differ (S, legs, ...).
     """
 
     def __init__(self, description: RobotDescription) -> None:
@@ -132,7 +144,19 @@ class ParallelRobotModel:
         """One model for a batch of samples: models[0] with its per-leg arrays of
         ``PER_LEG_ARRAYS`` stacked over the models (S, legs, ...). The models must differ in
         those arrays only (as estimates with shifted base points do)."""
-        model = copy.copy(models[0])
+        reference = models[0]
+        for other in models[1:]:
+            different = [
+                name
+                for name, value in vars(reference).items()
+                if name not in cls.PER_LEG_ARRAYS and not _same(value, vars(other)[name])
+            ]
+            if different:
+                raise ValueError(
+                    f"models of a batch may differ in {', '.join(cls.PER_LEG_ARRAYS)} only, "
+                    f"not in {', '.join(different)}"
+                )
+        model = copy.copy(reference)
         for name in cls.PER_LEG_ARRAYS:
             setattr(model, name, np.stack([getattr(m, name) for m in models]))
         return model

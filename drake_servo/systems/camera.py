@@ -61,7 +61,7 @@ def AnalyticCamera_(T):
         Args:
             model: the ParallelRobotModel (true geometry).
             camera: the PinholeCamera (true intrinsics and pose).
-            samples: for a batch of independent robots (float only, analysis.batch), their
+            samples: for a batch of independent robots (float only, stacked_setup), their
                 number; every port then holds all samples, sample-major.
         """
 

@@ -46,7 +46,7 @@ def ServoController_(T):
             model: the ParallelRobotModel with the ESTIMATED geometry.
             task: the task, with its desired features (and the estimated intrinsics K̂).
             gain: λ, 1/s: a number or an AdaptiveGain λ(‖e‖).
-            samples: for a batch of independent loops (float only, analysis.batch), their
+            samples: for a batch of independent loops (float only, stacked_setup), their
                 number: the task then holds one K̂ per sample and every port all samples.
         """
 

@@ -75,7 +75,7 @@ def KinematicsEstimation_(T):
             camera: the ESTIMATED camera (K̂, X̂_BC).
             from_target_pose: evaluate at the measured target pose (pose law).
             joint_sensors: use the joint sensors, or estimate by vision alone.
-            samples: for a batch of independent loops (float only, analysis.batch), their
+            samples: for a batch of independent loops (float only, stacked_setup), their
                 number: ``model`` and ``camera`` are then stacked estimates
                 (ParallelRobotModel.stacked, CameraStack) and every port holds all samples.
         """

@@ -39,7 +39,7 @@ def LimbFeatureExtraction_(T):
         Args:
             leg_count: number of observed legs.
             K_estimated: the intrinsic matrix K̂ the controller believes in; (samples, 3, 3) for
-                a batch of independent loops (float only, analysis.batch), every port then
+                a batch of independent loops (float only, stacked_setup), every port then
                 holding all samples, sample-major.
             noise_deg: amplitude of the limb noise, degrees (the thesis used 0.2).
             frame_rate_hz: the camera's frame rate.

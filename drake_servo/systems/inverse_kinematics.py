@@ -33,7 +33,7 @@ def InverseKinematics_(T):
         Args:
             actuator_count: the number of actuated joints.
             dof: the size of the reduced twist V.
-            samples: for a batch of independent loops (float only, analysis.batch), their
+            samples: for a batch of independent loops (float only, stacked_setup), their
                 number; every port then holds all samples, sample-major.
         """
 

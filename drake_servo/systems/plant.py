@@ -27,7 +27,7 @@ def KinematicPlant_(T):
         Args:
             model: the ParallelRobotModel with the true geometry.
             initial_pose: default x at t = 0; (samples, dof) for a batch of independent robots
-                (float only, analysis.batch), every port then holding all samples, sample-major.
+                (float only, stacked_setup), every port then holding all samples, sample-major.
         """
 
         def _construct(self, model, initial_pose, converter=None):
