@@ -1,8 +1,9 @@
 """Monte Carlo throughput (not a test): samples per second of ten-second Gough-Stewart limb-loop
 samples (analytic camera, 1 cm base-point errors), serial and with a local process pool, as a
-ratio in the same run.
+ratio in the same run; in batches of 32 samples by default (``--batch-size 1``: every sample
+alone, the baseline of the batches).
 
-    python benchmarks/montecarlo_speed.py [--samples 1000] [--workers 2]
+    python benchmarks/montecarlo_speed.py [--samples 1000] [--workers 2] [--batch-size 32]
 """
 
 from __future__ import annotations
@@ -18,9 +19,14 @@ def main() -> None:
     arguments = argparse.ArgumentParser(description=__doc__)
     arguments.add_argument("--samples", type=int, default=1000)
     arguments.add_argument("--workers", type=int, default=2)
+    arguments.add_argument("--batch-size", type=int, default=MonteCarloStudy.batch_size)
     args = arguments.parse_args()
     study = MonteCarloStudy(
-        samples=args.samples, seed=0, duration=10.0, errors=ParameterErrors(base_point_m=0.01)
+        samples=args.samples,
+        seed=0,
+        duration=10.0,
+        errors=ParameterErrors(base_point_m=0.01),
+        batch_size=args.batch_size,
     )
     with tempfile.TemporaryDirectory() as folder:
         serial = run_study(study, Path(folder) / "serial.db", workers=1, progress=None)
