@@ -405,8 +405,8 @@ def parser() -> argparse.ArgumentParser:
         "--batch-size",
         type=int,
         default=None,
-        help="samples integrated together, evaluated at once by the blocks (leg laws with "
-        "joint sensors; default 32; 1: one by one)",
+        help="samples integrated together, evaluated at once by the blocks (default 32; 1: "
+        "one by one)",
     )
     montecarlo.add_argument("--scheduler", default="", help="a Dask scheduler's address")
     montecarlo.add_argument("--resume", action="store_true", help="finish an interrupted study")

@@ -12,7 +12,7 @@ from pydrake.systems.analysis import Simulator
 
 from drake_servo.analysis.simulation import simulate, simulate_batch
 from drake_servo.diagrams.scenario import (
-    BATCH_LAWS,
+    LAWS,
     Scenario,
     ScenarioError,
     make_setup,
@@ -67,11 +67,15 @@ def evaluated(setup) -> dict[str, np.ndarray]:
     return outputs
 
 
-@pytest.mark.parametrize("law", BATCH_LAWS)
+@pytest.mark.parametrize("joint_sensors", [True, False])
+@pytest.mark.parametrize("law", LAWS)
 @pytest.mark.parametrize("robot", available_robots())
-def test_a_batch_evaluates_every_loop_as_it_is_alone(robot, law):
-    rng = np.random.default_rng(abs(hash((robot, law))) % 2**32)
-    reference = make_setup(Scenario(robot=robot, law=law))
+def test_a_batch_evaluates_every_loop_as_it_is_alone(robot, law, joint_sensors):
+    rng = np.random.default_rng([len(robot), LAWS.index(law), joint_sensors])
+    try:
+        reference = make_setup(Scenario(robot=robot, law=law, joint_sensors=joint_sensors))
+    except ScenarioError as refused:  # e.g. vision alone on a rigid 6-DOF nacelle
+        pytest.skip(str(refused))
     setups = [estimated(reference, rng) for _ in range(BATCH)]
     together = evaluated(stacked_setup(setups))
     for k, setup in enumerate(setups):
@@ -139,16 +143,9 @@ def test_a_batch_over_its_wall_time_limit_runs_its_loops_alone():
         assert "s of wall time" in result.summary["failure"]
 
 
-@pytest.mark.parametrize(
-    ("scenario", "message"),
-    [
-        (Scenario(law="pose"), "the pose law does not run in batches"),
-        (Scenario(robot="par4", joint_sensors=False), "by vision alone does not run in batches"),
-    ],
-)
-def test_what_does_not_batch_is_refused_clearly(scenario, message):
-    setup = make_setup(scenario)
-    with pytest.raises(ScenarioError, match=message):
+def test_a_rendered_camera_does_not_batch():
+    setup = dc.replace(make_setup(Scenario()), rendered_camera=True)
+    with pytest.raises(ScenarioError, match="rendered camera does not run in batches"):
         stacked_setup([setup, setup])
 
 

@@ -195,10 +195,22 @@ def test_a_sample_over_its_wall_time_limit_is_recorded_failed_not_stalled():
     assert not row["converged"] and "s of wall time" in row["failure"], row
 
 
-def test_a_batch_of_samples_agrees_with_the_samples_run_alone():
+@pytest.mark.parametrize(
+    ("robot", "law", "joint_sensors"),
+    [("gough-stewart", "limbs", True), ("gough-stewart", "pose", True), ("par4", "limbs", False)],
+)
+def test_a_batch_of_samples_agrees_with_the_samples_run_alone(robot, law, joint_sensors):
     """Batches (the default) against samples run alone: same verdicts and margins (each sample's
     own Linearize), final errors within 2 %, times to converge within 0.05 s."""
-    study = MonteCarloStudy(samples=4, seed=0, duration=10.0, errors=ParameterErrors(0.01))
+    study = MonteCarloStudy(
+        robot=robot,
+        law=law,
+        joint_sensors=joint_sensors,
+        samples=4,
+        seed=0,
+        duration=10.0,
+        errors=ParameterErrors(0.005),
+    )
     text = study.to_json()
     for row in run_batch(text, list(range(study.samples))):
         alone = run_sample(text, row["sample"])
@@ -207,17 +219,5 @@ def test_a_batch_of_samples_agrees_with_the_samples_run_alone():
         assert row["linearized_margin"] == alone["linearized_margin"]
         for key in ("final_translation_error_m", "final_rotation_error_rad"):
             assert row[key] == pytest.approx(alone[key], rel=0.02)
-        assert abs(row["time_to_converge_s"] - alone["time_to_converge_s"]) < 0.05
-
-
-def test_laws_that_do_not_batch_run_their_samples_one_by_one(tmp_path):
-    study = MonteCarloStudy(
-        law="pose", samples=3, seed=2, duration=3.0, tolerance=1e-2, errors=ParameterErrors(0.005)
-    )
-    summary = run_study(study, tmp_path / "pose.db", progress=None)
-    assert summary["completed"] == 3
-    stored = {row[0]: row for row in outcomes(tmp_path / "pose.db")}
-    for index in range(study.samples):
-        alone = run_sample(study.to_json(), index)
-        alone["inputs"] = json.dumps(alone["inputs"])
-        assert stored[index] == tuple(alone[c] for c in COLUMNS)
+        if alone["converged"]:
+            assert abs(row["time_to_converge_s"] - alone["time_to_converge_s"]) < 0.05

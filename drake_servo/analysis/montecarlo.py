@@ -31,7 +31,6 @@ from pydrake.systems.analysis import SimulatorConfig
 from drake_servo.analysis.linearization import linearize_at_goal
 from drake_servo.analysis.simulation import SimulationResult, simulate, simulate_batch
 from drake_servo.diagrams.scenario import (
-    BATCH_LAWS,
     Scenario,
     ScenarioError,
     ServoSetup,
@@ -87,9 +86,9 @@ class MonteCarloStudy:
             stopped and recorded as failed with that reason, so one crawling integrator cannot
             stall a study.
         batch_size: samples i with the same i // batch_size run as one batch: one diagram whose
-            blocks evaluate them all at once (leg laws with joint sensors; the others run one
-            by one). Each is integrated at least as accurately as alone (the batch takes the
-            steps of its most demanding sample); 1 runs every sample alone.
+            blocks evaluate them all at once. Each is integrated at least as accurately as alone
+            (the batch takes the steps of its most demanding sample); 1 runs every sample
+            alone.
     """
 
     robot: str = "gough-stewart"
@@ -218,7 +217,7 @@ def run_batch(study_json: str, indices: list[int], batch: bool = True) -> list[d
             row["linearized_margin"] = float("nan")
             row["margin_failure"] = str(error)
         rows.append(row)
-    if batch and study.law in BATCH_LAWS and study.joint_sensors:
+    if batch:
         results = simulate_batch(scenario, setups)
     else:
         results = [simulate(scenario, setup) for setup in setups]

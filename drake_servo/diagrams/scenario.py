@@ -19,8 +19,7 @@ from drake_servo.systems.camera import (
 )
 
 LAWS = ("limbs", "directions", "pose")
-# The laws whose blocks evaluate a batch of loops at once (stacked_setup).
-BATCH_LAWS = ("limbs", "directions")
+
 CAMERAS = ("analytic", "rendered")
 
 # Default convergence tolerance on the final pose error, in m for the translation and rad for
@@ -100,7 +99,7 @@ class Scenario:
 @dc.dataclass(frozen=True)
 class ServoSetup:
     """A scenario resolved into models: TRUE geometry for the plant and the camera, ESTIMATED
-    geometry (hats) for the extraction, controller and IK blocks."""
+    geometry (hats) for the extraction, estimation, controller and IK blocks."""
 
     robot: str
     law: str
@@ -150,16 +149,10 @@ def stacked_setup(setups: list[ServoSetup]) -> ServoSetup:
     estimated cameras (CameraStack) of all of them stacked along a leading sample axis.
 
     The set-ups must share everything else: the same true model and camera objects (set-ups
-    made from one with ``dc.replace`` or ``with_estimates``), robot, law, gain and options. The
-    law must evaluate its kinematics batch-wise: the leg laws (limbs,
-    directions) with joint sensors and the analytic, continuous or sampled camera.
+    made from one with ``dc.replace`` or ``with_estimates``), robot, law, gain and options, and
+    the camera must be the analytic one (continuous or sampled).
     """
     reference = setups[0]
-    if reference.law not in BATCH_LAWS or not reference.joint_sensors:
-        raise ScenarioError(
-            f"the {reference.law} law{'' if reference.joint_sensors else ' by vision alone'} "
-            f"does not run in batches: only {', '.join(BATCH_LAWS)} with joint sensors do"
-        )
     if reference.rendered_camera:
         raise ScenarioError("a rendered camera does not run in batches (images, one per loop)")
     shared = ("robot", "law", "goal", "gain", "joint_sensors", "adaptive_gain", "limb_noise_deg")

@@ -13,6 +13,7 @@ from drake_servo.diagrams.rendered import (
 )
 from drake_servo.diagrams.scenario import ScenarioError, ServoSetup
 from drake_servo.features.tasks import DirectionTask, LimbTask, PoseTask
+from drake_servo.robots.model import frame_arrays
 from drake_servo.systems.camera import (
     AnalyticCamera,
     analytic_image_limbs,
@@ -73,7 +74,7 @@ def servo_task(
             model_hat.X_EP.rotation().matrix(),
             model_hat.X_EP.translation(),
             model_hat.dof,
-            setup.estimated_camera.X_CB.rotation().matrix()[:, 2],
+            frame_arrays(setup.estimated_camera.X_CB)[0][..., :, 2],
             model_hat.tool_rotation_ratio,
         )
     raise ValueError(f"no task for the law {setup.law!r}")

@@ -24,7 +24,7 @@ from drake_servo.features.pose import (
     target_twist_matrix,
 )
 from drake_servo.math.rotation import skew
-from drake_servo.math.scalar import cross, dot, value_of
+from drake_servo.math.scalar import cross, dot, matvec, value_of
 
 
 @dc.dataclass(frozen=True)
@@ -97,7 +97,8 @@ class PoseTask:
     Args:
         R_CP_desired, p_CP_desired: the target pose taught at the goal.
         R_EP, p_EP: the (estimated) pose of the target on the tool.
-        dof: the controlled DOF; z_C: the base z axis in the (estimated) camera frame;
+        dof: the controlled DOF; z_C: the base z axis in the (estimated) camera frame (one per
+            sample for a batch);
         tool_rotation_ratio: κ of 4-DOF nacelles.
     """
 
@@ -118,7 +119,7 @@ class PoseTask:
 
     def interaction(self, measured: Measurements, legs, G12, M) -> np.ndarray:
         R_CE = measured.R_CP @ self.R_EP.T
-        p_CE = measured.p_CP - R_CE @ self.p_EP
+        p_CE = measured.p_CP - matvec(R_CE, self.p_EP)
         A = target_twist_matrix(
             measured.R_CP, measured.p_CP, p_CE, self.dof, self.z_C, self.tool_rotation_ratio
         )

@@ -42,8 +42,13 @@ def xyz_rpy_from_pose(X) -> np.ndarray:
 
 
 def rpy_from_rotation_matrix(R: np.ndarray) -> np.ndarray:
-    """Roll-pitch-yaw of a rotation matrix (float or AutoDiffXd), Drake's convention."""
-    T = scalar_type_of(np.asarray(R))
+    """Roll-pitch-yaw of a rotation matrix (float or AutoDiffXd), Drake's convention; of each
+    matrix of a float stack (..., 3, 3)."""
+    R = np.asarray(R)
+    if R.ndim > 2:
+        rpy = [rpy_from_rotation_matrix(matrix) for matrix in R.reshape(-1, 3, 3)]
+        return np.array(rpy).reshape(*R.shape[:-2], 3)
+    T = scalar_type_of(R)
     return _ROLL_PITCH_YAW[T](_ROTATION_MATRIX[T](R)).vector()
 
 

@@ -20,7 +20,9 @@ def is_float_array(a: np.ndarray) -> bool:
 
 
 def value_of(x) -> float:
-    """The float value of a scalar (float or AutoDiffXd)."""
+    """The float value of a scalar (float or AutoDiffXd, bare or as a 0-d array)."""
+    if isinstance(x, np.ndarray):
+        x = x[()]
     return x.value() if isinstance(x, AutoDiffXd) else float(x)
 
 

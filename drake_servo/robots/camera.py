@@ -88,20 +88,24 @@ class CameraStack:
     """The estimated cameras of a batch of samples (diagrams.scenario.stacked_setup): what the
     estimation, extraction and controller blocks use of each, stacked (S, ...).
 
-    Attributes: K (S, 3, 3); X_CB the pair (R_CB (S, 3, 3), p_CB (S, 3)), a frame per sample
-    (robots.model.frame_arrays).
+    Attributes: K (S, 3, 3); X_CB and X_BC, each a pair (R (S, 3, 3), p (S, 3)), a frame per
+    sample (robots.model.frame_arrays).
     """
 
     K: np.ndarray
     X_CB: tuple[np.ndarray, np.ndarray]
+    X_BC: tuple[np.ndarray, np.ndarray]
 
     @classmethod
     def stacked(cls, cameras: list[PinholeCamera]) -> CameraStack:
-        poses = [camera.X_CB for camera in cameras]
-        return cls(
-            K=np.stack([camera.K for camera in cameras]),
-            X_CB=(
+        def frames(poses) -> tuple[np.ndarray, np.ndarray]:
+            return (
                 np.stack([X.rotation().matrix() for X in poses]),
                 np.stack([X.translation() for X in poses]),
-            ),
+            )
+
+        return cls(
+            K=np.stack([camera.K for camera in cameras]),
+            X_CB=frames([camera.X_CB for camera in cameras]),
+            X_BC=frames([camera.X_BC for camera in cameras]),
         )

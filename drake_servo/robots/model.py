@@ -25,9 +25,10 @@ from drake_servo.math.scalar import (
     condition_number,
     cross,
     dot,
-    left_pseudo_inverse,
+    least_squares_solution,
     matvec,
     norm,
+    row_times,
     transposed,
     values_of,
 )
@@ -257,12 +258,12 @@ class ParallelRobotModel:
     def coordinates_from_target_pose(self, R_BP, p_BP) -> np.ndarray:
         """Inverse of :meth:`target_pose`: the coordinates x whose target pose this is."""
         R_BE = R_BP @ self.X_EP.rotation().matrix().T
-        p_BE = p_BP - R_BE @ self.X_EP.translation()
+        p_BE = p_BP - matvec(R_BE, self.X_EP.translation())
         if self.dof == 6:
-            return np.concatenate([p_BE, rpy_from_rotation_matrix(R_BE)])
+            return np.concatenate([p_BE, rpy_from_rotation_matrix(R_BE)], axis=-1)
         if self.dof == 4:
-            angle = np.arctan2(R_BE[1, 0], R_BE[0, 0])
-            return np.concatenate([p_BE, [angle / self.tool_rotation_ratio]])
+            angle = np.arctan2(R_BE[..., 1, 0], R_BE[..., 0, 0]) / self.tool_rotation_ratio
+            return np.concatenate([p_BE, np.asarray(angle)[..., None]], axis=-1)
         return p_BE
 
     # Differential model --------------------------------------------------------------------------
@@ -354,14 +355,16 @@ class ParallelRobotModel:
         tangent to its cylinder, nᵢʲᵀ A2i = −R (3.11), with A2i = p + a_i + offset + f_i(θ) linear
         in the nacelle's unknowns; least squares over all limbs (translating and 4-DOF
         nacelles). n_C: camera-frame limb normals (legs, 2, 3)."""
-        R_CB, p_CB = X_CB.rotation().matrix(), X_CB.translation()
-        m_B = n_C @ R_CB  # (R_CBᵀ n)ᵀ, the plane normals in B
+        R_CB, p_CB = frame_arrays(X_CB)
+        m_B = row_times(n_C, R_CB)  # (R_CBᵀ n)ᵀ, the plane normals in B
         extra = self.nacelle.limb_constraint_rows(m_B)
-        A = np.concatenate([m_B, extra], axis=-1).reshape(-1, 3 + extra.shape[-1])
+        samples = n_C.shape[:-3]
+        A = np.concatenate([m_B, extra], axis=-1).reshape(*samples, -1, 3 + extra.shape[-1])
         known = self.nacelle.platform_points + self.bar_offsets_B
-        b = (-self.leg_radius - n_C @ p_CB - (m_B * known[:, None, :]).sum(-1)).reshape(-1)
-        unknowns = left_pseudo_inverse(A) @ b
-        return self.nacelle.coordinates_from_linear_unknowns(unknowns[:3], unknowns[3:])
+        distances = dot(n_C, p_CB[..., None, None, :])
+        b = -self.leg_radius - distances - (m_B * known[..., None, :]).sum(-1)
+        unknowns = least_squares_solution(A, b.reshape(*samples, -1))
+        return self.nacelle.coordinates_from_linear_unknowns(unknowns[..., :3], unknowns[..., 3:])
 
     def kinematics_from_pose(self, x_hat, X_FB: RigidTransform, p_FR, q=None):
         """(legs, G_1, G^1_2, D_inv, M) at a pose measured by vision (the pose law's IK).
@@ -371,15 +374,14 @@ class ParallelRobotModel:
         """
         x_hat = np.asarray(x_hat)
         if q is None:
-            legs = self.legs(x_hat, X_FB)
-            q = self.joint_positions(x_hat)
+            legs, q = self._legs_and_joints(x_hat, X_FB)
         else:
             q0 = self.main_joints(np.asarray(q))
-            R_FB, p_FB = X_FB.rotation().matrix(), X_FB.translation()
-            p_FA1 = self.arm_ends_B(q0) @ R_FB.T + p_FB
-            p_FA2 = (self._nacelle_points_B(x_hat) + self.bar_offsets_B) @ R_FB.T + p_FB
+            R_FB, p_FB = frame_arrays(X_FB)
+            p_FA1 = _in_frame(self.arm_ends_B(q0), R_FB, p_FB)
+            p_FA2 = _in_frame(self._nacelle_points_B(x_hat) + self.bar_offsets_B, R_FB, p_FB)
             length = q0 if self.actuator_kind == "leg_length" else self.lengths + 0.0 * q0
-            legs = LegGeometry(p_FA1, p_FA2, (p_FA2 - p_FA1) / length[:, None], length)
+            legs = LegGeometry(p_FA1, p_FA2, (p_FA2 - p_FA1) / length[..., None], length)
         G1 = self.actuated_joint_columns(legs, q, X_FB)
         G12 = self.point_velocity_matrices(legs, p_FR, X_FB, x_hat)
         D = self.inverse_kinematic_matrix(legs, G1, G12, X_FB)

@@ -19,6 +19,8 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 from drake_servo.features.limbs import LIMBS_PER_LEG
 from drake_servo.features.tasks import Measurements
 from drake_servo.math.lines import camera_line_from_image_line
+from drake_servo.math.scalar import matvec
+from drake_servo.robots.model import frame_arrays
 from drake_servo.systems import SCALARS
 
 # The twist between controller and IK: see controller.TWIST_PORT.
@@ -47,9 +49,9 @@ def estimated_kinematics(
     """(legs, G_1, G^1_2, D_inv, M) in the estimated camera frame, twist at its origin."""
     X_CB = camera.X_CB
     if from_target_pose:
-        R_BC, p_BC = camera.X_BC.rotation().matrix(), camera.X_BC.translation()
+        R_BC, p_BC = frame_arrays(camera.X_BC)
         x_hat = model.coordinates_from_target_pose(
-            R_BC @ measured.R_CP, R_BC @ measured.p_CP + p_BC
+            R_BC @ measured.R_CP, matvec(R_BC, measured.p_CP) + p_BC
         )
         return model.kinematics_from_pose(x_hat, X_CB, TWIST_ORIGIN_C, q if joint_sensors else None)
     if joint_sensors:
