@@ -4,6 +4,7 @@ ratio in the same run; in batches of 32 samples by default (``--batch-size 1``: 
 alone, the baseline of the batches).
 
     python benchmarks/montecarlo_speed.py [--samples 1000] [--workers 2] [--batch-size 32]
+        [--robot gough-stewart] [--law limbs] [--no-joint-sensors]
 """
 
 from __future__ import annotations
@@ -20,8 +21,14 @@ def main() -> None:
     arguments.add_argument("--samples", type=int, default=1000)
     arguments.add_argument("--workers", type=int, default=2)
     arguments.add_argument("--batch-size", type=int, default=MonteCarloStudy.batch_size)
+    arguments.add_argument("--robot", default="gough-stewart")
+    arguments.add_argument("--law", default="limbs")
+    arguments.add_argument("--no-joint-sensors", action="store_true")
     args = arguments.parse_args()
     study = MonteCarloStudy(
+        robot=args.robot,
+        law=args.law,
+        joint_sensors=not args.no_joint_sensors,
         samples=args.samples,
         seed=0,
         duration=10.0,
