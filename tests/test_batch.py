@@ -163,3 +163,17 @@ def test_estimated_models_that_differ_in_more_than_per_leg_arrays_do_not_stack()
     models = [ParallelRobotModel(description), ParallelRobotModel(thicker)]
     with pytest.raises(ValueError, match="not in leg_radius"):
         ParallelRobotModel.stacked(models)
+
+
+def test_an_adaptive_gain_is_evaluated_per_loop():
+    """λ(‖e‖) of each loop's own error (Fig. 2.21's 0.8, 8, 200), one of them at its goal."""
+    reference = make_setup(Scenario(adaptive_gain=[8.0, 0.8, 200.0]))
+    rng = np.random.default_rng(11)
+    setups = [estimated(reference, rng) for _ in range(BATCH - 1)]
+    setups.append(dc.replace(reference, start=reference.goal))
+    together = evaluated(stacked_setup(setups))
+    for k, setup in enumerate(setups):
+        for name, alone in evaluated(setup).items():
+            np.testing.assert_allclose(
+                together[name].reshape(BATCH, -1)[k], alone, rtol=0, atol=1e-11, err_msg=name
+            )
