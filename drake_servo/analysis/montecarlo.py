@@ -6,8 +6,8 @@ estimated robot and camera (the hats), the start pose and the noise seed. Sample
 ``concurrent.futures.Executor``: inline (1 worker), a local process pool, or Dask distributed
 (``dask.distributed.Client(address).get_executor()``); the diagram is built inside the worker
 (diagrams cannot be pickled). The unit of work is a batch of consecutive samples
-(``batch_size``), integrated together (analysis.simulation.simulate_batch) where the law allows
-it; batches are fixed by the sample indices, so results do not depend on what runs them.
+(``batch_size``), integrated together (analysis.simulation.simulate_batch); batches are fixed by
+the sample indices, so results do not depend on what runs them.
 """
 
 from __future__ import annotations
@@ -186,8 +186,8 @@ def run_sample(study_json: str, index: int) -> dict:
 
 
 def run_batch(study_json: str, indices: list[int], batch: bool = True) -> list[dict]:
-    """Run samples (in a worker), together as one batch when the law allows it: per sample its
-    inputs, outcome and linearized margin at the goal (Drake's Linearize of its own loop)."""
+    """Run samples (in a worker), together as one batch (alone without ``batch``): per sample
+    its inputs, outcome and linearized margin at the goal (Drake's Linearize of its own loop)."""
     study = _study_from_json(study_json)
     scenario = Scenario(
         robot=study.robot,
@@ -433,8 +433,8 @@ def run_study(
     if executor is None and workers <= 1:
         results = (run_batch(text, batch) for batch in batches)
     elif executor is None:
-        waves = max(1, SAMPLES_PER_WORKER // study.batch_size)
-        results = _local_pool_results(text, batches, workers, waves)
+        per_worker = max(1, SAMPLES_PER_WORKER // study.batch_size)
+        results = _local_pool_results(study, batches, workers, per_worker)
     else:
         futures = [executor.submit(run_batch, text, batch) for batch in batches]
         results = _as_completed_results(futures, None)
@@ -447,10 +447,12 @@ def run_study(
     return summarize(store.rows(study_id), study, time.perf_counter() - start, len(todo))
 
 
-def _local_pool_results(text: str, batches: list[list[int]], workers: int, per_worker: int):
+def _local_pool_results(
+    study: MonteCarloStudy, batches: list[list[int]], workers: int, per_worker: int
+):
     """The batches on local process pools of ``workers``, a fresh pool for every ``per_worker``
     batches per worker (Python 3.11's ``max_tasks_per_child`` > 1 deadlocks)."""
-    study = _study_from_json(text)
+    text = study.to_json()
     _reference_setup(study)  # parsed here once: forked workers inherit the caches
     wave = workers * per_worker
     for begin in range(0, len(batches), wave):

@@ -132,7 +132,12 @@ def simulate(
         }
     wall_time = time.perf_counter() - wall_start
     context = simulator.get_context()
-    run = _Run(context.get_time(), wall_time, simulator.get_num_steps_taken(), failure[-1:])
+    run = _Run(
+        context.get_time(),
+        wall_time,
+        simulator.get_num_steps_taken(),
+        failure[-1] if failure else None,
+    )
     return _result(scenario, setup, _logs(diagram, context), run, recorded)
 
 
@@ -143,7 +148,7 @@ class _Run:
     simulated_time_s: float
     wall_time_s: float
     integrator_steps: int
-    failure: list[str]
+    failure: str | None
 
 
 def _logs(diagram, context) -> dict[str, SignalLog]:
@@ -164,7 +169,7 @@ def _result(
         pose_from_coordinates(setup.start, dof), pose_from_coordinates(setup.goal, dof)
     )
     final = errors[-1]
-    converged = not run.failure and bool(np.all(final <= scenario.tolerance))
+    converged = run.failure is None and bool(np.all(final <= scenario.tolerance))
     summary = {
         "robot": setup.robot,
         "law": setup.law,
@@ -188,7 +193,7 @@ def _result(
         "simulated_time_s": float(run.simulated_time_s),
         "wall_time_s": run.wall_time_s,
         "integrator_steps": run.integrator_steps,
-        "failure": run.failure[-1] if run.failure else None,
+        "failure": run.failure,
         **recorded,
     }
     return SimulationResult(summary=summary, logs=logs, setup=setup)
@@ -222,21 +227,19 @@ def simulate_batch(scenario: Scenario, setups: list[ServoSetup]) -> list[Simulat
 
     simulator.set_monitor(monitor)
     simulator.Initialize()
+    duration = default_duration(scenario)
     try:
-        simulator.AdvanceTo(default_duration(scenario))
-    except (SingularConfigurationError, ValueError):
+        simulator.AdvanceTo(duration)
+        finished = simulator.get_context().get_time() >= duration  # not stopped by the monitor
+    except (SingularConfigurationError, ValueError):  # a loop met a singular configuration, …
+        finished = False
+    if not finished:
         return [simulate(scenario, setup) for setup in setups]
     context = simulator.get_context()
-    if context.get_time() < default_duration(scenario):  # stopped by the wall-time limit
-        return [simulate(scenario, setup) for setup in setups]
     logs = _logs(diagram, context)
     count = len(setups)
-    run = _Run(
-        context.get_time(),
-        (time.perf_counter() - wall_start) / count,
-        simulator.get_num_steps_taken(),
-        [],
-    )
+    wall_time = (time.perf_counter() - wall_start) / count
+    run = _Run(context.get_time(), wall_time, simulator.get_num_steps_taken(), None)
     results = []
     for k, setup in enumerate(setups):
         own = {

@@ -146,7 +146,7 @@ class AdaptiveGain:
     def __call__(self, error: np.ndarray):
         """λ of an error (size,), or of each sample's error (S..., size) of a float batch."""
         squared = dot(error, error)
-        if self.slope == 0.0 or (squared.ndim == 0 and value_of(squared[()]) == 0.0):
+        if self.slope == 0.0 or (squared.ndim == 0 and value_of(squared) == 0.0):
             return self.at_zero
         return self.at_infinity + (self.at_zero - self.at_infinity) * np.exp(
             -self.slope * np.sqrt(squared)

@@ -12,6 +12,12 @@ from pydrake.systems.framework import CacheEntry, ValueProducer
 SCALARS = [float, AutoDiffXd]
 
 
+def sample_axes(samples: int | None) -> tuple[int, ...]:
+    """The leading axes of a block's values: () for one loop, (samples,) for a batch of loops
+    (diagrams.scenario.stacked_setup)."""
+    return () if samples is None else (samples,)
+
+
 def declare_cached_value(system, description: str, compute, prerequisites) -> CacheEntry:
     """A cache entry of ``system`` holding ``compute(context)`` (any Python object), recomputed
     only when a prerequisite changes: for what several output ports of a block need."""

@@ -7,8 +7,8 @@ from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_servo.features.limbs import LIMBS_PER_LEG, leg_image_limbs
-from drake_servo.math.scalar import values_of
-from drake_servo.systems import SCALARS, declare_cached_value
+from drake_servo.math.scalar import matvec, values_of
+from drake_servo.systems import SCALARS, declare_cached_value, sample_axes
 
 
 def analytic_image_limbs(model, camera, x) -> np.ndarray:
@@ -26,7 +26,7 @@ def analytic_target_pose(model, camera, x) -> tuple[np.ndarray, np.ndarray]:
     the pose estimation of §2.1.1)."""
     R_BP, p_BP = model.target_pose(x)
     R_CB, p_CB = camera.X_CB.rotation().matrix(), camera.X_CB.translation()
-    return R_CB @ R_BP, p_BP @ R_CB.T + p_CB
+    return R_CB @ R_BP, matvec(R_CB, p_BP) + p_CB
 
 
 def analytic_target_visibility(model, camera, x) -> bool:
@@ -69,8 +69,9 @@ def AnalyticCamera_(T):
             LeafSystem_[T].__init__(self, converter)
             self.model = model
             self.camera = camera
-            self.samples = () if samples is None else (samples,)
-            count = int(np.prod(self.samples))
+            self.batch_size = samples
+            self.samples = sample_axes(samples)
+            count = samples or 1
             self._pose = self.DeclareVectorInputPort("platform_pose", count * model.dof)
             ticket = {self._pose.ticket()}
             # The legs in C, computed once per pose for the limbs and the visibility.
@@ -98,8 +99,7 @@ def AnalyticCamera_(T):
             )
 
         def _construct_copy(self, other, converter=None):
-            samples = other.samples[0] if other.samples else None
-            Impl._construct(self, other.model, other.camera, samples, converter=converter)
+            Impl._construct(self, other.model, other.camera, other.batch_size, converter=converter)
 
         def _coordinates(self, context):
             return self._pose.Eval(context).reshape(*self.samples, self.model.dof)

@@ -11,7 +11,7 @@ from drake_servo.features.limbs import LIMBS_PER_LEG
 from drake_servo.features.tasks import AdaptiveGain, Measurements
 from drake_servo.math.scalar import condition_numbers, least_squares_solution, values_of
 from drake_servo.robots.model import SINGULAR_CONDITION_NUMBER
-from drake_servo.systems import SCALARS, declare_cached_value
+from drake_servo.systems import SCALARS, declare_cached_value, sample_axes
 from drake_servo.systems.estimation import ESTIMATED_KINEMATICS_PORT, measurements_from_ports
 
 # The controller's twist: the platform's reduced twist V (6 DOF: [v; ω], 4 DOF: [v; ω_z] with ω_z
@@ -55,8 +55,9 @@ def ServoController_(T):
             self.model = model
             self.task = task
             self.gain = gain if isinstance(gain, AdaptiveGain) else AdaptiveGain.constant(gain)
-            self.samples = () if samples is None else (samples,)
-            count = int(np.prod(self.samples))
+            self.batch_size = samples
+            self.samples = sample_axes(samples)
+            count = samples or 1
             n = model.leg_count
             self._limbs = self.DeclareVectorInputPort("limbs", count * 3 * LIMBS_PER_LEG * n)
             self._u = self.DeclareVectorInputPort("leg_directions_C", count * 3 * n)
@@ -101,8 +102,9 @@ def ServoController_(T):
             )
 
         def _construct_copy(self, other, converter=None):
-            samples = other.samples[0] if other.samples else None
-            Impl._construct(self, other.model, other.task, other.gain, samples, converter=converter)
+            Impl._construct(
+                self, other.model, other.task, other.gain, other.batch_size, converter=converter
+            )
 
         def _measurements(self, context) -> Measurements:
             return measurements_from_ports(
@@ -122,12 +124,13 @@ def ServoController_(T):
             validity = values_of(self._validity.Eval(context))
             return validity.reshape(*self.samples, self.model.leg_count) > 0.5
 
-        def _row_weights(self, context) -> np.ndarray:
-            """1 for the rows of L and e that come from legs whose features are valid, else 0."""
+        def _row_weights(self, valid: np.ndarray) -> np.ndarray:
+            """1 for the rows of L and e that come from legs whose features are ``valid``, else
+            0."""
             per_leg = self.task.rows_per_leg
             if per_leg == 0:
                 return np.ones((*self.samples, self.task.error_size))
-            return np.repeat(self._leg_validity(context), per_leg, axis=-1).astype(float)
+            return np.repeat(valid, per_leg, axis=-1).astype(float)
 
         def _valid_interaction(self, context):
             """(row weights, L̂ with the rows of invalid legs zeroed, and per sample '' or why
@@ -136,31 +139,31 @@ def ServoController_(T):
 
         def _evaluate_valid_interaction(self, context):
             # Zeroed rows leave (L̂ᵀL̂)⁻¹L̂ᵀ e and the singular values of the valid rows unchanged.
-            weights = self._row_weights(context)
+            valid = self._leg_validity(context)
+            weights = self._row_weights(valid)
             L = self.interaction_matrix(context)
             if not np.all(weights):
                 L = L * weights[..., None]
             if self.task.name == "pose" and not self._target_seen(context):
                 reason = "the target is not fully seen: its pose is not measured"
                 return weights, L, [reason] * int(np.prod(self.samples))
-            rows = weights.sum(axis=-1)
+            too_few = weights.sum(axis=-1) < self.model.dof
             cond = condition_numbers(L)
-            valid = self._leg_validity(context)
-            reasons = []
+            reasons = np.full(self.samples, "", dtype=object)
             for sample in np.ndindex(self.samples):
+                if not too_few[sample] and cond[sample] <= SINGULAR_CONDITION_NUMBER:
+                    continue
                 lost = [int(i) + 1 for i in np.flatnonzero(~valid[sample])]
-                if rows[sample] < self.model.dof:
-                    reasons.append(f"features of legs {lost} lost: too few left")
-                elif cond[sample] > SINGULAR_CONDITION_NUMBER:
+                if too_few[sample]:
+                    reasons[sample] = f"features of legs {lost} lost: too few left"
+                else:
                     because = f" (features of legs {lost} lost)" if lost else ""
-                    reasons.append(
+                    reasons[sample] = (
                         f"the {self.task.name} interaction matrix is rank-deficient{because}, "
                         f"cond = {cond[sample]:.3g}: the features do not determine the platform "
                         "twist"
                     )
-                else:
-                    reasons.append("")
-            return weights, L, reasons
+            return weights, L, list(reasons.reshape(-1))
 
         def _target_seen(self, context) -> bool:
             port = self._target_validity

@@ -21,7 +21,7 @@ from drake_servo.features.tasks import Measurements
 from drake_servo.math.lines import camera_line_from_image_line
 from drake_servo.math.scalar import matvec
 from drake_servo.robots.model import frame_arrays
-from drake_servo.systems import SCALARS
+from drake_servo.systems import SCALARS, sample_axes
 
 # The twist between controller and IK: see controller.TWIST_PORT.
 TWIST_ORIGIN_C = np.zeros(3)
@@ -96,8 +96,9 @@ def KinematicsEstimation_(T):
             self.camera = camera
             self.from_target_pose = from_target_pose
             self.joint_sensors = joint_sensors
-            self.samples = () if samples is None else (samples,)
-            count = int(np.prod(self.samples))
+            self.batch_size = samples
+            self.samples = sample_axes(samples)
+            count = samples or 1
             n = model.leg_count
             self._limbs = self.DeclareVectorInputPort("limbs", count * 3 * LIMBS_PER_LEG * n)
             self._u = self.DeclareVectorInputPort("leg_directions_C", count * 3 * n)
@@ -119,7 +120,7 @@ def KinematicsEstimation_(T):
                 other.camera,
                 other.from_target_pose,
                 other.joint_sensors,
-                other.samples[0] if other.samples else None,
+                other.batch_size,
                 converter=converter,
             )
 

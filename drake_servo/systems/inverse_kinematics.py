@@ -8,7 +8,7 @@ from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_servo.math.scalar import matvec
-from drake_servo.systems import SCALARS
+from drake_servo.systems import SCALARS, sample_axes
 from drake_servo.systems.controller import TWIST_PORT
 from drake_servo.systems.estimation import ESTIMATED_KINEMATICS_PORT
 
@@ -41,8 +41,9 @@ def InverseKinematics_(T):
             LeafSystem_[T].__init__(self, converter)
             self.actuator_count = actuator_count
             self.dof = dof
-            self.samples = () if samples is None else (samples,)
-            count = int(np.prod(self.samples))
+            self.batch_size = samples
+            self.samples = sample_axes(samples)
+            count = samples or 1
             self._twist = self.DeclareVectorInputPort(TWIST_PORT, count * dof)
             self._kinematics = self.DeclareAbstractInputPort(
                 ESTIMATED_KINEMATICS_PORT, Value[object]()
@@ -55,8 +56,9 @@ def InverseKinematics_(T):
             )
 
         def _construct_copy(self, other, converter=None):
-            samples = other.samples[0] if other.samples else None
-            Impl._construct(self, other.actuator_count, other.dof, samples, converter=converter)
+            Impl._construct(
+                self, other.actuator_count, other.dof, other.batch_size, converter=converter
+            )
 
         def inverse_kinematic_matrix(self, context) -> np.ndarray:
             """D̂_inv at the current measurements."""
