@@ -7,12 +7,15 @@ from pydrake.common.value import Value
 from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-from drake_servo.features.limbs import LIMBS_PER_LEG
 from drake_servo.features.tasks import AdaptiveGain, Measurements
 from drake_servo.math.scalar import condition_numbers, least_squares_solution, values_of
 from drake_servo.robots.model import SINGULAR_CONDITION_NUMBER
 from drake_servo.systems import SCALARS, declare_cached_value, sample_axes
-from drake_servo.systems.estimation import ESTIMATED_KINEMATICS_PORT, measurements_from_ports
+from drake_servo.systems.estimation import (
+    ESTIMATED_KINEMATICS_PORT,
+    declare_measurement_ports,
+    measurements_from_ports,
+)
 
 # The controller's twist: the platform's reduced twist V (6 DOF: [v; ω], 4 DOF: [v; ω_z] with ω_z
 # about the base z axis, 3 DOF: v), measured in B (= C, the camera is fixed), v and ω expressed in
@@ -59,9 +62,7 @@ def ServoController_(T):
             self.samples = sample_axes(samples)
             count = samples or 1
             n = model.leg_count
-            self._limbs = self.DeclareVectorInputPort("limbs", count * 3 * LIMBS_PER_LEG * n)
-            self._u = self.DeclareVectorInputPort("leg_directions_C", count * 3 * n)
-            self._target = self.DeclareVectorInputPort("target_pose_C", count * 12)
+            self._limbs, self._u, self._target = declare_measurement_ports(self, n, samples)
             self._kinematics = self.DeclareAbstractInputPort(
                 ESTIMATED_KINEMATICS_PORT, Value[object]()
             )

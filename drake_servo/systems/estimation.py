@@ -30,6 +30,17 @@ TWIST_ORIGIN_C = np.zeros(3)
 ESTIMATED_KINEMATICS_PORT = "estimated_kinematics"
 
 
+def declare_measurement_ports(system, leg_count: int, samples: int | None):
+    """The input ports ``limbs``, ``leg_directions_C`` and ``target_pose_C`` of a block that
+    reads the extraction block's measurements (all samples of a batch)."""
+    count = samples or 1
+    return (
+        system.DeclareVectorInputPort("limbs", count * 3 * LIMBS_PER_LEG * leg_count),
+        system.DeclareVectorInputPort("leg_directions_C", count * 3 * leg_count),
+        system.DeclareVectorInputPort("target_pose_C", count * 12),
+    )
+
+
 def measurements_from_ports(
     limbs, directions, target_pose, leg_count: int, samples: tuple = ()
 ) -> Measurements:
@@ -98,12 +109,12 @@ def KinematicsEstimation_(T):
             self.joint_sensors = joint_sensors
             self.batch_size = samples
             self.samples = sample_axes(samples)
-            count = samples or 1
-            n = model.leg_count
-            self._limbs = self.DeclareVectorInputPort("limbs", count * 3 * LIMBS_PER_LEG * n)
-            self._u = self.DeclareVectorInputPort("leg_directions_C", count * 3 * n)
-            self._q = self.DeclareVectorInputPort("joint_positions", count * model.actuator_count)
-            self._target = self.DeclareVectorInputPort("target_pose_C", count * 12)
+            self._limbs, self._u, self._target = declare_measurement_ports(
+                self, model.leg_count, samples
+            )
+            self._q = self.DeclareVectorInputPort(
+                "joint_positions", (samples or 1) * model.actuator_count
+            )
             self.DeclareAbstractOutputPort(
                 ESTIMATED_KINEMATICS_PORT,
                 lambda: Value[object](None),
