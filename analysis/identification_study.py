@@ -28,7 +28,6 @@ import json
 import sys
 import tempfile
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -38,6 +37,7 @@ from drake_servo.analysis.identification import (
     calibrate,
     write_robot_file,
 )
+from drake_servo.analysis.pools import process_pool
 
 ROBOTS = {
     "pose-joint": ("gough-stewart", "space"),
@@ -435,7 +435,7 @@ RENDERED_PAGE = (
 def rendered_study(cases, seeds, loop_seeds, workers, docs: Path, command: str) -> None:
     """The acceptance table from rendered images: docs/identification_rendered.{md,json}."""
     start = time.perf_counter()
-    with ProcessPoolExecutor(workers) as pool:
+    with process_pool(workers) as pool:
         jobs = [
             (r, m, s, 64, None, True, s < loop_seeds, "rendered")
             for r, m in cases
@@ -500,7 +500,7 @@ def main(argv=None) -> None:
         rendered_study(cases, args.seeds, args.loop_seeds, args.workers, Path(args.docs), command)
         return
     start = time.perf_counter()
-    with ProcessPoolExecutor(args.workers) as pool:
+    with process_pool(args.workers) as pool:
         jobs = [
             (r, m, s, 64, None, True, s < args.loop_seeds)
             for r, m in cases

@@ -11,12 +11,12 @@ from __future__ import annotations
 
 import argparse
 import json
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
 from drake_servo.analysis.observability import observability
+from drake_servo.analysis.pools import process_pool
 from drake_servo.analysis.simulation import simulate
 from drake_servo.diagrams.scenario import Scenario, make_setup
 from drake_servo.robots.description import available_robots
@@ -52,7 +52,7 @@ def main() -> None:
         if observability(make_setup(Scenario(robot=robot, law=law))).observable
         for seed in range(args.seeds)
     ]
-    with ProcessPoolExecutor(args.workers) as pool:
+    with process_pool(args.workers) as pool:
         results = list(pool.map(run, cases))
 
     lines = [

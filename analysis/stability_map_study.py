@@ -13,13 +13,14 @@ import argparse
 import dataclasses as dc
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
 
 from drake_servo.analysis.observability import observability
+from drake_servo.analysis.pools import process_pool
 from drake_servo.analysis.stability_map import (
     ErrorFamily,
     MarginCurve,
@@ -122,7 +123,7 @@ def main() -> None:
     start = time.perf_counter()
     studies: list[Study] = []
     # A fresh process per robot and law: every linearization's diagram leaks ~1 MB in pydrake.
-    with ProcessPoolExecutor(args.workers, max_tasks_per_child=1) as pool:
+    with process_pool(args.workers, max_tasks_per_child=1) as pool:
         futures = {
             pool.submit(run, r, law, args.directions, args.sizes, args.seed): (r, law)
             for r, law in jobs

@@ -109,8 +109,14 @@ def test_killed_study_resumes_with_every_sample_exactly_once(tmp_path):
         if db.exists() and len(_stored(db)) >= 2:
             break
         time.sleep(0.2)
+    workers = _descendants(process.pid)  # the fork server and its workers
+    assert workers, "a study runs in worker processes, serial ones included"
     os.kill(process.pid, signal.SIGKILL)
     process.wait()
+    deadline = time.monotonic() + 10.0
+    while any(_running(pid) for pid in workers) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not [pid for pid in workers if _running(pid)], "orphan workers left running"
     stored = _stored(db)
     assert 2 <= len(stored) < 8, stored
     assert main([*argv, "--resume", "--json"]) == 0
@@ -119,6 +125,32 @@ def test_killed_study_resumes_with_every_sample_exactly_once(tmp_path):
     reference = tmp_path / "reference.db"
     assert main([*argv[:-4], "--db", str(reference), "--base-point-error", "0.005"]) == 0
     assert outcomes(db) == outcomes(reference)
+
+
+def _descendants(pid: int) -> list[int]:
+    parents = {}
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as stat:
+                    parents[int(entry)] = int(stat.read().rsplit(")", 1)[1].split()[1])
+            except OSError:
+                continue
+    found, todo = [], [pid]
+    while todo:
+        current = todo.pop()
+        children = [child for child, parent in parents.items() if parent == current]
+        found += children
+        todo += children
+    return found
+
+
+def _running(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as stat:
+            return stat.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
 
 
 def _stored(db) -> list[int]:

@@ -14,14 +14,13 @@ from __future__ import annotations
 
 import dataclasses as dc
 import functools
-import gc
 import itertools
 import json
 import sqlite3
 import sys
 import time
 from collections.abc import Callable, Iterable
-from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from concurrent.futures import Executor, as_completed
 from pathlib import Path
 
 import numpy as np
@@ -29,6 +28,7 @@ from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.systems.analysis import SimulatorConfig
 
 from drake_servo.analysis.linearization import linearize_at_goal
+from drake_servo.analysis.pools import process_pool
 from drake_servo.analysis.simulation import SimulationResult, simulate, simulate_batch
 from drake_servo.diagrams.scenario import (
     Scenario,
@@ -392,11 +392,12 @@ def read_export(path: str | Path):
 
 
 # Running -------------------------------------------------------------------------------------
-# A local pool's worker is replaced after about this many samples (whole batches). pydrake 1.51
-# never frees a Python LeafSystem that declares a port (RobotLocomotion/drake#22515, #24162), so
-# every diagram built stays in memory: 1.3 MB per sample in batches of 32 (mostly its
-# linearization). A fresh pool (fork) costs a fraction of a second against 250 samples a worker.
-SAMPLES_PER_WORKER = 250
+# A worker is replaced after about this many samples (whole batches). pydrake never frees a
+# Python LeafSystem whose port or cache callbacks refer to it (RobotLocomotion/drake#22515,
+# #24162; drake 1.51 not even one without callbacks), so every diagram built stays in memory,
+# about 1.2 MB per sample (mostly its linearization's AutoDiffXd copy): benchmarks/memory.py.
+# A fresh pool from the fork server costs ~0.1 s against the ~4 s of a worker's samples.
+SAMPLES_PER_WORKER = 128
 
 
 def _progress(done: int, total: int, start: float, stream=sys.stderr) -> None:
@@ -420,7 +421,8 @@ def run_study(
     """Run (or finish, with ``resume``) every sample not yet in ``db``; returns the summary.
 
     ``executor``: any concurrent.futures.Executor (e.g. a Dask client's ``get_executor()``);
-    without one, ``workers`` ≤ 1 runs the samples in this process, more a local process pool.
+    without one, a local pool of ``workers`` processes (1 included: a serial study runs in one
+    child process, replaced every SAMPLES_PER_WORKER samples, so that its memory stays bounded).
     """
     store = StudyStore(db)
     study_id = store.study_id(study, resume)
@@ -430,11 +432,9 @@ def run_study(
     ]
     text = study.to_json()
     start = time.perf_counter()
-    if executor is None and workers <= 1:
-        results = (run_batch(text, batch) for batch in batches)
-    elif executor is None:
+    if executor is None:
         per_worker = max(1, SAMPLES_PER_WORKER // study.batch_size)
-        results = _local_pool_results(study, batches, workers, per_worker)
+        results = _local_pool_results(text, batches, max(1, workers), per_worker)
     else:
         futures = [executor.submit(run_batch, text, batch) for batch in batches]
         results = _as_completed_results(futures, None)
@@ -447,21 +447,13 @@ def run_study(
     return summarize(store.rows(study_id), study, time.perf_counter() - start, len(todo))
 
 
-def _local_pool_results(
-    study: MonteCarloStudy, batches: list[list[int]], workers: int, per_worker: int
-):
+def _local_pool_results(text: str, batches: list[list[int]], workers: int, per_worker: int):
     """The batches on local process pools of ``workers``, a fresh pool for every ``per_worker``
     batches per worker (Python 3.11's ``max_tasks_per_child`` > 1 deadlocks)."""
-    text = study.to_json()
-    _reference_setup(study)  # parsed here once: forked workers inherit the caches
     wave = workers * per_worker
     for begin in range(0, len(batches), wave):
-        # Frozen, this process's objects (the diagrams earlier studies leaked among them) are
-        # left alone by the workers' garbage collector, which would otherwise traverse them.
-        gc.freeze()
-        pool = ProcessPoolExecutor(workers)
+        pool = process_pool(workers)
         futures = [pool.submit(run_batch, text, batch) for batch in batches[begin : begin + wave]]
-        gc.unfreeze()
         yield from _as_completed_results(futures, pool)
 
 

@@ -5,11 +5,21 @@ Every block of the analytic loop is a ``TemplateSystem`` instantiated for float 
 ``Expression`` on purpose (DESIGN.md §9).
 """
 
+import sys
+
 from pydrake.autodiffutils import AutoDiffXd
 from pydrake.common.value import Value
 from pydrake.systems.framework import CacheEntry, ValueProducer
+from pydrake.systems.scalar_conversion import TemplateSystem
 
 SCALARS = [float, AutoDiffXd]
+
+
+def template_system(name: str, module: str):
+    """``TemplateSystem.define(name)`` over SCALARS, in the module named ``module`` (the caller's
+    ``__name__``): named, pydrake does not look the module up through ``inspect.stack()``,
+    which costs tens of milliseconds a block at start-up."""
+    return TemplateSystem.define(name, T_list=SCALARS, scope=sys.modules[module])
 
 
 def sample_axes(samples: int | None) -> tuple[int, ...]:
@@ -24,7 +34,7 @@ def declare_cached_value(system, description: str, compute, prerequisites) -> Ca
     return system.DeclareCacheEntry(
         description,
         ValueProducer(
-            allocate=lambda: Value[object](None),
+            allocate=lambda: Value[object](),
             calc=lambda context, value: value.set_value(compute(context)),
         ),
         prerequisites_of_calc=prerequisites,

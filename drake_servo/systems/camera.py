@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.systems.framework import LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_servo.features.limbs import LIMBS_PER_LEG, leg_image_limbs
 from drake_servo.math.scalar import matvec, values_of
-from drake_servo.systems import SCALARS, declare_cached_value, sample_axes
+from drake_servo.systems import declare_cached_value, sample_axes, template_system
 
 
 def analytic_image_limbs(model, camera, x) -> np.ndarray:
@@ -46,7 +45,7 @@ def visibility_of_legs(camera, legs_C) -> np.ndarray:
     return np.all(camera.sees(ends), axis=-1)
 
 
-@TemplateSystem.define("AnalyticCamera_", T_list=SCALARS)
+@template_system("AnalyticCamera_", __name__)
 def AnalyticCamera_(T):
     class Impl(LeafSystem_[T]):
         """Projects the legs, cylinders of radius R on the axes A1i–A2i, to image limbs (3.8–3.9,

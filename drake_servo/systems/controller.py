@@ -5,12 +5,11 @@ from __future__ import annotations
 import numpy as np
 from pydrake.common.value import Value
 from pydrake.systems.framework import LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_servo.features.tasks import AdaptiveGain, Measurements
 from drake_servo.math.scalar import condition_numbers, least_squares_solution, values_of
 from drake_servo.robots.model import SINGULAR_CONDITION_NUMBER
-from drake_servo.systems import SCALARS, declare_cached_value, sample_axes
+from drake_servo.systems import declare_cached_value, sample_axes, template_system
 from drake_servo.systems.estimation import (
     ESTIMATED_KINEMATICS_PORT,
     declare_measurement_ports,
@@ -23,7 +22,7 @@ from drake_servo.systems.estimation import (
 TWIST_PORT = "platform_twist_at_Co_in_C"
 
 
-@TemplateSystem.define("ServoController_", T_list=SCALARS)
+@template_system("ServoController_", __name__)
 def ServoController_(T):
     class Impl(LeafSystem_[T]):
         """V = −λ L̂⁺ e for a task (features.tasks): the leg-limb law (3.73) with a LimbTask,

@@ -14,14 +14,13 @@ from __future__ import annotations
 import numpy as np
 from pydrake.common.value import Value
 from pydrake.systems.framework import LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_servo.features.limbs import LIMBS_PER_LEG
 from drake_servo.features.tasks import Measurements
 from drake_servo.math.lines import camera_line_from_image_line
 from drake_servo.math.scalar import matvec
 from drake_servo.robots.model import frame_arrays
-from drake_servo.systems import SCALARS, sample_axes
+from drake_servo.systems import sample_axes, template_system
 
 # The twist between controller and IK: see controller.TWIST_PORT.
 TWIST_ORIGIN_C = np.zeros(3)
@@ -72,7 +71,7 @@ def estimated_kinematics(
     return model.kinematics_from_pose(x_hat, X_CB, TWIST_ORIGIN_C)
 
 
-@TemplateSystem.define("KinematicsEstimation_", T_list=SCALARS)
+@template_system("KinematicsEstimation_", __name__)
 def KinematicsEstimation_(T):
     class Impl(LeafSystem_[T]):
         """The kinematics the controller and IK believe, evaluated once per measurement for both
@@ -117,7 +116,7 @@ def KinematicsEstimation_(T):
             )
             self.DeclareAbstractOutputPort(
                 ESTIMATED_KINEMATICS_PORT,
-                lambda: Value[object](None),
+                lambda: Value[object](),
                 self._calc_kinematics,
                 prerequisites_of_calc={
                     port.ticket() for port in (self._limbs, self._u, self._q, self._target)

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.systems.framework import LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_servo.features.limbs import (
     LIMBS_PER_LEG,
@@ -13,10 +12,10 @@ from drake_servo.features.limbs import (
 )
 from drake_servo.math.lines import camera_line_from_image_line, image_line_from_camera_line
 from drake_servo.math.scalar import normalized
-from drake_servo.systems import SCALARS
+from drake_servo.systems import template_system
 
 
-@TemplateSystem.define("LimbFeatureExtraction_", T_list=SCALARS)
+@template_system("LimbFeatureExtraction_", __name__)
 def LimbFeatureExtraction_(T):
     class Impl(LeafSystem_[T]):
         """Turns the analytic camera's image lines into the limb-law features.

@@ -5,15 +5,14 @@ from __future__ import annotations
 import numpy as np
 from pydrake.common.value import Value
 from pydrake.systems.framework import LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_servo.math.scalar import matvec
-from drake_servo.systems import SCALARS, sample_axes
+from drake_servo.systems import sample_axes, template_system
 from drake_servo.systems.controller import TWIST_PORT
 from drake_servo.systems.estimation import ESTIMATED_KINEMATICS_PORT
 
 
-@TemplateSystem.define("InverseKinematics_", T_list=SCALARS)
+@template_system("InverseKinematics_", __name__)
 def InverseKinematics_(T):
     class Impl(LeafSystem_[T]):
         """q̇ = D̂_inv V with the ESTIMATED geometry and camera pose, rows (3.30) (and (3.34) for

@@ -4,15 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_servo.math.pose import coordinate_rates
 from drake_servo.math.scalar import condition_numbers, inv, is_float_array, solve
 from drake_servo.robots.model import SINGULAR_CONDITION_NUMBER, SingularConfigurationError
-from drake_servo.systems import SCALARS, declare_cached_value
+from drake_servo.systems import declare_cached_value, template_system
 
 
-@TemplateSystem.define("KinematicPlant_", T_list=SCALARS)
+@template_system("KinematicPlant_", __name__)
 def KinematicPlant_(T):
     class Impl(LeafSystem_[T]):
         """A parallel robot whose joints follow their velocity set-points exactly (TRUE geometry).

@@ -1,0 +1,65 @@
+"""Cold-start time of the command line (not a test): ``drake-servo robots`` and the README demo,
+each in a fresh interpreter, median of several runs, and the part of the demo's start spent
+importing the six blocks of the loop (their ``TemplateSystem`` definitions).
+
+    python benchmarks/startup.py [--repeats 5]
+
+To compare with another checkout, run it with that checkout first on the path:
+``PYTHONPATH=/path/to/checkout python benchmarks/startup.py``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+BLOCKS = ("camera", "controller", "estimation", "extraction", "inverse_kinematics", "plant")
+IMPORT_BLOCKS = (
+    "import time, numpy, pydrake.systems.framework; t = time.perf_counter(); "
+    + "; ".join(f"import drake_servo.systems.{block}" for block in BLOCKS)
+    + "; print(time.perf_counter() - t)"
+)
+
+
+def wall_time(command: list[str], repeats: int) -> float:
+    """Median wall time of ``command`` over ``repeats`` runs, s."""
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        subprocess.run(command, check=True, stdout=subprocess.DEVNULL, env=os.environ)
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
+def main() -> None:
+    arguments = argparse.ArgumentParser(description=__doc__)
+    arguments.add_argument("--repeats", type=int, default=5)
+    args = arguments.parse_args()
+    cli = [sys.executable, "-m", "drake_servo.cli"]
+    import drake_servo
+
+    print(
+        f"drake_servo from {os.path.dirname(drake_servo.__file__)}, Python {sys.version.split()[0]}"
+    )
+    print(f"  drake-servo robots: {wall_time([*cli, 'robots'], args.repeats):.2f} s")
+    with tempfile.TemporaryDirectory() as out:
+        demo = [*cli, "simulate", "--robot", "gough-stewart", "--law", "limbs", "--out", out]
+        print(f"  the README demo:    {wall_time(demo, args.repeats):.2f} s")
+    imports = [
+        float(
+            subprocess.run(
+                [sys.executable, "-c", IMPORT_BLOCKS], check=True, text=True, capture_output=True
+            ).stdout
+        )
+        for _ in range(args.repeats)
+    ]
+    print(f"  importing the six blocks: {1e3 * statistics.median(imports):.0f} ms")
+
+
+if __name__ == "__main__":
+    main()
