@@ -8,7 +8,9 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
+import warnings
 
 import dask.distributed as distributed
 import pandas as pd
@@ -72,6 +74,34 @@ def test_same_seed_same_results_with_one_two_workers_and_dask(tmp_path, monkeypa
     assert len(expected) == STUDY.samples and serial["completed"] == STUDY.samples
     assert outcomes(tmp_path / "pool.db") == expected
     assert outcomes(tmp_path / "dask.db") == expected
+
+
+def _fork_warnings(action) -> list[str]:
+    """The fork-with-threads DeprecationWarnings (Python ≥ 3.12) while ``action`` runs beside a
+    Python thread."""
+    stop = threading.Event()
+    thread = threading.Thread(target=stop.wait, daemon=True)
+    thread.start()
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            action()
+    finally:
+        stop.set()
+        thread.join()
+    return [str(w.message) for w in caught if "fork()" in str(w.message)]
+
+
+@pytest.mark.skipif(sys.version_info < (3, 12), reason="the warning is Python 3.12's")
+def test_pools_never_fork_a_multi_threaded_process(tmp_path):
+    def fork():
+        if (pid := os.fork()) == 0:
+            os._exit(0)
+        os.waitpid(pid, 0)
+
+    assert _fork_warnings(fork), "the detector sees a plain fork() beside a thread"
+    small = MonteCarloStudy(samples=2, seed=1, duration=1.0, batch_size=1)
+    assert not _fork_warnings(lambda: run_study(small, tmp_path / "s.db", workers=2, progress=None))
 
 
 def test_a_finished_study_is_not_run_twice_by_accident(tmp_path):
