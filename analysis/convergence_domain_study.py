@@ -17,9 +17,26 @@ from drake_servo.analysis.convergence_domain import (
 )
 from drake_servo.analysis.observability import observability
 from drake_servo.diagrams.scenario import Scenario, make_setup
+from drake_servo.progress import Progress
 from drake_servo.robots.description import available_robots
 
 RADII_M = (0.03, 0.08, 0.15)
+
+
+def _row(robot: str, law: str, setup, starts: int, figures: Path, pictures: list[str]) -> str:
+    """One robot and law: the table's row; its figure saved and listed in ``pictures``."""
+    results = convergence_domain(setup, RADII_M, starts, seed=0, duration=30.0)
+    cells = []
+    for radius in RADII_M:
+        shell = [r for r in results if r.radius == radius]
+        counts = [sum(r.outcome == o for r in shell) for o in OUTCOMES]
+        cells.append(" / ".join(str(c) for c in counts))
+    figure = plot_convergence_domain(results, f"{robot}, {law} law")
+    name = f"{robot}_{law}.png"
+    figure.savefig(figures / name, dpi=90)
+    plt.close(figure)
+    pictures.append(f"![{robot} {law}](figures/convergence/{name})")
+    return f"| {robot} | {law} | " + " | ".join(cells) + " |"
 
 
 def main() -> None:
@@ -37,23 +54,15 @@ def main() -> None:
         "| --- | --- | " + " | ".join("---" for _ in RADII_M) + " |",
     ]
     pictures = []
-    for robot in available_robots():
-        for law in args.laws.split(","):
-            setup = make_setup(Scenario(robot=robot, law=law))
-            if not observability(setup).observable:
-                continue
-            results = convergence_domain(setup, RADII_M, args.starts, seed=0, duration=30.0)
-            cells = []
-            for radius in RADII_M:
-                shell = [r for r in results if r.radius == radius]
-                counts = [sum(r.outcome == o for r in shell) for o in OUTCOMES]
-                cells.append(" / ".join(str(c) for c in counts))
-            rows.append(f"| {robot} | {law} | " + " | ".join(cells) + " |")
-            figure = plot_convergence_domain(results, f"{robot}, {law} law")
-            name = f"{robot}_{law}.png"
-            figure.savefig(figures / name, dpi=90)
-            plt.close(figure)
-            pictures.append(f"![{robot} {law}](figures/convergence/{name})")
+    cases = [(robot, law) for robot in available_robots() for law in args.laws.split(",")]
+    progress = Progress(len(cases), "robot-law pairs", "convergence domain")
+    for done, (robot, law) in enumerate(cases, start=1):
+        progress(done - 1)
+        setup = make_setup(Scenario(robot=robot, law=law))
+        if observability(setup).observable:
+            rows.append(_row(robot, law, setup, args.starts, figures, pictures))
+    progress(len(cases))
+    progress.close()
     out.write_text(
         "# Domain of convergence\n\n"
         "Produced by `python analysis/convergence_domain_study.py --starts "

@@ -19,6 +19,7 @@ from drake_servo.analysis.observability import observability
 from drake_servo.analysis.pools import process_pool
 from drake_servo.analysis.simulation import simulate
 from drake_servo.diagrams.scenario import Scenario, make_setup
+from drake_servo.progress import Progress
 from drake_servo.robots.description import available_robots
 
 NOISE_DEG = 0.2
@@ -52,8 +53,13 @@ def main() -> None:
         if observability(make_setup(Scenario(robot=robot, law=law))).observable
         for seed in range(args.seeds)
     ]
+    progress = Progress(len(cases), "runs", "limb noise")
+    results = []
     with process_pool(args.workers) as pool:
-        results = list(pool.map(run, cases))
+        for result in pool.map(run, cases):
+            results.append(result)
+            progress(len(results))
+    progress.close()
 
     lines = [
         "| robot | law | runs | failed | translation error, mm (mean / p95 / max) "

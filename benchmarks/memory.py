@@ -1,6 +1,8 @@
 """Resident memory (not a test): what pydrake keeps of every diagram built, per sample of a Monte
-Carlo study run in one process, and the peak resident size of a whole study run the way
-``drake-servo montecarlo`` runs it (serial and on a pool), parent and workers summed.
+Carlo study run in one process, and the peak memory of a whole study run by ``drake-servo
+montecarlo`` (a child process here), serial and on a pool: the largest process's resident size
+and the proportional set size (shared pages divided among the processes sharing them) summed over
+the command's processes (itself, the fork server, the workers).
 
     python benchmarks/memory.py [--builds 100] [--in-process-batches 2] [--samples 2000]
         [--workers 2] [--skip-study]
@@ -14,6 +16,8 @@ from __future__ import annotations
 import argparse
 import gc
 import os
+import subprocess
+import sys
 import tempfile
 import threading
 import time
@@ -22,7 +26,7 @@ from pathlib import Path
 
 from drake_servo.analysis import montecarlo
 from drake_servo.analysis.linearization import linearize_at_goal
-from drake_servo.analysis.montecarlo import MonteCarloStudy, ParameterErrors, run_batch, run_study
+from drake_servo.analysis.montecarlo import MonteCarloStudy, ParameterErrors, run_batch
 from drake_servo.diagrams.scenario import Scenario, make_setup
 from drake_servo.diagrams.servo import build_servo_diagram
 
@@ -33,6 +37,15 @@ def resident_mb(pid: int | str = "self") -> float:
     """Resident set size of a process, MB."""
     with open(f"/proc/{pid}/statm") as statm:
         return int(statm.read().split()[1]) * PAGE / 1e6
+
+
+def proportional_mb(pid: int) -> float:
+    """Proportional set size of a process, MB (its shared pages divided by their sharers)."""
+    with open(f"/proc/{pid}/smaps_rollup") as rollup:
+        for line in rollup:
+            if line.startswith("Pss:"):
+                return int(line.split()[1]) / 1e3
+    return 0.0
 
 
 def _children(pid: int) -> list[int]:
@@ -49,33 +62,33 @@ def _children(pid: int) -> list[int]:
     return found
 
 
-def tree_resident_mb(pid: int) -> tuple[float, float]:
-    """(sum over the process and all its descendants, largest single process), MB."""
+def tree_memory_mb(pid: int) -> tuple[float, float]:
+    """(proportional set size summed over the process and its descendants, largest resident
+    size of one of them), MB."""
     total = largest = 0.0
     todo = [pid]
     while todo:
         current = todo.pop()
         try:
-            size = resident_mb(current)
+            total += proportional_mb(current)
+            largest = max(largest, resident_mb(current))
         except OSError:
             continue
-        total += size
-        largest = max(largest, size)
         todo.extend(_children(current))
     return total, largest
 
 
 class PeakSampler:
-    """Samples this process tree's resident size every ``period`` s in a thread; keeps peaks."""
+    """Samples a process tree's memory every ``period`` s in a thread; keeps the peaks."""
 
-    def __init__(self, period: float = 0.2) -> None:
-        self.period, self.total, self.largest = period, 0.0, 0.0
+    def __init__(self, pid: int, period: float = 0.2) -> None:
+        self.pid, self.period, self.total, self.largest = pid, period, 0.0, 0.0
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True)
 
     def _run(self) -> None:
         while not self._stop.is_set():
-            total, largest = tree_resident_mb(os.getpid())
+            total, largest = tree_memory_mb(self.pid)
             self.total, self.largest = max(self.total, total), max(self.largest, largest)
             self._stop.wait(self.period)
 
@@ -134,18 +147,27 @@ def main() -> None:
     if args.skip_study:
         return
     print(
-        f"a study of {args.samples} samples as drake-servo montecarlo runs it "
-        f"(workers replaced every {montecarlo.SAMPLES_PER_WORKER} samples):"
+        f"drake-servo montecarlo --samples {args.samples} (workers replaced every "
+        f"{montecarlo.SAMPLES_PER_WORKER} samples):"
     )
     for workers in (1, args.workers):
-        with tempfile.TemporaryDirectory() as folder, PeakSampler() as peak:
+        with tempfile.TemporaryDirectory() as folder:
+            command = [
+                *(sys.executable, "-m", "drake_servo.cli", "montecarlo"),
+                *("--samples", str(args.samples), "--seed", "0", "--duration", "10"),
+                *("--base-point-error", "0.01", "--workers", str(workers)),
+                *("--db", str(Path(folder) / "study.db")),
+            ]
             start = time.perf_counter()
-            summary = run_study(study, Path(folder) / "study.db", workers=workers, progress=None)
+            process = subprocess.Popen(
+                command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+            )
+            with PeakSampler(process.pid) as peak:
+                process.wait()
             wall = time.perf_counter() - start
         print(
-            f"  {workers} worker(s): peak resident {peak.total:6.0f} MB in all "
-            f"(largest process {peak.largest:.0f} MB), {summary['completed']} samples "
-            f"in {wall:.0f} s"
+            f"  {workers} worker(s): peak {peak.total:4.0f} MB in all (proportional set sizes), "
+            f"largest process {peak.largest:.0f} MB resident; {wall:.0f} s"
         )
 
 

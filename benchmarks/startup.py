@@ -1,6 +1,8 @@
 """Cold-start time of the command line (not a test): ``drake-servo robots`` and the README demo,
-each in a fresh interpreter, median of several runs, and the part of the demo's start spent
-importing the six blocks of the loop (their ``TemplateSystem`` definitions).
+each in a fresh interpreter, median of several runs; the time pydrake spends looking up the
+calling module through ``inspect.stack()`` while a ``simulate`` starts (the blocks'
+``TemplateSystem`` definitions name their module; pydrake's own scalar-conversion methods do
+not); and the time to import the six blocks of the loop.
 
     python benchmarks/startup.py [--repeats 5]
 
@@ -26,12 +28,36 @@ IMPORT_BLOCKS = (
 )
 
 
+# Runs `simulate --duration 0.1` with pydrake's stack look-up timed.
+STACK_LOOKUPS = """
+import sys, time
+import pydrake.common.cpp_template as cpp_template
+import pydrake.systems.scalar_conversion as scalar_conversion
+original, spent = cpp_template._get_module_from_stack, []
+def timed(*args, **kwargs):
+    start = time.perf_counter()
+    try:
+        return original(*args, **kwargs)
+    finally:
+        spent.append(time.perf_counter() - start)
+cpp_template._get_module_from_stack = scalar_conversion._get_module_from_stack = timed
+from drake_servo.cli import main
+main(["simulate", "--duration", "0.1"])
+print(len(spent), sum(spent), file=sys.stderr)
+"""
+
+
+# The children run from here, so that the drake_servo they import is the installed one (or the
+# PYTHONPATH's), never one in the current folder.
+NEUTRAL = tempfile.gettempdir()
+
+
 def wall_time(command: list[str], repeats: int) -> float:
     """Median wall time of ``command`` over ``repeats`` runs, s."""
     times = []
     for _ in range(repeats):
         start = time.perf_counter()
-        subprocess.run(command, check=True, stdout=subprocess.DEVNULL, env=os.environ)
+        subprocess.run(command, check=True, stdout=subprocess.DEVNULL, cwd=NEUTRAL)
         times.append(time.perf_counter() - start)
     return statistics.median(times)
 
@@ -53,12 +79,29 @@ def main() -> None:
     imports = [
         float(
             subprocess.run(
-                [sys.executable, "-c", IMPORT_BLOCKS], check=True, text=True, capture_output=True
+                [sys.executable, "-c", IMPORT_BLOCKS],
+                check=True,
+                text=True,
+                capture_output=True,
+                cwd=NEUTRAL,
             ).stdout
         )
         for _ in range(args.repeats)
     ]
     print(f"  importing the six blocks: {1e3 * statistics.median(imports):.0f} ms")
+    lookups = [
+        subprocess.run(
+            [sys.executable, "-c", STACK_LOOKUPS],
+            check=False,
+            text=True,
+            capture_output=True,
+            cwd=NEUTRAL,
+        ).stderr.split()[-2:]
+        for _ in range(args.repeats)
+    ]
+    calls = int(lookups[0][0])
+    seconds = statistics.median(float(spent) for _, spent in lookups)
+    print(f"  inspect.stack() look-ups while simulate starts: {calls}, {1e3 * seconds:.0f} ms")
 
 
 if __name__ == "__main__":

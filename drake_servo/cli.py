@@ -1,45 +1,169 @@
-"""The ``drake-servo`` command: list robots, simulate a servo loop, linearize it at the goal."""
+"""The ``drake-servo`` command: list robots, simulate a servo loop, linearize it at the goal, run
+Monte Carlo studies, identify the geometry.
+
+Every subcommand keeps one contract (EXIT_STATUS below, also in ``--help`` and the README): bad
+input is refused before any work starts, with one line on stderr that names the option, file or
+field, the value and what would be accepted, and nothing is written.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
+import os
+import shlex
 import sys
-from collections.abc import Sequence
+import tempfile
+import traceback
+import warnings
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from drake_servo import __version__
 from drake_servo.diagrams.scenario import (
     CAMERAS,
     DEFAULT_TOLERANCE,
     LAWS,
+    MAX_GAIN,
+    MAX_SUPERSAMPLING,
+    RENDERED_TOLERANCE,
     Scenario,
     make_setup,
 )
 from drake_servo.robots.description import RobotFileError, available_robots
 from drake_servo.robots.model import SingularConfigurationError, UnreachablePoseError
 
+# Exit statuses, the same for every subcommand.
+EXIT_DONE = 0  # the job did what it says
+EXIT_NOT_DONE = 1  # it ran but did not: the output says why
+EXIT_BAD_INPUT = 2  # refused before any work, one line on stderr
+EXIT_INTERNAL_ERROR = 3  # a bug: one line on stderr and the path of a log with the traceback
+EXIT_INTERRUPTED = 130  # Ctrl-C (128 + SIGINT)
+EXIT_STATUS = (
+    "exit status: 0 when the job did what it says (simulate: converged; linearize: stable at "
+    "the goal; observability: full rank; montecarlo: every sample stored; robots, calibrate: "
+    "written); 1 when it ran but did not (not converged, stopped by the controller, unstable, "
+    "rank-deficient: the output says why); 2 for bad input (one line on stderr naming the "
+    "option, file or field; nothing run or written); 3 for an internal error (a bug: one line "
+    "and the path of a log with the traceback); 130 when interrupted (Ctrl-C; montecarlo keeps "
+    "every finished sample and says how to resume)."
+)
+
 USER_ERRORS = (RobotFileError, UnreachablePoseError, SingularConfigurationError, ValueError)
 # Rendered camera with --out: frames written at the start, the end and evenly between.
 SAVED_FRAMES = 5
+VIDEO_SUFFIXES = (".mp4", ".avi")
+# Counts larger than these are refused (they would exhaust memory before running).
+MAX_SAMPLES = 10_000_000
+MAX_WORKERS = 512
+MAX_BATCH_SIZE = 4096
+MAX_CONFIGURATIONS = 100_000
+SCHEDULER_TIMEOUT_S = 5
 
 
-def _pose(text: str) -> list[float]:
+class BadInputError(ValueError):
+    """An invocation refused before any work (exit 2)."""
+
+
+class StudyInterruptedError(Exception):
+    """Ctrl-C, with what to tell the user (exit 130)."""
+
+
+def one_line(text: object) -> str:
+    """``text`` on one line (messages of nested errors may hold newlines)."""
+    return " ".join(str(text).split())
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line (raised, printed by :func:`main`)."""
+
+    def error(self, message: str):
+        raise BadInputError(f"{self.prog}: error: {message} (see {self.prog} --help)")
+
+
+class _HelpFormatter(argparse.HelpFormatter):
+    """Every option's help ends with its default, unless it says the default itself."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        if (
+            "default" in text
+            or not action.option_strings
+            or action.required
+            or action.default in (None, False, "", argparse.SUPPRESS)
+        ):
+            return text
+        return f"{text} (default: %(default)s)"
+
+
+def _describe(kind: type, above, at_least, at_most) -> str:
+    what = "an integer" if kind is int else "a finite number"
+    bounds = [
+        f"{sign} {bound if kind is int else f'{bound:g}'}"
+        for sign, bound in ((">", above), ("≥", at_least), ("≤", at_most))
+        if bound is not None
+    ]
+    return what + (" " + " and ".join(bounds) if bounds else "")
+
+
+def number(
+    kind: type = float,
+    *,
+    above: float | None = None,
+    at_least: float | None = None,
+    at_most: float | None = None,
+) -> Callable[[str], float]:
+    """An argparse type: a finite ``kind`` (float or int) within the given bounds."""
+
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            value = None
+        valid = (
+            value is not None
+            and math.isfinite(value)
+            and (above is None or value > above)
+            and (at_least is None or value >= at_least)
+            and (at_most is None or value <= at_most)
+        )
+        if not valid:
+            raise argparse.ArgumentTypeError(
+                f"expected {_describe(kind, above, at_least, at_most)}, got {text!r}"
+            )
+        return value
+
+    return parse
+
+
+def _numbers(text: str) -> list[float]:
+    """Comma-separated finite numbers (poses, the adaptive gain)."""
     try:
-        return [float(v) for v in text.split(",")]
+        values = [float(v) for v in text.split(",")]
     except ValueError:
+        values = []
+    if not values or not all(math.isfinite(v) for v in values):
         raise argparse.ArgumentTypeError(
-            f"expected comma-separated numbers (x,y,z,roll,pitch,yaw; x,y,z,theta; or x,y,z), "
-            f"got {text!r}"
-        ) from None
+            f"expected comma-separated finite numbers (x,y,z,roll,pitch,yaw; x,y,z,theta; or "
+            f"x,y,z), got {text!r}"
+        )
+    return values
+
+
+POSITIVE = number(above=0.0)
+GAIN = number(above=0.0, at_most=MAX_GAIN)
+NON_NEGATIVE = number(at_least=0.0)
+SEED = number(int, at_least=0)
 
 
 def _add_scenario_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--robot", default="gough-stewart", help="robot name or robot file")
     parser.add_argument("--law", default="limbs", choices=LAWS, help="control law")
-    parser.add_argument("--gain", type=float, default=1.0, help="λ in 1/s (default 1)")
+    parser.add_argument("--gain", type=GAIN, default=1.0, help="λ, 1/s")
     parser.add_argument(
         "--adaptive-gain",
-        type=_pose,
+        type=_numbers,
         default=None,
         metavar="L0,LINF,K",
         help="adaptive gain λ(‖e‖) = λ∞ + (λ0 − λ∞) exp(−k‖e‖) instead of --gain",
@@ -52,28 +176,33 @@ def _add_scenario_options(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--start",
-        type=_pose,
+        type=_numbers,
         default=None,
         help="start pose: x,y,z,roll,pitch,yaw (6 DOF), x,y,z,theta (4 DOF) or x,y,z (3 DOF), "
         "m and rad; write --start=-0.1,... for a leading minus sign (default: the robot file's)",
     )
-    parser.add_argument("--goal", type=_pose, default=None, help="goal pose, same form")
+    parser.add_argument(
+        "--goal", type=_numbers, default=None, help="goal pose, same form (default: the file's)"
+    )
     parser.add_argument(
         "--estimates",
         default="",
-        help="robot file with the geometry the controller believes in (default: the true one)",
+        help="robot file with the geometry the controller believes in, of the same robot "
+        "(default: the true one)",
     )
     parser.add_argument(
         "--noise-deg",
-        type=float,
+        type=number(at_least=0.0, at_most=90.0),
         default=0.0,
-        help="limb noise: each limb rotated by a random angle of this amplitude (thesis: 0.2)",
+        help="limb noise: each limb rotated by a random angle of this amplitude, degrees, at "
+        "each camera frame (the thesis's study: 0.2)",
     )
-    parser.add_argument("--seed", type=int, default=0, help="seed of the limb noise")
+    parser.add_argument("--seed", type=SEED, default=0, help="seed of the limb noise")
     parser.add_argument(
         "--sampled-camera",
         action="store_true",
-        help="hold the features between frames (sampled camera), also without noise",
+        help="analytic camera: hold the features between frames (sampled camera), also without "
+        "noise",
     )
     parser.add_argument(
         "--camera",
@@ -84,20 +213,38 @@ def _add_scenario_options(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--supersampling",
-        type=int,
-        default=2,
-        help="rendered camera: subpixels per pixel side (each pixel their mean)",
+        type=number(int, at_least=1, at_most=MAX_SUPERSAMPLING),
+        default=None,
+        help="rendered camera: subpixels per pixel side, each pixel their mean (default 2)",
     )
     parser.add_argument(
         "--frame-rate",
-        type=float,
+        type=number(above=0.0, at_most=1e4),
         default=None,
         help="camera frames per s (default: the robot file's)",
     )
     parser.add_argument(
-        "--latency-frames", type=int, default=0, help="sampled or rendered camera's delay"
+        "--latency-frames",
+        type=number(int, at_least=0, at_most=1000),
+        default=None,
+        help="a sampled or rendered camera's delay, frames (default 0)",
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def _check_scenario_options(args: argparse.Namespace) -> None:
+    """Refuse options that cannot apply to the chosen camera."""
+    rendered = args.camera == "rendered"
+    if args.supersampling is not None and not rendered:
+        raise BadInputError("--supersampling applies to --camera rendered only")
+    if args.sampled_camera and rendered:
+        raise BadInputError(
+            "--sampled-camera is the analytic camera's: a rendered camera is sampled"
+        )
+    if args.latency_frames and not (args.sampled_camera or rendered):
+        raise BadInputError(
+            "--latency-frames applies to a sampled camera (--sampled-camera) or a rendered one"
+        )
 
 
 def _scenario(args: argparse.Namespace) -> Scenario:
@@ -111,99 +258,178 @@ def _scenario(args: argparse.Namespace) -> Scenario:
         noise_seed=args.seed,
         sampled_camera=args.sampled_camera,
         camera=args.camera,
-        supersampling=args.supersampling,
+        supersampling=args.supersampling or 2,
         frame_rate_hz=args.frame_rate,
-        latency_frames=args.latency_frames,
+        latency_frames=args.latency_frames or 0,
         duration=getattr(args, "duration", None),
         start=args.start or [],
         goal=args.goal or [],
-        tolerance=getattr(args, "tolerance", DEFAULT_TOLERANCE),
+        tolerance=getattr(args, "tolerance", None),
         estimated_robot=args.estimates,
+        max_wall_time_s=getattr(args, "max_wall_time", None),
     )
 
 
-def _run_robots(args: argparse.Namespace) -> int:
+def _check_output_folder(path: str, option: str) -> None:
+    if path and Path(path).exists() and not Path(path).is_dir():
+        raise BadInputError(f"{option} {path}: exists and is not a folder")
+
+
+def _check_new_file(path: str, option: str, suffixes: tuple[str, ...] = ()) -> None:
+    """A file to write: a known suffix, in an existing folder, not a folder itself."""
+    if not path:
+        return
+    target = Path(path)
+    if suffixes and target.suffix.lower() not in suffixes:
+        raise BadInputError(f"{option} {path}: expected a {' or '.join(suffixes)} file")
+    if target.is_dir():
+        raise BadInputError(f"{option} {path}: is a folder, expected a file name")
+    if not target.resolve().parent.is_dir():
+        raise BadInputError(f"{option} {path}: the folder {target.parent} does not exist")
+
+
+def _check_database(path: str) -> None:
+    """--db: an SQLite file, or one to create, in an existing folder."""
+    _check_new_file(path, "--db")
+    target = Path(path)
+    if target.exists():
+        with open(target, "rb") as file:
+            header = file.read(16)
+        if header and header != b"SQLite format 3\x00":
+            raise BadInputError(f"--db {path}: exists and is not an SQLite database")
+        if not os.access(target, os.R_OK | os.W_OK):
+            raise BadInputError(f"--db {path}: not readable and writable")
+
+
+def json_text(summary: dict) -> str:
+    """The ``--json`` output: valid JSON always (non-finite numbers become null)."""
+    from drake_servo.analysis.run_data import json_safe
+
+    return json.dumps(json_safe(summary), allow_nan=False)
+
+
+def _progress(args: argparse.Namespace, total: float, unit: str, label: str):
+    from drake_servo.progress import Progress
+
+    return Progress(total, unit, label, enabled=False if args.json else None)
+
+
+def _run_robots(args: argparse.Namespace) -> tuple[int, str]:
     names = available_robots()
-    print(json.dumps(names) if args.json else "\n".join(names))
-    return 0
+    return EXIT_DONE, json.dumps(names) if args.json else "\n".join(names)
 
 
-def _run_simulate(args: argparse.Namespace) -> int:
+def _simulate_verdict(summary: dict) -> tuple[int, str]:
+    if summary["failure"]:
+        return EXIT_NOT_DONE, f"stopped: {summary['failure']}"
+    if not summary["converged"]:
+        return EXIT_NOT_DONE, "did not converge within the tolerance"
+    return EXIT_DONE, "converged"
+
+
+def _run_simulate(args: argparse.Namespace) -> tuple[int, str]:
     from drake_servo.analysis.simulation import simulate
+    from drake_servo.diagrams.scenario import default_duration
 
+    _check_scenario_options(args)
+    if args.video and args.camera != "rendered":
+        raise BadInputError("--video records the rendered camera's frames: add --camera rendered")
+    _check_output_folder(args.out, "--out")
+    _check_new_file(args.video, "--video", VIDEO_SUFFIXES)
+    _check_new_file(args.replay, "--replay", (".html",))
+    scenario = _scenario(args)
+    setup = make_setup(scenario)  # every input checked before anything is run or written
+    duration = default_duration(scenario)
     meshcat = None
     if args.meshcat:
         from drake_servo.visualization.meshcat_view import local_meshcat
 
         meshcat = local_meshcat()
         print(f"Meshcat: {meshcat.web_url()}", file=sys.stderr)
-    scenario = _scenario(args)
     recording = None
     if scenario.camera == "rendered" and (args.out or args.video):
-        from drake_servo.diagrams.scenario import default_duration
         from drake_servo.visualization.camera_frames import FrameRecording
 
         if args.out:
             Path(args.out).mkdir(parents=True, exist_ok=True)
-        duration = default_duration(scenario)
         recording = FrameRecording(
             folder=Path(args.out) if args.out else None,
             times=tuple(duration * k / (SAVED_FRAMES - 1) for k in range(SAVED_FRAMES)),
             video=Path(args.video) if args.video else None,
         )
-    result = simulate(scenario, meshcat=meshcat, recording=recording)
+    progress = _progress(args, duration, "simulated s", "simulate")
+    try:
+        result = simulate(scenario, setup, meshcat=meshcat, recording=recording, progress=progress)
+    finally:
+        progress.close()
     summary = dict(result.summary)
+    status, reason = _simulate_verdict(summary)
+    summary.update(estimates=args.estimates or None, exit_status=status, exit_reason=reason)
     if args.replay:
         from drake_servo.visualization.replay import write_replay
 
         summary["replay"] = str(write_replay(result, args.replay))
     if args.out:
         from drake_servo.analysis.figures import write_figures
+        from drake_servo.analysis.run_data import RUN_FILES, write_run_data
 
         figures = write_figures(result, args.out, formats=(args.figure_format,))
         summary["figures"] = [str(p) for p in figures]
+        summary["data"] = [str(Path(args.out) / name) for name in RUN_FILES]
+        write_run_data(result, summary, args.out)
     if args.json:
-        print(json.dumps(summary))
-    else:
-        s = summary
-        print(
-            f"{s['robot']} / {s['law']} servo, λ = {s['gain']} 1/s, {s['simulated_time_s']:.3g} s "
-            f"simulated in {s['wall_time_s']:.3g} s ({s['integrator_steps']} steps)"
-        )
-        print(
-            f"  initial error: {s['initial_translation_error_m'] * 1e3:.3f} mm, "
-            f"{s['initial_rotation_error_rad']:.4f} rad"
-        )
-        print(
-            f"  final error:   {s['final_translation_error_m']:.3e} m, "
-            f"{s['final_rotation_error_rad']:.3e} rad"
-        )
-        verdict = "converged" if s["converged"] else "did NOT converge"
-        when = f" in {s['time_to_converge_s']:.3f} s" if s["converged"] else ""
-        print(f"  {verdict} (tolerance {s['tolerance']:g} m and rad){when}")
-        if s["failure"]:
-            print(f"  stopped: {s['failure']}")
-        for path in [*summary.get("figures", []), summary.get("replay")]:
-            if path:
-                print(f"  wrote {path}")
-    return 0 if summary["failure"] is None else 1
+        return status, json_text(summary)
+    s = summary
+    lines = [
+        f"{s['robot']} / {s['law']} servo, λ = {s['gain']} 1/s, {s['camera']} camera, "
+        f"{s['simulated_time_s']:.3g} s simulated in {s['wall_time_s']:.3g} s "
+        f"({s['integrator_steps']} steps)",
+        f"  initial error: {s['initial_translation_error_m'] * 1e3:.3f} mm, "
+        f"{s['initial_rotation_error_rad']:.4f} rad",
+        f"  final error:   {s['final_translation_error_m']:.3e} m, "
+        f"{s['final_rotation_error_rad']:.3e} rad",
+    ]
+    when = f" in {s['time_to_converge_s']:.3f} s" if s["converged"] else ""
+    verdict = "converged" if s["converged"] else "did NOT converge"
+    lines.append(f"  {verdict} (tolerance {s['tolerance']:g} m and rad){when}")
+    if s["failure"]:
+        lines.append(f"  stopped: {s['failure']}")
+    for path in [*s.get("figures", []), *s.get("data", []), s.get("replay")]:
+        if path:
+            lines.append(f"  wrote {path}")
+    return status, "\n".join(lines)
 
 
-def _run_linearize(args: argparse.Namespace) -> int:
+def _run_linearize(args: argparse.Namespace) -> tuple[int, str]:
+    import dataclasses as dc
+
     from drake_servo.analysis.linearization import linearize_at_goal
     from drake_servo.analysis.observability import observability, require_observable
-
-    setup = make_setup(_scenario(args))
-    require_observable(setup)
     from drake_servo.analysis.sampled import largest_stable_gain_period, spectral_radius
 
+    _check_scenario_options(args)
+    if args.noise_deg > 0.0:
+        raise BadInputError(
+            f"--noise-deg {args.noise_deg:g}: noise cannot be linearized; linearize the "
+            "noiseless loop (drop --noise-deg) and study noise with simulate or montecarlo"
+        )
+    if args.camera == "rendered":
+        raise BadInputError(
+            "--camera rendered: a rendered camera's loop cannot be linearized (images, float "
+            "only); the analytic camera's loop, which it follows within millimetres, can"
+        )
+    setup = make_setup(_scenario(args))
+    require_observable(setup)
     period = 1.0 / setup.frame_rate_hz
+    # The continuous-time loop is linearized; the sampled camera's is its discretization.
+    linear = linearize_at_goal(dc.replace(setup, sampled_camera=False))
     summary = {
         "robot": setup.robot,
         "law": setup.law,
         "gain": setup.gain,
         "goal": setup.goal.tolist(),
-        **linearize_at_goal(setup).summary(),
+        "estimates": args.estimates or None,
+        **linear.summary(),
         "observability": observability(setup).summary(),
         "sampled": {
             "frame_rate_hz": setup.frame_rate_hz,
@@ -212,55 +438,76 @@ def _run_linearize(args: argparse.Namespace) -> int:
             "largest_stable_gain_period": largest_stable_gain_period(setup, setup.latency_frames),
         },
     }
+    status = EXIT_DONE if summary["stable"] else EXIT_NOT_DONE
+    summary.update(
+        exit_status=status,
+        exit_reason="stable at the goal" if summary["stable"] else "unstable at the goal",
+    )
     if args.json:
-        print(json.dumps(summary))
-    else:
-        print(
-            f"{summary['robot']} / {summary['law']} servo linearized at the goal "
-            f"{summary['goal']} (λ = {summary['gain']} 1/s): "
-            f"{summary['state_dimension']} states"
-        )
-        for re, im in summary["eigenvalues"]:
-            print(f"  {re:+.9f} {im:+.3e}j")
-        sampled = summary["sampled"]
-        print(
-            f"  sampled at {sampled['frame_rate_hz']:g} Hz with {sampled['latency_frames']} "
-            f"frame(s) of latency: spectral radius {sampled['spectral_radius']:.6g}, stable up "
-            f"to λ·T = {sampled['largest_stable_gain_period']:.4g}"
-        )
-        print(
-            f"  {'stable' if summary['stable'] else 'UNSTABLE'}, "
-            f"margin (largest real part) {summary['margin']:.6g} 1/s"
-        )
-    return 0
+        return status, json_text(summary)
+    lines = [
+        f"{summary['robot']} / {summary['law']} servo linearized at the goal "
+        f"{summary['goal']} (λ = {summary['gain']} 1/s): {summary['state_dimension']} states"
+    ]
+    lines += [f"  {re:+.9f} {im:+.3e}j" for re, im in summary["eigenvalues"]]
+    sampled = summary["sampled"]
+    lines.append(
+        f"  sampled at {sampled['frame_rate_hz']:g} Hz with {sampled['latency_frames']} "
+        f"frame(s) of latency: spectral radius {sampled['spectral_radius']:.6g}, stable up "
+        f"to λ·T = {sampled['largest_stable_gain_period']:.4g}"
+    )
+    lines.append(
+        f"  {'stable' if summary['stable'] else 'UNSTABLE'}, "
+        f"margin (largest real part) {summary['margin']:.6g} 1/s"
+    )
+    return status, "\n".join(lines)
 
 
-def _run_observability(args: argparse.Namespace) -> int:
+def _run_observability(args: argparse.Namespace) -> tuple[int, str]:
     from drake_servo.analysis.observability import observability
 
+    _check_scenario_options(args)
     setup = make_setup(_scenario(args))
     report = observability(setup)
+    status = EXIT_DONE if report.observable else EXIT_NOT_DONE
     summary = {
         "robot": setup.robot,
         "law": setup.law,
         "goal": setup.goal.tolist(),
         "observable": report.observable,
         **report.summary(),
+        "exit_status": status,
+        "exit_reason": "full rank" if report.observable else "rank-deficient",
     }
     if args.json:
-        print(json.dumps(summary))
-    else:
-        print(
-            f"{setup.robot} / {setup.law} law at the goal {summary['goal']}: rank "
-            f"{report.rank} of {report.dof}"
-        )
-        print("  singular values: " + ", ".join(f"{v:.4g}" for v in report.singular_values))
-        if not report.observable:
-            print(f"  unobservable motions (coordinate rates): {report.describe()}")
-    return 0
+        return status, json_text(summary)
+    lines = [
+        f"{setup.robot} / {setup.law} law at the goal {summary['goal']}: rank "
+        f"{report.rank} of {report.dof}",
+        "  singular values: " + ", ".join(f"{v:.4g}" for v in report.singular_values),
+    ]
+    if not report.observable:
+        lines.append(f"  unobservable motions (coordinate rates): {report.describe()}")
+    return status, "\n".join(lines)
 
 
-def _run_montecarlo(args: argparse.Namespace) -> int:
+def _dask_executor(address: str):
+    try:
+        from dask.distributed import Client
+    except ImportError:
+        raise BadInputError(
+            "--scheduler needs Dask: pip install 'drake-servo[distributed]'"
+        ) from None
+    try:
+        return Client(address, timeout=SCHEDULER_TIMEOUT_S).get_executor()
+    except (OSError, TimeoutError, ValueError, TypeError) as error:
+        raise BadInputError(
+            f"--scheduler {address}: no Dask scheduler answered within {SCHEDULER_TIMEOUT_S} s "
+            f"({one_line(error)})"
+        ) from None
+
+
+def _run_montecarlo(args: argparse.Namespace) -> tuple[int, str]:
     from drake_servo.analysis.montecarlo import (
         MonteCarloStudy,
         ParameterErrors,
@@ -269,9 +516,14 @@ def _run_montecarlo(args: argparse.Namespace) -> int:
         run_study,
     )
 
+    if args.scheduler and args.workers is not None:
+        raise BadInputError(
+            "--workers sets a local pool: with --scheduler, the cluster's workers run"
+        )
     if args.export:
         check_export_path(args.export)
-
+        _check_new_file(args.export, "--export")
+    _check_database(args.db)
     study = MonteCarloStudy(
         robot=args.robot,
         law=args.law,
@@ -290,85 +542,148 @@ def _run_montecarlo(args: argparse.Namespace) -> int:
         ),
         **({"batch_size": args.batch_size} if args.batch_size else {}),
     )
-    executor = None
-    if args.scheduler:
-        from dask.distributed import Client
-
-        executor = Client(args.scheduler).get_executor()
-    summary = run_study(study, args.db, executor=executor, workers=args.workers, resume=args.resume)
+    # The study's robot, law and options, checked before the database is touched.
+    make_setup(
+        Scenario(
+            robot=study.robot,
+            law=study.law,
+            gain=study.gain,
+            duration=study.duration,
+            tolerance=study.tolerance,
+            joint_sensors=study.joint_sensors,
+            limb_noise_deg=study.limb_noise_deg,
+        )
+    )
+    executor = _dask_executor(args.scheduler) if args.scheduler else None
+    progress = _progress(args, study.samples, "samples", "montecarlo")
+    try:
+        summary = run_study(
+            study,
+            args.db,
+            executor=executor,
+            workers=args.workers or 1,
+            resume=args.resume,
+            progress=progress,
+        )
+    except KeyboardInterrupt:
+        progress.close()
+        store = StudyStore(args.db)
+        stored = len(store.completed(store.study_id(study, resume=True)))
+        again = shlex.join(["drake-servo", *(a for a in args.argv if a != "--resume"), "--resume"])
+        raise StudyInterruptedError(
+            f"drake-servo montecarlo: interrupted; {stored} of {study.samples} samples are stored "
+            f"in {args.db}; finish the study with: {again}"
+        ) from None
+    progress.close()
     if args.export:
         store = StudyStore(args.db)
         store.export(store.study_id(study, resume=True), args.export)
+    status = EXIT_DONE if summary["completed"] == study.samples else EXIT_NOT_DONE
+    summary.update(
+        db=args.db,
+        tolerance=study.tolerance,
+        exit_status=status,
+        exit_reason="every sample stored" if status == EXIT_DONE else "samples missing",
+    )
     if args.json:
-        print(json.dumps(summary))
-    else:
-        t, r = summary["final_translation_error_m"], summary["final_rotation_error_rad"]
-        print(
+        return status, json_text(summary)
+    t, r = summary["final_translation_error_m"], summary["final_rotation_error_rad"]
+
+    def g(value) -> str:
+        return "n/a" if value is None else f"{value:.3g}"
+
+    return status, "\n".join(
+        [
             f"{summary['robot']} / {summary['law']}: {summary['completed']}/{summary['samples']}"
-            f" samples, {100 * summary['converged_fraction']:.1f} % converged, "
-            f"{100 * summary['linearized_stable_fraction']:.1f} % linearly stable"
-        )
-        print(
-            f"  final translation error p50/p95/max: {t['p50']:.3g} / {t['p95']:.3g} / "
-            f"{t['max']:.3g} m; rotation {r['p50']:.3g} / {r['p95']:.3g} / {r['max']:.3g} rad"
-        )
-        print(f"  {summary['samples_per_second']:.2f} samples/s; results in {args.db}")
-    return 0
+            f" samples, {100 * summary['converged_fraction']:.1f} % converged (tolerance "
+            f"{study.tolerance:g}), {100 * summary['linearized_stable_fraction']:.1f} % "
+            "linearly stable",
+            f"  final translation error p50/p95/max: {g(t['p50'])} / {g(t['p95'])} / "
+            f"{g(t['max'])} m; rotation {g(r['p50'])} / {g(r['p95'])} / {g(r['max'])} rad",
+            f"  {summary['samples_per_second']:.2f} samples/s; results in {args.db}",
+        ]
+    )
 
 
-def _run_calibrate(args: argparse.Namespace) -> int:
+def _run_calibrate(args: argparse.Namespace) -> tuple[int, str]:
     from drake_servo.analysis.identification import calibrate, write_robot_file
 
-    identified, report = calibrate(
-        args.robot,
-        args.method,
-        args.configurations,
-        args.noise_deg,
-        args.seed,
-        pose_noise_m=args.pose_noise_m,
-        pose_noise_rad=args.pose_noise_rad,
-        offset_model=args.offset_model,
-        camera_kind=args.camera,
-        supersampling=args.supersampling,
-    )
-    write_robot_file(identified, report, args.out)
-    summary = {**report.summary(), "out": args.out}
-    if args.json:
-        print(json.dumps(summary))
-    else:
-        print(
-            f"{args.robot}: {args.method} identification from {args.configurations} "
-            f"configurations, rms residual {report.rms_residual:.3g} m, largest parameter "
-            f"error {report.max_parameter_error_m:.3g} m; wrote {args.out}"
+    if args.supersampling is not None and args.camera != "rendered":
+        raise BadInputError("--supersampling applies to --camera rendered only")
+    _check_new_file(args.out, "--out", (".yaml", ".yml"))
+    if Path(args.out).exists():
+        raise BadInputError(f"--out {args.out}: exists; calibrate does not overwrite a robot file")
+    progress = _progress(args, args.configurations, "configurations", "calibrate")
+    try:
+        identified, report = calibrate(
+            args.robot,
+            args.method,
+            args.configurations,
+            args.noise_deg,
+            args.seed,
+            pose_noise_m=args.pose_noise_m,
+            pose_noise_rad=args.pose_noise_rad,
+            offset_model=args.offset_model,
+            camera_kind=args.camera,
+            supersampling=args.supersampling or 2,
+            progress=progress,
         )
-    return 0
+    finally:
+        progress.close()
+    write_robot_file(identified, report, args.out)
+    summary = {**report.summary(), "out": args.out, "exit_status": EXIT_DONE}
+    if args.json:
+        return EXIT_DONE, json_text(summary)
+    return EXIT_DONE, (
+        f"{args.robot}: {args.method} identification from {args.configurations} "
+        f"configurations, rms residual {report.rms_residual:.3g} m, largest parameter "
+        f"error {report.max_parameter_error_m:.3g} m; wrote {args.out}"
+    )
 
 
 def parser() -> argparse.ArgumentParser:
     """The command-line parser (also used to document the CLI)."""
-    root = argparse.ArgumentParser(
-        prog="drake-servo", description="Vision-based control of parallel robots on Drake."
+    formatting = {"formatter_class": _HelpFormatter, "epilog": EXIT_STATUS}
+    root = _Parser(
+        prog="drake-servo",
+        description="Vision-based control of parallel robots on Drake.",
+        **formatting,
     )
+    root.add_argument("--version", action="version", version=f"drake-servo {__version__}")
     commands = root.add_subparsers(dest="command", required=True)
 
-    robots = commands.add_parser("robots", help="list the shipped robot files")
-    robots.add_argument("--json", action="store_true")
+    robots = commands.add_parser("robots", help="list the shipped robot files", **formatting)
+    robots.add_argument("--json", action="store_true", help="print a JSON list")
     robots.set_defaults(run=_run_robots)
 
-    simulate = commands.add_parser("simulate", help="simulate the closed loop and summarise it")
+    simulate = commands.add_parser(
+        "simulate", help="simulate the closed loop and summarise it", **formatting
+    )
     _add_scenario_options(simulate)
-    simulate.add_argument("--duration", type=float, default=None, help="s (default 15/λ)")
+    simulate.add_argument(
+        "--duration", type=POSITIVE, default=None, help="simulated s (default 15/λ)"
+    )
     simulate.add_argument(
         "--tolerance",
-        type=float,
-        default=DEFAULT_TOLERANCE,
-        help="converged when the final pose error is below this, in m and in rad (default 1e-6)",
+        type=POSITIVE,
+        default=None,
+        help="converged when the final pose error is below this, in m and in rad (default "
+        f"{DEFAULT_TOLERANCE:g} with the analytic camera, {RENDERED_TOLERANCE:g} with the "
+        "rendered one: what its pixels measure)",
+    )
+    simulate.add_argument(
+        "--max-wall-time",
+        type=POSITIVE,
+        default=None,
+        metavar="S",
+        help="stop the run after S s of wall time (reported as stopped; default: no limit)",
     )
     simulate.add_argument(
         "--out",
         default="",
-        help="folder for the figures and the camera views camera_view_* (rendered camera: also "
-        "frames camera_frame_*.png with the measured features drawn)",
+        help="folder for the figures, the camera views camera_view_*, the logged signals "
+        "(run.csv, run.parquet) and summary.json (rendered camera: also frames "
+        "camera_frame_*.png with the measured features drawn)",
     )
     simulate.add_argument(
         "--figure-format", default="png", choices=("png", "svg"), help="format of the figures"
@@ -387,56 +702,116 @@ def parser() -> argparse.ArgumentParser:
     )
     simulate.set_defaults(run=_run_simulate)
 
-    linearize = commands.add_parser("linearize", help="linearize the closed loop at the goal")
+    linearize = commands.add_parser(
+        "linearize",
+        help="linearize the closed loop at the goal (with --sampled-camera, also its sampled "
+        "loop); no noise",
+        **formatting,
+    )
     _add_scenario_options(linearize)
     linearize.set_defaults(run=_run_linearize)
 
     montecarlo = commands.add_parser(
-        "montecarlo", help="Monte Carlo study of robustness to calibration errors and noise"
+        "montecarlo",
+        help="Monte Carlo study of robustness to calibration errors and noise",
+        **formatting,
     )
     montecarlo.add_argument("--robot", default="gough-stewart", help="robot name or robot file")
-    montecarlo.add_argument("--law", default="limbs", choices=LAWS)
-    montecarlo.add_argument("--gain", type=float, default=1.0)
-    montecarlo.add_argument("--samples", type=int, default=100)
-    montecarlo.add_argument("--seed", type=int, default=0)
+    montecarlo.add_argument("--law", default="limbs", choices=LAWS, help="control law")
+    montecarlo.add_argument("--gain", type=GAIN, default=1.0, help="λ, 1/s")
+    montecarlo.add_argument(
+        "--samples",
+        type=number(int, at_least=1, at_most=MAX_SAMPLES),
+        default=100,
+        help="number of samples",
+    )
+    montecarlo.add_argument(
+        "--seed", type=SEED, default=0, help="the study's seed: sample i draws from (seed, i)"
+    )
     montecarlo.add_argument("--db", required=True, help="SQLite file of the results")
-    montecarlo.add_argument("--workers", type=int, default=1, help="local processes")
+    montecarlo.add_argument(
+        "--workers",
+        type=number(int, at_least=1, at_most=MAX_WORKERS),
+        default=None,
+        help="local worker processes (default 1; a serial study runs in one child process)",
+    )
     montecarlo.add_argument(
         "--batch-size",
-        type=int,
+        type=number(int, at_least=1, at_most=MAX_BATCH_SIZE),
         default=None,
         help="samples integrated together, evaluated at once by the blocks (default 32; 1: "
         "one by one)",
     )
     montecarlo.add_argument("--scheduler", default="", help="a Dask scheduler's address")
     montecarlo.add_argument("--resume", action="store_true", help="finish an interrupted study")
-    montecarlo.add_argument("--duration", type=float, default=None, help="s (default 15/λ)")
-    montecarlo.add_argument("--tolerance", type=float, default=1e-4, help="m and rad")
     montecarlo.add_argument(
-        "--base-point-error", type=float, default=0.01, help="σ of each base-point coordinate, m"
+        "--duration", type=POSITIVE, default=None, help="simulated s per sample (default 15/λ)"
     )
-    montecarlo.add_argument("--camera-position-error", type=float, default=0.0, help="σ, m")
-    montecarlo.add_argument("--camera-rotation-error", type=float, default=0.0, help="σ, rad")
-    montecarlo.add_argument("--focal-error", type=float, default=0.0, help="relative σ")
-    montecarlo.add_argument("--noise-deg", type=float, default=0.0, help="limb noise amplitude")
-    montecarlo.add_argument("--no-joint-sensors", action="store_true")
+    montecarlo.add_argument(
+        "--tolerance",
+        type=POSITIVE,
+        default=1e-4,
+        help="converged when the final pose error is below this, m and rad (default 1e-4, not "
+        "simulate's 1e-6: a study integrates at accuracy 1e-6, see docs/montecarlo.md)",
+    )
+    montecarlo.add_argument(
+        "--base-point-error",
+        type=NON_NEGATIVE,
+        default=0.01,
+        help="σ of each base-point coordinate, m",
+    )
+    montecarlo.add_argument("--camera-position-error", type=NON_NEGATIVE, default=0.0, help="σ, m")
+    montecarlo.add_argument(
+        "--camera-rotation-error", type=NON_NEGATIVE, default=0.0, help="σ, rad"
+    )
+    montecarlo.add_argument(
+        "--focal-error", type=number(at_least=0.0, at_most=0.5), default=0.0, help="relative σ"
+    )
+    montecarlo.add_argument(
+        "--noise-deg",
+        type=number(at_least=0.0, at_most=90.0),
+        default=0.0,
+        help="limb noise amplitude, degrees",
+    )
+    montecarlo.add_argument(
+        "--no-joint-sensors", action="store_true", help="as simulate's --no-joint-sensors"
+    )
     montecarlo.add_argument(
         "--export", default="", metavar="FILE", help="also write the samples to a .csv or .parquet"
     )
-    montecarlo.add_argument("--json", action="store_true")
+    montecarlo.add_argument("--json", action="store_true", help="print one JSON object")
     montecarlo.set_defaults(run=_run_montecarlo)
 
     calibrate = commands.add_parser(
-        "calibrate", help="identify the geometry from simulated vision measurements"
+        "calibrate",
+        help="identify the geometry from simulated vision measurements",
+        **formatting,
     )
-    calibrate.add_argument("--robot", default="gough-stewart")
+    calibrate.add_argument("--robot", default="gough-stewart", help="robot name or robot file")
     calibrate.add_argument(
-        "--method", default="joint-invariant", choices=("pose-joint", "joint-invariant", "nacelle")
+        "--method",
+        default="joint-invariant",
+        choices=("pose-joint", "joint-invariant", "nacelle"),
+        help="identification method",
     )
-    calibrate.add_argument("--configurations", type=int, default=64)
-    calibrate.add_argument("--noise-deg", type=float, default=0.0, help="limb noise amplitude")
-    calibrate.add_argument("--pose-noise-m", type=float, default=0.0, help="σ of the pose, m")
-    calibrate.add_argument("--pose-noise-rad", type=float, default=0.0, help="σ, rad")
+    calibrate.add_argument(
+        "--configurations",
+        type=number(int, at_least=1, at_most=MAX_CONFIGURATIONS),
+        default=64,
+        help="configurations measured",
+    )
+    calibrate.add_argument(
+        "--noise-deg",
+        type=number(at_least=0.0, at_most=90.0),
+        default=0.0,
+        help="limb noise amplitude, degrees",
+    )
+    calibrate.add_argument(
+        "--pose-noise-m", type=NON_NEGATIVE, default=0.0, help="σ of the measured pose, m"
+    )
+    calibrate.add_argument(
+        "--pose-noise-rad", type=NON_NEGATIVE, default=0.0, help="σ of the measured pose, rad"
+    )
     calibrate.add_argument(
         "--offset-model",
         default="thesis",
@@ -451,28 +826,85 @@ def parser() -> argparse.ArgumentParser:
         "measured in images rendered by Drake",
     )
     calibrate.add_argument(
-        "--supersampling", type=int, default=2, help="rendered camera: subpixels per side"
+        "--supersampling",
+        type=number(int, at_least=1, at_most=MAX_SUPERSAMPLING),
+        default=None,
+        help="rendered camera: subpixels per side (default 2)",
     )
-    calibrate.add_argument("--seed", type=int, default=0)
-    calibrate.add_argument("--out", required=True, help="robot file to write")
-    calibrate.add_argument("--json", action="store_true")
+    calibrate.add_argument(
+        "--seed", type=SEED, default=0, help="seed of the configurations and noise"
+    )
+    calibrate.add_argument("--out", required=True, help="robot file to write (.yaml, new)")
+    calibrate.add_argument("--json", action="store_true", help="print one JSON object")
     calibrate.set_defaults(run=_run_calibrate)
 
     observe = commands.add_parser(
-        "observability", help="rank and unobservable motions of a law's interaction matrix"
+        "observability",
+        help="rank and unobservable motions of a law's interaction matrix",
+        **formatting,
     )
     _add_scenario_options(observe)
     observe.set_defaults(run=_run_observability)
     return root
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    args = parser().parse_args(argv)
+def _write_log(text: str) -> str:
+    handle, path = tempfile.mkstemp(prefix="drake-servo-", suffix=".log")
+    with os.fdopen(handle, "w") as log:
+        log.write(text)
+    return path
+
+
+def _print(text: str) -> None:
+    """Print to stdout; a reader that went away (``| head``) is not an error."""
     try:
-        return args.run(args)
-    except USER_ERRORS as error:
-        print(f"drake-servo: error: {error}", file=sys.stderr)
-        return 2
+        print(text, flush=True)
+    except BrokenPipeError:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+
+
+def _one_line_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    print(f"drake-servo: warning: {one_line(message)}", file=sys.stderr)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run one command; returns its exit status (EXIT_STATUS)."""
+    with warnings.catch_warnings():
+        warnings.showwarning = _one_line_warning
+        argv = list(sys.argv[1:] if argv is None else argv)
+        try:
+            args = parser().parse_args(argv)
+            args.argv = argv
+        except SystemExit as done:  # --help, --version
+            return int(done.code or 0)
+        except BadInputError as error:
+            print(one_line(error), file=sys.stderr)
+            return EXIT_BAD_INPUT
+        try:
+            status, text = args.run(args)
+        except BadInputError as error:
+            print(f"drake-servo {args.command}: error: {one_line(error)}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        except USER_ERRORS as error:
+            print(f"drake-servo {args.command}: error: {one_line(error)}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        except StudyInterruptedError as interrupted:
+            print(f"\n{interrupted}", file=sys.stderr)
+            return EXIT_INTERRUPTED
+        except KeyboardInterrupt:
+            print(f"\ndrake-servo {args.command}: interrupted", file=sys.stderr)
+            return EXIT_INTERRUPTED
+        except Exception as error:
+            log = _write_log(traceback.format_exc())
+            print(
+                f"drake-servo {args.command}: internal error (a bug, please report it): "
+                f"{type(error).__name__}: {one_line(error)}; traceback in {log}",
+                file=sys.stderr,
+            )
+            return EXIT_INTERNAL_ERROR
+        _print(text)
+        return status
 
 
 if __name__ == "__main__":

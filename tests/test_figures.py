@@ -104,7 +104,7 @@ def test_unknown_format_is_refused(tmp_path):
 
 def test_simulate_writes_svg_figures(tmp_path, capsys):
     arguments = ["simulate", "--duration", "1", "--out", str(tmp_path), "--json"]
-    assert main([*arguments, "--figure-format", "svg"]) == 0
+    assert main([*arguments, "--figure-format", "svg"]) == 1  # ran, not converged in 1 s
     written = json.loads(capsys.readouterr().out)["figures"]
     assert written and all(path.endswith(".svg") for path in written)
     assert (tmp_path / "camera_view_0.svg").stat().st_size > 5_000

@@ -216,5 +216,5 @@ def test_identification_from_rendered_images(robot, method, bound_m, tmp_path, c
     assert 0.0 < summary["max_parameter_error_m"] < bound_m, summary
     setup = make_setup(Scenario(robot=robot, estimated_robot=str(out)))
     assert linearize_at_goal(setup).stable
-    assert main([*argv, "--noise-deg", "0.2", "--out", str(out)]) == 2
+    assert main([*argv, "--noise-deg", "0.2", "--out", str(tmp_path / "noisy.yaml")]) == 2
     assert "noise comes from its pixels" in capsys.readouterr().err

@@ -194,9 +194,11 @@ def test_cli_rendered_run_writes_frames_and_a_video(tmp_path, capsys):
     drawn, an MJPEG video, the summary naming them; ``linearize`` refuses the rendered camera."""
     video = tmp_path / "run.avi"
     argv = ["simulate", "--robot", "par4", "--camera", "rendered", "--duration", "0.3"]
-    assert main([*argv, "--out", str(tmp_path), "--video", str(video), "--json"]) == 0
+    assert main([*argv, "--out", str(tmp_path), "--video", str(video), "--json"]) == 1
     summary = json.loads(capsys.readouterr().out)
     assert summary["camera"] == "rendered" and summary["failure"] is None
+    assert summary["exit_reason"] == "did not converge within the tolerance"  # 0.3 s
+    assert summary["tolerance"] == 2e-3  # the rendered camera's default
     frames = summary["camera_frames"]
     assert len(frames) == 5 and all(os.path.getsize(f) > 10_000 for f in frames)
     assert summary["video"] == str(video) and video.stat().st_size > 50_000

@@ -159,7 +159,7 @@ def test_bad_pose_vectors_and_laws_are_clear_errors():
         make_setup(Scenario(start=[0.0, 0.0, 0.45]))
     with pytest.raises(ScenarioError, match="unknown law"):
         make_setup(Scenario(law="pose-fast"))
-    with pytest.raises(ScenarioError, match="gain must be positive"):
+    with pytest.raises(ScenarioError, match="gain: expected a finite number > 0"):
         make_setup(Scenario(gain=0.0))
 
 

@@ -389,12 +389,15 @@ def thesis_offset_basis(model, R_CB: np.ndarray, a: int, b: int) -> np.ndarray:
     return R_CB @ basis_B
 
 
-def rendered_measurements(model, camera, xs: np.ndarray, supersampling: int = 2):
+def rendered_measurements(
+    model, camera, xs: np.ndarray, supersampling: int = 2, progress=None
+) -> tuple:
     """What the rendered camera measures at the configurations xs: camera-frame limb normals
     (N, legs, 2, 3) tracked in each image (from the nominal model's prediction,
     diagrams.rendered.measure_in_image),
     the target poses R_CP (N, 3, 3), p_CP (N, 3) by PnP, and which legs (N, legs) and targets
-    (N,) were measured. Pixels only: the renderer's labels are not read."""
+    (N,) were measured. Pixels only: the renderer's labels are not read. ``progress`` is called
+    with the number of images measured so far."""
     diagram = build_rendered_camera(model, camera, supersampling=supersampling)
     context = diagram.CreateDefaultContext()
     normals, legs_valid, R_CP, p_CP, target_valid = [], [], [], [], []
@@ -407,6 +410,8 @@ def rendered_measurements(model, camera, xs: np.ndarray, supersampling: int = 2)
         R_CP.append(target.R_CP)
         p_CP.append(target.p_CP)
         target_valid.append(target.status == TargetStatus.VALID)
+        if progress is not None:
+            progress(len(target_valid))
     return (
         np.array(normals),
         np.array(legs_valid),
@@ -517,9 +522,11 @@ def calibrate(
     offset_model: str = "thesis",
     camera_kind: str = "analytic",
     supersampling: int = 2,
+    progress=None,
 ):
     """Simulate the measurements of ``configurations`` configurations with the true robot and
-    camera, identify with ``method``, and return (identified description, report).
+    camera, identify with ``method``, and return (identified description, report). ``progress``
+    (drake_servo.progress.Progress) is told how many rendered images are measured.
 
     ``camera_kind`` "rendered": the limbs and target poses are measured in rendered images
     (:func:`rendered_measurements`) instead of computed; configurations where a leg or the
@@ -559,7 +566,7 @@ def calibrate(
     poses = normals = None
     if rendered:
         normals, legs_valid, R_CP, p_CP, target_valid = rendered_measurements(
-            model, camera, xs, supersampling
+            model, camera, xs, supersampling, progress
         )
         kept = target_valid if method == "pose-joint" else np.all(legs_valid, axis=1)
         xs, normals, poses = xs[kept], normals[kept], (R_CP[kept], p_CP[kept])

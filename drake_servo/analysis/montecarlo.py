@@ -17,7 +17,6 @@ import functools
 import itertools
 import json
 import sqlite3
-import sys
 import time
 from collections.abc import Callable, Iterable
 from concurrent.futures import Executor, as_completed
@@ -28,7 +27,7 @@ from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.systems.analysis import SimulatorConfig
 
 from drake_servo.analysis.linearization import linearize_at_goal
-from drake_servo.analysis.pools import process_pool
+from drake_servo.analysis.pools import process_pool, stop_pool
 from drake_servo.analysis.simulation import SimulationResult, simulate, simulate_batch
 from drake_servo.diagrams.scenario import (
     Scenario,
@@ -400,25 +399,17 @@ def read_export(path: str | Path):
 SAMPLES_PER_WORKER = 128
 
 
-def _progress(done: int, total: int, start: float, stream=sys.stderr) -> None:
-    elapsed = time.perf_counter() - start
-    rate = done / elapsed if elapsed > 0 else 0.0
-    left = (total - done) / rate if rate > 0 else float("inf")
-    stream.write(f"\r{done}/{total} samples, {rate:.2f}/s, {left:.0f} s left ")
-    stream.flush()
-    if done == total:
-        stream.write("\n")
-
-
 def run_study(
     study: MonteCarloStudy,
     db: str | Path,
     executor: Executor | None = None,
     workers: int = 1,
     resume: bool = False,
-    progress: Callable[[int, int, float], None] | None = _progress,
+    progress: Callable[[int, int], None] | None = None,
 ) -> dict:
     """Run (or finish, with ``resume``) every sample not yet in ``db``; returns the summary.
+    ``progress`` is called with (samples done, samples to do) as batches arrive
+    (drake_servo.progress.Progress on a terminal).
 
     ``executor``: any concurrent.futures.Executor (e.g. a Dask client's ``get_executor()``);
     without one, a local pool of ``workers`` processes (1 included: a serial study runs in one
@@ -439,11 +430,16 @@ def run_study(
         futures = [executor.submit(run_batch, text, batch) for batch in batches]
         results = _as_completed_results(futures, None)
     done = 0
-    for rows in results:
-        store.add(study_id, rows)
-        done += len(rows)
-        if progress:
-            progress(done, len(todo), start)
+    try:
+        for rows in results:
+            store.add(study_id, rows)
+            done += len(rows)
+            if progress:
+                progress(done, len(todo))
+    finally:  # interrupted: stop the workers now, not when the generators are collected
+        close = getattr(results, "close", None)
+        if close is not None:
+            close()
     return summarize(store.rows(study_id), study, time.perf_counter() - start, len(todo))
 
 
@@ -458,12 +454,22 @@ def _local_pool_results(text: str, batches: list[list[int]], workers: int, per_w
 
 
 def _as_completed_results(futures, owned: Executor | None):
+    """The futures' results as they complete. Interrupted (Ctrl-C) or failing, the futures left
+    are cancelled and an ``owned`` pool is stopped at once, its running batches killed (their
+    samples are not stored; the stored ones are whole batches)."""
+    finished = False
     try:
         for future in as_completed(futures):
             yield future.result()
+        finished = True
     finally:
+        for future in futures:
+            future.cancel()
         if owned is not None:
-            owned.shutdown(cancel_futures=True)
+            if finished:
+                owned.shutdown()
+            else:
+                stop_pool(owned)
 
 
 def _percentiles(values: Iterable[float]) -> dict:

@@ -15,6 +15,7 @@ from __future__ import annotations
 import multiprocessing
 import os
 import select
+import signal
 import threading
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -26,7 +27,9 @@ PRELOADED_MODULES = ["drake_servo.analysis.montecarlo", "drake_servo.analysis.si
 def _exit_with(client: int) -> None:
     """Worker initializer: end this worker as soon as the process that made its pool (``client``)
     ends, however it ends (SIGKILL included), from a daemon thread that waits on it: a pidfd
-    where the platform has one (Linux), otherwise a poll every half second."""
+    where the platform has one (Linux), otherwise a poll every half second. Ctrl-C is the
+    client's to handle (it stops its workers, stop_pool): the worker ignores SIGINT."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     threading.Thread(target=_wait_for_exit, args=(client,), daemon=True).start()
 
 
@@ -64,3 +67,15 @@ def process_pool(workers: int, max_tasks_per_child: int | None = None) -> Proces
         initargs=(os.getpid(),),
         max_tasks_per_child=max_tasks_per_child,
     )
+
+
+def stop_pool(pool: ProcessPoolExecutor) -> None:
+    """Stop a pool now: its queued tasks cancelled, its running ones killed with their workers
+    (``kill_workers`` from Python 3.14; before, the executor's own process table)."""
+    kill = getattr(pool, "kill_workers", None)
+    if kill is not None:
+        kill()
+    else:
+        for process in list((getattr(pool, "_processes", None) or {}).values()):
+            process.kill()
+    pool.shutdown(wait=True, cancel_futures=True)

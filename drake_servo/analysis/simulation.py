@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses as dc
 import time
+from collections.abc import Callable
 
 import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
@@ -13,6 +14,7 @@ from drake_servo.analysis.observability import require_observable
 from drake_servo.diagrams.scenario import (
     Scenario,
     ServoSetup,
+    convergence_tolerance,
     default_duration,
     make_setup,
     stacked_setup,
@@ -40,7 +42,7 @@ class SimulationResult:
     setup: ServoSetup
 
 
-def _pose_errors(poses: np.ndarray, goal: np.ndarray, dof: int) -> np.ndarray:
+def pose_errors(poses: np.ndarray, goal: np.ndarray, dof: int) -> np.ndarray:
     """(k, 2) translation (m) and rotation (rad) errors of logged poses to the goal."""
     X_goal = pose_from_coordinates(goal, dof)
     return np.array([pose_error(pose_from_coordinates(x, dof), X_goal) for x in poses])
@@ -56,12 +58,17 @@ def time_to_converge(times: np.ndarray, errors: np.ndarray, tolerance: float) ->
 
 
 def _failure_monitor(
-    diagram, setup: ServoSetup, failure: list[str], wall_limit_s: float | None = None
+    diagram,
+    setup: ServoSetup,
+    failure: list[str],
+    wall_limit_s: float | None = None,
+    progress: Callable[[float], None] | None = None,
 ):
     """Stop the run when the controller stops the robot (features lost, rank deficiency), a
     joint leaves its range, or the run has taken more than ``wall_limit_s`` of wall time (an
     integrator crawling near a singularity). A leg leaving the image alone does not: the
-    controller goes on with the others while they determine the twist."""
+    controller goes on with the others while they determine the twist. Report the simulated
+    time to ``progress`` at every step."""
     controller = diagram.GetSubsystemByName("controller")
     plant = diagram.GetSubsystemByName("plant")
     wall_start = time.perf_counter()
@@ -70,6 +77,8 @@ def _failure_monitor(
         context = controller.GetMyContextFromRoot(root_context)
         q = plant.GetOutputPort("joint_positions").Eval(plant.GetMyContextFromRoot(root_context))
         t = root_context.get_time()
+        if progress is not None:
+            progress(t)
         limits = setup.model.joint_limit_violations(q)
         if controller.GetOutputPort("servo_status").Eval(context)[0] < 0.5:
             failure.append(
@@ -94,10 +103,12 @@ def simulate(
     setup: ServoSetup | None = None,
     meshcat=None,
     recording: FrameRecording | None = None,
+    progress: Callable[[float, float], None] | None = None,
 ) -> SimulationResult:
     """Run the closed loop of ``scenario`` (or of an already resolved ``setup``) and summarise it;
     with a ``meshcat``, draw it live and keep the recording there; with a ``recording`` (rendered
-    camera), keep frames with the measured features (visualization.camera_frames).
+    camera), keep frames with the measured features (visualization.camera_frames); with a
+    ``progress``, call it with (simulated time, duration) at every step (drake_servo.progress).
 
     A run that meets a singular configuration, loses a leg from the image or leaves a stroke
     stops there; the summary then says why (``failure``) and keeps the logs up to that time.
@@ -109,7 +120,10 @@ def simulate(
     simulator = Simulator(diagram)
     ApplySimulatorConfig(scenario.simulator, simulator)
     failure: list[str] = []
-    simulator.set_monitor(_failure_monitor(diagram, setup, failure, scenario.max_wall_time_s))
+    report = None if progress is None else (lambda t: progress(t, duration))
+    simulator.set_monitor(
+        _failure_monitor(diagram, setup, failure, scenario.max_wall_time_s, report)
+    )
 
     wall_start = time.perf_counter()
     if meshcat is not None:
@@ -164,12 +178,13 @@ def _result(
 ) -> SimulationResult:
     pose_log = logs["pose_log"]
     dof = setup.model.dof
-    errors = _pose_errors(pose_log.values, setup.goal, dof)
+    errors = pose_errors(pose_log.values, setup.goal, dof)
     initial = pose_error(
         pose_from_coordinates(setup.start, dof), pose_from_coordinates(setup.goal, dof)
     )
     final = errors[-1]
-    converged = run.failure is None and bool(np.all(final <= scenario.tolerance))
+    tolerance = convergence_tolerance(scenario)
+    converged = run.failure is None and bool(np.all(final <= tolerance))
     summary = {
         "robot": setup.robot,
         "law": setup.law,
@@ -182,13 +197,13 @@ def _result(
         "start": setup.start.tolist(),
         "goal": setup.goal.tolist(),
         "converged": converged,
-        "tolerance": scenario.tolerance,
+        "tolerance": tolerance,
         "initial_translation_error_m": initial[0],
         "initial_rotation_error_rad": initial[1],
         "final_translation_error_m": float(final[0]),
         "final_rotation_error_rad": float(final[1]),
         "time_to_converge_s": (
-            time_to_converge(pose_log.times, errors, scenario.tolerance) if converged else None
+            time_to_converge(pose_log.times, errors, tolerance) if converged else None
         ),
         "simulated_time_s": float(run.simulated_time_s),
         "wall_time_s": run.wall_time_s,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses as dc
+import warnings
 
 import numpy as np
 from pydrake.systems.analysis import SimulatorConfig
@@ -10,7 +11,7 @@ from pydrake.systems.analysis import SimulatorConfig
 from drake_servo.features.tasks import AdaptiveGain
 from drake_servo.math.pose import COORDINATE_NAMES
 from drake_servo.robots.camera import CameraStack, PinholeCamera
-from drake_servo.robots.description import load_robot_description
+from drake_servo.robots.description import RobotDescription, load_robot_description
 from drake_servo.robots.model import ParallelRobotModel
 from drake_servo.systems.camera import (
     analytic_image_limbs,
@@ -22,9 +23,20 @@ LAWS = ("limbs", "directions", "pose")
 
 CAMERAS = ("analytic", "rendered")
 
+# Gains above this (1/s) are refused: the loop's time constant would be below a millisecond,
+# thirty times shorter than a camera frame, and its linearization at the goal ill-posed.
+MAX_GAIN = 1e3
+
+# A rendered camera renders (s · width) × (s · height) subpixels per frame.
+MAX_SUPERSAMPLING = 8
+
 # Default convergence tolerance on the final pose error, in m for the translation and rad for
-# the rotation (both must be met).
+# the rotation (both must be met): with the analytic camera, what the integrator resolves.
 DEFAULT_TOLERANCE = 1e-6
+# With a rendered camera the final error is what pixels can measure, not 1e-6: the rendered-loop
+# tests hold it below 1 mm and 0.1° (1.7 mrad) for every law they run (the target's pose alone
+# is measured to 0.18 mm / 1 mrad at 1 m, docs/rendering.md); the default is set above that.
+RENDERED_TOLERANCE = 2e-3
 
 
 class ScenarioError(ValueError):
@@ -46,7 +58,9 @@ class Scenario:
         start: start pose in the robot's coordinates (6 DOF: x, y, z, roll, pitch, yaw; 4 DOF:
             x, y, z, θ; 3 DOF: x, y, z; m and rad); empty: the robot file's.
         goal: goal pose, same form; empty: the robot file's.
-        tolerance: convergence tolerance on the final pose error (m and rad).
+        tolerance: convergence tolerance on the final pose error (m and rad); None: 1e-6
+            (DEFAULT_TOLERANCE) with the analytic camera, 2e-3 (RENDERED_TOLERANCE) with a
+            rendered one (convergence_tolerance).
         joint_sensors: whether the controller and IK use the joint sensors; without them the pose
             law evaluates D_inv from the measured pose (2.43) and the leg laws from the
             configuration fitted to the limbs (4.26) (translating and 4-DOF nacelles).
@@ -78,7 +92,7 @@ class Scenario:
     duration: float | None = None
     start: list[float] = dc.field(default_factory=list)
     goal: list[float] = dc.field(default_factory=list)
-    tolerance: float = DEFAULT_TOLERANCE
+    tolerance: float | None = None
     joint_sensors: bool = True
     limb_noise_deg: float = 0.0
     noise_seed: int = 0
@@ -205,19 +219,82 @@ def check_pose(setup: ServoSetup, x: np.ndarray, what: str) -> None:
         raise ScenarioError(f"{what} {x.tolist()}: leg(s) {legs} leave the camera image")
 
 
+def _require_number(
+    value,
+    name: str,
+    above: float | None = None,
+    at_least: float | None = None,
+    at_most: float | None = None,
+) -> None:
+    """A finite real number, > ``above`` or ≥ ``at_least``, ≤ ``at_most``: else a ScenarioError
+    naming it."""
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        number = float("nan")
+    bound, ok = "", True
+    if above is not None:
+        bound, ok = f" > {above:g}", number > above
+    elif at_least is not None:
+        bound, ok = f" ≥ {at_least:g}", number >= at_least
+    if at_most is not None:
+        bound, ok = f"{bound} and ≤ {at_most:g}", ok and number <= at_most
+    if isinstance(value, bool) or not (np.isfinite(number) and ok):
+        raise ScenarioError(f"{name}: expected a finite number{bound}, got {value!r}")
+
+
+def _structure(d: RobotDescription) -> dict:
+    """What an estimated robot file must share with the true one: the kinematic structure."""
+    return {
+        "nacelle": d.nacelle.kind,
+        "legs": len(d.legs),
+        "actuators": [leg.actuator.kind for leg in d.legs],
+        "second actuators": [leg.second_actuator is not None for leg in d.legs],
+    }
+
+
+def check_estimates(true: RobotDescription, estimated: RobotDescription, path: str) -> None:
+    """Refuse estimates of another structure (the controller's blocks would not fit the plant's);
+    warn when they bear another robot's name (another robot's geometry, same structure)."""
+    mine, theirs = _structure(true), _structure(estimated)
+    for what in mine:
+        if mine[what] != theirs[what]:
+            raise ScenarioError(
+                f"estimates {path}: {what} {theirs[what]} where the {true.name} has "
+                f"{mine[what]}; the estimates must describe the same robot"
+            )
+    if estimated.name != true.name:
+        warnings.warn(
+            f"estimates {path} name the robot {estimated.name!r}, not {true.name!r}: another "
+            "robot's geometry with the same structure",
+            stacklevel=2,
+        )
+
+
 def make_setup(scenario: Scenario) -> ServoSetup:
     """Load the robot files of a scenario and check its poses."""
     if scenario.law not in LAWS:
         raise ScenarioError(f"unknown law {scenario.law!r}; available: {', '.join(LAWS)}")
-    if not scenario.gain > 0.0:
-        raise ScenarioError(f"the gain must be positive, got {scenario.gain}")
+    _require_number(scenario.gain, "gain", above=0.0, at_most=MAX_GAIN)
+    if scenario.duration is not None:
+        _require_number(scenario.duration, "duration", above=0.0)
+    if scenario.tolerance is not None:
+        _require_number(scenario.tolerance, "tolerance", above=0.0)
+    _require_number(scenario.limb_noise_deg, "limb_noise_deg", at_least=0.0)
+    if scenario.max_wall_time_s is not None:
+        _require_number(scenario.max_wall_time_s, "max_wall_time_s", above=0.0)
+    if not (isinstance(scenario.noise_seed, int | np.integer) and scenario.noise_seed >= 0):
+        raise ScenarioError(f"noise_seed: expected an integer ≥ 0, got {scenario.noise_seed!r}")
     if scenario.adaptive_gain and (
         len(scenario.adaptive_gain) != 3
+        or not np.all(np.isfinite(scenario.adaptive_gain))
         or min(scenario.adaptive_gain) < 0.0
+        or max(scenario.adaptive_gain[:2]) > MAX_GAIN
         or not min(scenario.adaptive_gain[:2]) > 0.0
     ):
         raise ScenarioError(
-            f"adaptive_gain: expected [λ0, λ∞, k] with positive gains and k ≥ 0, got "
+            f"adaptive_gain: expected [λ0, λ∞, k], finite, with gains in (0, {MAX_GAIN:g}] and "
+            f"k ≥ 0, got "
             f"{scenario.adaptive_gain}"
         )
     if scenario.camera not in CAMERAS:
@@ -228,31 +305,34 @@ def make_setup(scenario: Scenario) -> ServoSetup:
             "limb_noise_deg applies to the analytic camera: a rendered camera's noise comes "
             "from its pixels"
         )
-    if not (isinstance(scenario.supersampling, int) and scenario.supersampling >= 1):
+    if not (
+        isinstance(scenario.supersampling, int) and 1 <= scenario.supersampling <= MAX_SUPERSAMPLING
+    ):
         raise ScenarioError(
-            f"supersampling must be a positive integer, got {scenario.supersampling!r}"
+            f"supersampling: expected an integer from 1 to {MAX_SUPERSAMPLING}, got "
+            f"{scenario.supersampling!r}"
         )
-    if scenario.latency_frames < 0:
-        raise ScenarioError(f"latency_frames must be ≥ 0, got {scenario.latency_frames}")
+    if not (isinstance(scenario.latency_frames, int) and scenario.latency_frames >= 0):
+        raise ScenarioError(
+            f"latency_frames: expected an integer ≥ 0, got {scenario.latency_frames!r}"
+        )
     description = load_robot_description(scenario.robot)
     frame_rate = (
         description.camera.frame_rate_hz
         if scenario.frame_rate_hz is None
         else float(scenario.frame_rate_hz)
     )
-    if not frame_rate > 0.0:
-        raise ScenarioError(f"the frame rate must be positive, got {frame_rate} Hz")
+    _require_number(frame_rate, "frame_rate_hz", above=0.0)
     rigid = description.nacelle.kind == "rigid"
     if not scenario.joint_sensors and scenario.law != "pose" and rigid:
         raise ScenarioError(
             f"the {scenario.law} law needs the joint sensors on the {description.name}: the "
             "leg lengths (rigid 6-DOF nacelle, as in the thesis's Gough-Stewart loop, §4.1)"
         )
-    estimated = (
-        load_robot_description(scenario.estimated_robot)
-        if scenario.estimated_robot
-        else description
-    )
+    estimated = description
+    if scenario.estimated_robot:
+        estimated = load_robot_description(scenario.estimated_robot)
+        check_estimates(description, estimated, scenario.estimated_robot)
     dof = ParallelRobotModel(description).dof
     setup = ServoSetup(
         robot=description.name,
@@ -277,6 +357,13 @@ def make_setup(scenario: Scenario) -> ServoSetup:
     check_pose(setup, setup.goal, "goal")
     check_pose(setup, setup.start, "start")
     return setup
+
+
+def convergence_tolerance(scenario: Scenario) -> float:
+    """The scenario's tolerance, or the default of its camera (1e-6 analytic, 2e-3 rendered)."""
+    if scenario.tolerance is not None:
+        return scenario.tolerance
+    return RENDERED_TOLERANCE if scenario.camera == "rendered" else DEFAULT_TOLERANCE
 
 
 def default_duration(scenario: Scenario) -> float:

@@ -276,11 +276,50 @@ def _locate_field_error(schema: type, data: dict, prefix: str) -> str | None:
     return None
 
 
+# No number of a robot file is this large (m, rad, px, Hz): larger ones are typing mistakes, and
+# their squares would overflow.
+MAX_MAGNITUDE = 1e6
+
+
 def _vector(value, size: int, field: str) -> np.ndarray:
-    array = np.asarray(value, dtype=float)
-    if array.shape != (size,) or not np.all(np.isfinite(array)):
-        raise RobotFileError(f"field {field!r}: expected {size} finite numbers, got {value!r}")
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        array = np.full(size + 1, np.nan)
+    if array.shape != (size,) or not np.all(np.abs(array) <= MAX_MAGNITUDE):
+        raise RobotFileError(
+            f"field {field!r}: expected {size} finite numbers of magnitude ≤ {MAX_MAGNITUDE:g}, "
+            f"got {value!r}"
+        )
     return array
+
+
+def _finite(value, field: str, minimum: float | None = None, maximum: float | None = None) -> float:
+    """A finite scalar field, above ``minimum`` (exclusive) and at most ``maximum`` if given."""
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        number = float("nan")
+    low = minimum is None or number > minimum
+    high = number <= (MAX_MAGNITUDE if maximum is None else maximum)
+    if isinstance(value, bool) or not (np.isfinite(number) and low and high):
+        bounds = " ".join(
+            part
+            for part in (
+                f"> {minimum:g}" if minimum is not None else "",
+                f"≤ {MAX_MAGNITUDE if maximum is None else maximum:g}",
+            )
+            if part
+        )
+        raise RobotFileError(
+            f"field {field!r}: expected a finite number{' ' + bounds if bounds else ''}, "
+            f"got {value!r}"
+        )
+    return number
+
+
+# Larger images than this are refused (a rendered camera allocates them, supersampled).
+MAX_IMAGE_SIDE_PX = 8192
 
 
 def _direction(value, field: str) -> np.ndarray:
@@ -311,8 +350,8 @@ def _validate_leg(leg: LegDescription, i: int, kind: str) -> None:
     _vector(leg.base_point_B, 3, f"{where}.base_point_B")
     _vector(leg.platform_point, 3, f"{where}.platform_point")
     offset = _vector(leg.bar_offset_B, 3, f"{where}.bar_offset_B")
-    if not np.isfinite(leg.nacelle_lever):
-        raise RobotFileError(f"field '{where}.nacelle_lever': expected a finite number")
+    _finite(leg.nacelle_lever, f"{where}.nacelle_lever")
+    _finite(leg.length, f"{where}.length")
     a = leg.actuator
     if a.kind not in ACTUATOR_KINDS:
         raise RobotFileError(
@@ -394,15 +433,17 @@ def validate_robot_description(d: RobotDescription) -> None:
         "legs[*].base_point_B",
     )
     _require_distinct(np.array([leg.platform_point for leg in d.legs]), "legs[*].platform_point")
-    if not d.leg_radius > 0.0:
-        raise RobotFileError(f"field 'leg_radius': expected a positive radius, got {d.leg_radius}")
+    _finite(d.leg_radius, "leg_radius", minimum=0.0)
     c = d.camera
-    if c.width <= 0 or c.height <= 0:
+    if not (0 < c.width <= MAX_IMAGE_SIDE_PX and 0 < c.height <= MAX_IMAGE_SIDE_PX):
         raise RobotFileError(
-            f"field 'camera.width/height': expected positive sizes, got {c.width}×{c.height}"
+            f"field 'camera.width/height': expected sizes from 1 to {MAX_IMAGE_SIDE_PX} px, got "
+            f"{c.width}×{c.height}"
         )
-    if not (c.alpha_u > 0.0 and c.alpha_v > 0.0):
-        raise RobotFileError("field 'camera.alpha_u/alpha_v': expected positive focal lengths")
+    for name in ("alpha_u", "alpha_v", "frame_rate_hz"):
+        _finite(getattr(c, name), f"camera.{name}", minimum=0.0)
+    for name in ("u0", "v0", "alpha_uv"):
+        _finite(getattr(c, name), f"camera.{name}")
     position = _vector(c.position_B, 3, "camera.position_B")
     look_at = _vector(c.look_at_B, 3, "camera.look_at_B")
     up = _vector(c.up_B, 3, "camera.up_B")
@@ -413,11 +454,16 @@ def validate_robot_description(d: RobotDescription) -> None:
         raise RobotFileError("field 'camera.up_B': parallel to the optical axis (or zero)")
     _vector(d.target.position_E, 3, "target.position_E")
     _vector(d.target.rpy_E, 3, "target.rpy_E")
-    if d.target.rows < 2 or d.target.columns < 2 or not d.target.pitch > 0.0:
-        raise RobotFileError("field 'target': expected at least 2 × 2 dots and a positive pitch")
+    _finite(d.target.pitch, "target.pitch", minimum=0.0)
+    _finite(d.target.dot_radius, "target.dot_radius", minimum=0.0)
+    if not (2 <= d.target.rows <= 50 and 2 <= d.target.columns <= 50):
+        raise RobotFileError(
+            f"field 'target.rows/columns': expected 2 to 50 dots each way, got "
+            f"{d.target.rows} × {d.target.columns}"
+        )
     if not 0.0 < d.target.dot_radius < 0.5 * d.target.pitch:
         raise RobotFileError("field 'target.dot_radius': expected 0 < radius < pitch/2")
-    if not np.isfinite(d.nacelle.tool_rotation_ratio) or d.nacelle.tool_rotation_ratio == 0.0:
+    if _finite(d.nacelle.tool_rotation_ratio, "nacelle.tool_rotation_ratio") == 0.0:
         raise RobotFileError("field 'nacelle.tool_rotation_ratio': expected a non-zero number")
     _vector(d.goal, dof, "goal")
     _vector(d.start, dof, "start")

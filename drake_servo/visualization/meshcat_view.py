@@ -26,6 +26,7 @@ replay module of this package.
 
 from __future__ import annotations
 
+import logging
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -395,6 +396,15 @@ def add_meshcat_view(
     return view
 
 
-def local_meshcat() -> Meshcat:
-    """A Meshcat served on localhost only (the first free port from 7000), without stats plot."""
-    return Meshcat(MeshcatParams(host="localhost", show_stats_plot=False))
+def local_meshcat(announce: bool = True) -> Meshcat:
+    """A Meshcat served on localhost only (the first free port from 7000), without stats plot;
+    without ``announce``, Drake's "Meshcat listening for connections at ..." line is not logged
+    (a Meshcat used only to write an offline replay)."""
+    drake_log = logging.getLogger("drake")  # pydrake keeps its C++ log level in step with it
+    level = drake_log.level
+    if not announce:
+        drake_log.setLevel(logging.WARNING)
+    try:
+        return Meshcat(MeshcatParams(host="localhost", show_stats_plot=False))
+    finally:
+        drake_log.setLevel(level)

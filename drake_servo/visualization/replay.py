@@ -53,7 +53,7 @@ def write_replay(
     is used and dropped.
     """
     setup = result.setup
-    meshcat = meshcat or local_meshcat()
+    meshcat = meshcat or local_meshcat(announce=False)
     meshcat.Delete(f"/{prefix.strip('/')}")
     meshcat.DeleteRecording()
     scene = ServoScene(setup.model, setup.camera, setup.goal, meshcat, prefix)
