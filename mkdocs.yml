@@ -20,6 +20,7 @@ nav:
   - Home: index.md
   - Tutorial: tutorial.md
   - The control laws: laws.md
+  - Conventions: conventions.md
   - Robots:
       - Gough-Stewart: robots/gough-stewart.md
       - Par4: robots/par4.md

@@ -104,7 +104,7 @@ def run_case(
                 final_rotation_error_rad=summary["final_rotation_error_rad"],
                 failure=summary["failure"],
             )
-        except (Exception, SystemExit) as error:  # Linearize fails as SystemExit (DESIGN.md §9)
+        except (Exception, SystemExit) as error:  # docs/conventions.md §Linearize failures
             row.update(converged=False, failure=f"{type(error).__name__}: {error}")
             row.setdefault("margin", float("nan"))
     return row

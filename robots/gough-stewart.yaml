@@ -33,7 +33,8 @@ leg_radius: 0.015  # leg cylinder radius, m (a 30 mm electric jack, Fig. 4.3)
 nacelle: {kind: rigid}  # one solid: 6 DOF
 
 camera:
-  # Intrinsics: the thesis's camera (DESIGN.md §4, §2.2: Marlin 1024×780, 4.8 mm lens).
+  # Intrinsics: the thesis's camera (§2.2: Marlin 1024×780, 4.8 mm lens; docs/conventions.md
+  # §Camera).
   width: 1024
   height: 780
   alpha_u: 731.0
@@ -59,7 +60,7 @@ start: [0.06, -0.05, 0.39, 0.10, -0.15, 0.20]
 
 sources:
   legs: representative dimensions of a desktop Gough-Stewart platform (the thesis gives none)
-  camera.intrinsics: thesis §2.2 and DESIGN.md §4 (1024×780 px, αu = αv = 731 px, (509, 382))
+  camera.intrinsics: thesis §2.2 (1024×780 px, αu = αv = 731 px, (509, 382)); docs/conventions.md §Camera
   camera.pose: "chosen here: every leg seen, none hiding another, in rendered images"
   target: proposed (the thesis gives the pattern, not its mounting)
   goal: centred level pose, chosen here

@@ -36,7 +36,8 @@ leg_radius: 0.01  # forearm tube radius, m (proposed)
 nacelle: {kind: rotating_link}
 
 camera:
-  # Intrinsics: the thesis's camera (§2.2, DESIGN.md §4: Marlin 1024×780, αu = αv = 731 px).
+  # Intrinsics: the thesis's camera (§2.2: Marlin 1024×780, αu = αv = 731 px;
+  # docs/conventions.md §Camera).
   width: 1024
   height: 780
   alpha_u: 731.0
@@ -54,7 +55,7 @@ goal: [0.05, -0.05, -0.95, 0.0]
 start: [0.0, -0.01, -0.99, 0.25]
 
 sources:
-  alpha_i: "thesis (T:3136-3140), α_i = π/4 + (i−1)π/2"
+  alpha_i: "thesis §2.3.1 (Fig. 2.39), α_i = π/4 + (i−1)π/2"
   dimensions: proposed (the thesis gives none), Quattro-like, base radius 0.275 m, arm l = 0.375 m,
     forearm L = 0.825 m, ball spacing H = 0.10 m (bar offset −(H/2) z_pi, (4.23)), tube radius 0.01 m
   camera.pose: orientation inferred from Fig. 2.43 (looking down); height proposed

@@ -38,7 +38,8 @@ leg_radius: 0.01  # forearm tube radius, m (proposed)
 nacelle: {kind: rack_and_pinion}
 
 camera:
-  # Intrinsics: the thesis's camera (§2.2, DESIGN.md §4: Marlin 1024×780, αu = αv = 731 px).
+  # Intrinsics: the thesis's camera (§2.2: Marlin 1024×780, αu = αv = 731 px;
+  # docs/conventions.md §Camera).
   width: 1024
   height: 780
   alpha_u: 731.0

@@ -24,7 +24,8 @@ leg_radius: 0.01  # bar radius, m (proposed)
 nacelle: {kind: translating}
 
 camera:
-  # Intrinsics: the thesis's camera (§2.2, DESIGN.md §4: Marlin 1024×780, αu = αv = 731 px).
+  # Intrinsics: the thesis's camera (§2.2: Marlin 1024×780, αu = αv = 731 px;
+  # docs/conventions.md §Camera).
   width: 1024
   height: 780
   alpha_u: 731.0
@@ -41,7 +42,7 @@ camera:
 # (its joint centres reach 4 cm above E).
 target: {position_E: [0.0, 0.0, 0.07]}
 
-goal: [0.0, 0.0, 0.0]  # thesis Fig. B.4 (T:8980-9001)
+goal: [0.0, 0.0, 0.0]  # thesis Fig. B.4 (Annexe B, Essai 1)
 start: [0.1, 0.1, 0.0]  # thesis Fig. B.4
 
 sources:

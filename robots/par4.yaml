@@ -35,10 +35,11 @@ legs:
 
 leg_radius: 0.01  # forearm tube radius, m (proposed)
 
-nacelle: {kind: rotating_link, tool_rotation_ratio: -3.0}  # β = −κθ, κ = 3 (T:3063, T:6743)
+nacelle: {kind: rotating_link, tool_rotation_ratio: -3.0}  # β = −κθ, κ = 3 (thesis §2.3.1, §4.2.2)
 
 camera:
-  # Intrinsics: the thesis's camera (§2.2, DESIGN.md §4: Marlin 1024×780, αu = αv = 731 px).
+  # Intrinsics: the thesis's camera (§2.2: Marlin 1024×780, αu = αv = 731 px;
+  # docs/conventions.md §Camera).
   width: 1024
   height: 780
   alpha_u: 731.0
@@ -56,10 +57,10 @@ goal: [0.051, 0.02, -1, 0.086]
 start: [0.05, -0.05, -0.98, 0.0]
 
 sources:
-  alpha_i: "thesis (T:3136-3140), α_i = π/4 + (i−1)π/2"
+  alpha_i: "thesis §2.3.1 (Fig. 2.39), α_i = π/4 + (i−1)π/2"
   dimensions: proposed (the thesis gives none), Quattro-like, base radius 0.275 m, arm l = 0.375 m,
     forearm L = 0.825 m, ball spacing H = 0.10 m (bar offset −(H/2) z_pi, (4.23)), tube radius 0.01 m
   camera.pose: orientation inferred from Fig. 2.43 (looking down); height proposed
-  nacelle: thesis ε_i (T:3305-3309), κ = 3 (T:3063); h and c_i proposed
-  goal: thesis ch. 2 Essai 2 goal (T:3657-3660), D24 = (0.051, 0.02, −1), θ = 0.086 rad
-  start: thesis ch. 2 Essai 2 start (T:3657-3660), D24 = (0.05, −0.05, −0.98), θ = 0
+  nacelle: thesis ε_i (2.49), κ = 3 (§2.3.1); h and c_i proposed
+  goal: thesis ch. 2 Essai 2 goal (§2.3.3, Fig. 2.45), D24 = (0.051, 0.02, −1), θ = 0.086 rad
+  start: thesis ch. 2 Essai 2 start (§2.3.3, Fig. 2.45), D24 = (0.05, −0.05, −0.98), θ = 0

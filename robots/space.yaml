@@ -37,7 +37,8 @@ leg_radius: 0.06  # leg radius, m (proposed)
 nacelle: {kind: rigid}
 
 camera:
-  # Intrinsics: the thesis's camera (§2.2, DESIGN.md §4: Marlin 1024×780, αu = αv = 731 px).
+  # Intrinsics: the thesis's camera (§2.2: Marlin 1024×780, αu = αv = 731 px;
+  # docs/conventions.md §Camera).
   width: 1024
   height: 780
   alpha_u: 731.0

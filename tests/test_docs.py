@@ -53,3 +53,24 @@ def test_the_readme_lists_the_versions_this_runs_on():
         *(_minor(version(p)) for p in ("numpy", "scipy", "opencv-python-headless")),
     )
     assert here in rows, f"README.md's supported versions lack {here}: add the row"
+
+
+def test_the_project_cites_no_file_outside_it():
+    """The docs, the code, the robot files, the studies, the benchmarks and the tests cite the
+    thesis and docs/conventions.md, never notes or copies that live outside the repository."""
+    root = DOCS.parent
+    # Built from pieces so that this file does not contain them.
+    forbidden = ("DESIGN" + ".md", "shared" + "/reference")
+    files = [root / "README.md"]
+    for folder in ("docs", "drake_servo", "robots", "analysis", "benchmarks", "tests"):
+        files += [path for path in (root / folder).rglob("*") if path.is_file()]
+    offenders = []
+    for path in files:
+        if "__pycache__" in path.parts:
+            continue
+        try:
+            text = path.read_text()
+        except UnicodeDecodeError:
+            continue  # figures and other binary files
+        offenders += [f"{path.relative_to(root)}: {word}" for word in forbidden if word in text]
+    assert not offenders, "cite docs/conventions.md or the thesis instead:\n" + "\n".join(offenders)

@@ -1,9 +1,9 @@
 """Kinematics of the Gough-Stewart model against finite differences (thesis §2.2, §3.3, Tab. 4.1).
 
 Every interaction matrix X with ṡ = X τ is checked against central differences of s along rigid
-motions of the platform. The twist τ = [v; ω] (linear first, DESIGN.md §2) is the platform's at a
-reference point R, expressed in a frame F fixed in the base: F = B with R = E (the platform
-origin), or F = C (the camera) with R = the camera's origin.
+motions of the platform. The twist τ = [v; ω] (linear first, docs/conventions.md §Twists) is the
+platform's at a reference point R, expressed in a frame F fixed in the base: F = B with R = E (the
+platform origin), or F = C (the camera) with R = the camera's origin.
 
 A rigid motion with twist τ at R, in F, moves the platform pose X_FE to
 
@@ -410,7 +410,8 @@ def test_point_velocity_matrices_against_finite_differences(frame):
 
 # 4. Camera-frame limbs ---------------------------------------------------------------------------
 def test_limbs_follow_the_sign_convention():
-    """DESIGN.md §2: A·nʲ = −R for every axis point A, n¹ × n² anti-parallel to u."""
+    """docs/conventions.md §Limb signs: A·nʲ = −R for every axis point A, n¹ × n² anti-parallel
+    to u."""
     for X in POSES:
         legs = legs_C(X)
         n = limbs_C(X)

@@ -1,5 +1,6 @@
 """Kinematics of every shipped robot (and of robots defined only by a YAML file) against finite
-differences and against the thesis's closed forms (DESIGN.md §2, §4).
+differences and against the thesis's closed forms (docs/conventions.md §Twists, §Print
+corrections).
 
 For each robot file, at ≥ 50 seeded random reachable configurations around its goal (±5 cm in
 translation, ±0.15 rad in each angle), every interaction matrix X with ṡ = X V is compared with
@@ -398,7 +399,8 @@ def closed_forms(name: str, x, X_FB=None, p_FR=None):
         ]
         return D, np.array(M)
     if name == "space":
-        # (4.37)/(4.46) with the factor 1/cos β1i = 1/‖a_i × u_i‖ (notes B.5): per leg
+        # (4.37)/(4.46) with the factor 1/cos β1i = 1/‖a_i × u_i‖ (docs/conventions.md §Print
+        # corrections): per leg
         # ṙ1i = [u_iᵀ, ((A2i − R) × u_i)ᵀ] V,
         # α̇1i = [(a_i × u_i)ᵀ, ((A2i − R) × (a_i × u_i))ᵀ] V / (r1i ‖a_i × u_i‖²); M by (4.38).
         u_F, A2_F = u @ R_FB.T, A2_B @ R_FB.T + p_FB
@@ -493,7 +495,8 @@ def test_thesis_closed_forms_match_finite_differences_and_library(name):
 def test_printed_space_equation_4_46_misses_the_cos_beta_factor():
     """The printed (4.46), α̇1i = (1/r1i) [v_iᵀ, (A2i × v_i)ᵀ] ᶜτ_c with the unit v_i = (a_i × u_i)
     /‖a_i × u_i‖, is exact only at β1i = 0: away from it, it gives cos β1i times the true rate
-    (notes B.5) — a print error of the thesis, which the library corrects."""
+    (docs/conventions.md §Print corrections) — a print error of the thesis, which the library
+    corrects."""
     _, model, camera = robot("space")
     axes = np.array([leg.second_actuator.axis_B for leg in robot("space")[0].legs], dtype=float)
     axes /= np.linalg.norm(axes, axis=1, keepdims=True)

@@ -1,12 +1,12 @@
 """Property-based tests of the scalar-generic math core (drake_servo.math).
 
-Equation numbers refer to the source thesis (shared/reference, DESIGN.md). Conventions
-(DESIGN.md §2): twists are [v; ω]; image lines are unit normals of interpretation planes;
+Equation numbers refer to the thesis (docs/conventions.md §The thesis). Conventions
+(docs/conventions.md): twists are [v; ω]; image lines are unit normals of interpretation planes;
 limbs follow (3.9) with A·n = −R, so n¹ × n² is anti-parallel to u.
 
 Derivatives are checked against central finite differences (step 1e-6); AutoDiffXd paths are
 checked against the float path (values) and against finite differences of the float path
-(gradients), as DESIGN.md §3 requires for ``Linearize``.
+(gradients), as ``Linearize`` requires (docs/conventions.md §Scalar types).
 """
 
 from __future__ import annotations
@@ -528,7 +528,7 @@ def test_plucker_normal_is_the_unit_normal_of_the_interpretation_plane(cyl, s):
 @SETTINGS
 @given(cylinders())
 def test_cylinder_limbs_follow_the_outgoing_convention(cyl):
-    """(3.9) with DESIGN.md §2: ‖nʲ‖ = 1, nʲ·u = 0, A·nʲ = −R, n¹ × n² anti-parallel to u."""
+    """(3.9), docs/conventions.md §Limb signs: ‖nʲ‖ = 1, nʲ·u = 0, A·nʲ = −R, n¹ × n² ∥ −u."""
     A, u, radius = cyl
     limbs = cylinder_limbs(A, u, radius)
     assert limbs.shape == (2, 3)
@@ -845,7 +845,7 @@ def test_cylinder_limbs_broadcast_a_common_radius(cyls):
 
 
 # ---------------------------------------------------------------------------------------------
-# 4. Scalar genericity: AutoDiffXd values and derivatives (DESIGN.md §3)
+# 4. Scalar genericity: AutoDiffXd values and derivatives (docs/conventions.md §Scalar types)
 # ---------------------------------------------------------------------------------------------
 
 

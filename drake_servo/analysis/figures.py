@@ -98,7 +98,8 @@ def plot_joint_velocities(result: SimulationResult):
     return figure
 
 
-# Names of the angular components of the reduced twists (DESIGN.md §2), by DOF.
+# Names of the angular components of the reduced twists (docs/conventions.md §Reduced
+# coordinates), by DOF.
 ANGULAR_TWIST_NAMES = {6: ("ωx", "ωy", "ωz"), 4: ("ωz (base z)",), 3: ()}
 
 

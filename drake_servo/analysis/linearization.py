@@ -1,4 +1,5 @@
-"""Linearization of the closed loop at the goal (DESIGN.md §7) and its model-based prediction."""
+"""Linearization of the closed loop at the goal and its model-based prediction
+(docs/conventions.md §Linearization)."""
 
 from __future__ import annotations
 

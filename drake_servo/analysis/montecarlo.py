@@ -212,7 +212,7 @@ def run_batch(study_json: str, indices: list[int], batch: bool = True) -> list[d
             row["linearized_margin"] = linearize_at_goal(
                 dc.replace(setup, limb_noise_deg=0.0)
             ).margin
-        except Exception as error:  # Linearize surfaces failures as SystemExit too (DESIGN.md §9)
+        except (Exception, SystemExit) as error:  # docs/conventions.md §Linearize failures
             row["linearized_margin"] = float("nan")
             row["margin_failure"] = str(error)
         rows.append(row)

@@ -4,8 +4,8 @@ With a camera of period T whose features arrive d frames late and are held in be
 is, to first order about the goal, x_{k+1} = x_k + T A x_{k−d}, with A the continuous loop's
 linearization (Drake's ``Linearize`` of the continuous diagram: the features, hence the joint
 velocities, are constant over a frame, and the terms their hold neglects are of second order
-at the goal). Drake cannot linearize the mixed continuous/discrete diagram itself (DESIGN.md
-§9); this builds the discrete map from the continuous pieces.
+at the goal). Drake cannot linearize the mixed continuous/discrete diagram itself
+(docs/conventions.md §Sampled camera); this builds the discrete map from the continuous pieces.
 """
 
 from __future__ import annotations

@@ -1,8 +1,8 @@
 """Moving-edge tracking of the limbs of cylindrical legs in a grey image (float only, OpenCV).
 
-Each limb j of leg i is tracked as an image segment: its line ⁱᵐnᵢʲ (DESIGN.md §2; the leg lies on
-the negative side, ⁱᵐn · (u, v, 1) < 0) and its two extremities in pixels. From the previous
-frame's segments (or a prediction), one frame of tracking
+Each limb j of leg i is tracked as an image segment: its line ⁱᵐnᵢʲ (docs/conventions.md §Image
+lines; the leg lies on the negative side, ⁱᵐn · (u, v, 1) < 0) and its two extremities in
+pixels. From the previous frame's segments (or a prediction), one frame of tracking
 
 1. masks what cannot be measured: the part of a limb outside the image, and its sites that lie
    within ``occlusion_margin`` px of another leg's predicted silhouette (dark on dark legs, the

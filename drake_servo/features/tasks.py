@@ -128,8 +128,8 @@ class PoseTask:
 
 @dc.dataclass(frozen=True)
 class AdaptiveGain:
-    """λ(‖e‖) = λ∞ + (λ0 − λ∞) exp(−k ‖e‖) (DESIGN.md §5; Fig. 2.21 used λ0 = 8, λ∞ = 0.8,
-    k = 200). A constant gain λ is λ0 = λ∞ = λ.
+    """λ(‖e‖) = λ∞ + (λ0 − λ∞) exp(−k ‖e‖) (docs/conventions.md §Adaptive gain; the thesis's
+    Fig. 2.21 used λ0 = 8, λ∞ = 0.8, k = 200). A constant gain λ is λ0 = λ∞ = λ.
 
     At e = 0 the gain is λ0 with no derivative: the term (dλ/de) e of the linearization vanishes
     there, and ‖e‖ has none.

@@ -40,8 +40,9 @@ def cylinder_limbs(p_CA: np.ndarray, u_C: np.ndarray, radius) -> np.ndarray:
     """The two limbs (apparent edges) of a cylinder of axis (A, u) and radius R (3.9).
 
     n¹ = cos φ n − sin φ u × n,  n² = −cos φ n − sin φ u × n,  sin φ = R/d, d the distance of the
-    axis to the optical centre. Both satisfy A·nʲ = −R ("outgoing" limbs, DESIGN.md §2), and
-    n¹ × n² is anti-parallel to u. Returns shape (..., 2, 3): [n¹, n²].
+    axis to the optical centre. Both satisfy A·nʲ = −R ("outgoing" limbs, (3.11) with λ = −1;
+    docs/conventions.md §Limb signs), and n¹ × n² is anti-parallel to u. Returns shape
+    (..., 2, 3): [n¹, n²].
     """
     n, distance = plucker_normal(p_CA, u_C)
     clearance = values_of(distance) - values_of(radius)
@@ -61,8 +62,8 @@ def cylinder_limbs(p_CA: np.ndarray, u_C: np.ndarray, radius) -> np.ndarray:
 def direction_from_limbs(n1_C: np.ndarray, n2_C: np.ndarray) -> np.ndarray:
     """Cylinder direction from its two limbs: u = −(n¹ × n²)/‖n¹ × n²‖.
 
-    This is (3.10) with the sign that the limb convention (3.9) implies (DESIGN.md §2: the
-    printed (3.10) has the opposite sign).
+    This is (3.10) with the sign that the limb convention (3.9) implies (the printed (3.10) has
+    the opposite sign: docs/conventions.md §Print corrections).
     """
     c = cross(n1_C, n2_C)
     length = norm(c)

@@ -97,7 +97,7 @@ def pose_error(X_actual, X_desired) -> tuple[float, float]:
     return translation, rotation
 
 
-# Reduced coordinates of robots with fewer than 6 DOF (DESIGN.md §2) ------------------------------
+# Reduced coordinates of robots with fewer than 6 DOF (docs/conventions.md §Reduced coordinates) --
 # dof 6: x = (x, y, z, roll, pitch, yaw), twist V = [v; ω];
 # dof 4: x = (x, y, z, θ), θ about the base z axis, V = [v; ω_z] (Par4, H4, I4R, I4L);
 # dof 3: x = (x, y, z), V = v (Orthoglide).

@@ -1,4 +1,4 @@
-"""Helpers that make one formula serve float and AutoDiffXd (DESIGN.md §3).
+"""Helpers that make one formula serve float and AutoDiffXd (docs/conventions.md §Scalar types).
 
 NumPy object arrays of ``AutoDiffXd`` support ``@`` (batched), broadcasting, ``np.sqrt`` and
 trigonometry, but not ``np.linalg.inv/solve/pinv``; :func:`inv` dispatches to

@@ -1,5 +1,5 @@
-"""Twists τ = [v; ω] (linear first, DESIGN.md §2): change of point and frame, and the
-exponential-map pose update of the source's simulator (4.1–4.2)."""
+"""Twists τ = [v; ω] (linear first, docs/conventions.md §Twists): change of point and frame,
+and the exponential-map pose update of the thesis's simulator (4.1–4.2)."""
 
 from __future__ import annotations
 

@@ -1,15 +1,15 @@
 """Scene geometry of a parallel robot for Drake's renderer, posed from the robot's coordinates.
 
 The observed legs are cylinders of the robot's true radius R on the true joint centres A1i–A2i
-(DESIGN.md §6). Drake's rigid shapes have a fixed size (SceneGraph cannot rescale a registered
-shape), so a leg whose length is the actuated joint (the prismatic legs of the Gough-Stewart
-platform) is drawn as two coaxial cylinders of radius R and of its minimum length ℓ: a body from
-A1i towards A2i and a rod from A2i towards A1i. Their union is exactly the cylinder A1i–A2i for
-every length L ∈ [ℓ, 2ℓ] (they overlap by 2ℓ − L ≥ 0 and neither passes the other's end); a
-longer stroke, up to 3ℓ (the Space robot's legs), adds a third cylinder centred on the leg's
+(docs/conventions.md §Legs). Drake's rigid shapes have a fixed size (SceneGraph cannot rescale a
+registered shape), so a leg whose length is the actuated joint (the prismatic legs of the
+Gough-Stewart platform) is drawn as two coaxial cylinders of radius R and of its minimum length ℓ: a
+body from A1i towards A2i and a rod from A2i towards A1i. Their union is exactly the cylinder
+A1i–A2i for every length L ∈ [ℓ, 2ℓ] (they overlap by 2ℓ − L ≥ 0 and neither passes the other's
+end); a longer stroke, up to 3ℓ (the Space robot's legs), adds a third cylinder centred on the leg's
 middle, which closes the gap [ℓ, L − ℓ] without passing either end; a leg of fixed length is one
-cylinder. Each is posed through a frame (at its joint centre, or at the middle) whose z axis is
-u_i, from a LeafSystem feeding SceneGraph a FramePoseVector.
+cylinder. Each is posed through a frame (at its joint centre, or at the middle) whose z axis is u_i,
+from a LeafSystem feeding SceneGraph a FramePoseVector.
 
 The target of the pose law (§2.2) is a dark square plate in the target frame P carrying white
 discs (the dots of ``model.target_points_P``) whose top faces lie in P's plane z = 0, the plate's

@@ -22,7 +22,8 @@ def LimbFeatureExtraction_(T):
 
         MEASURES the image limbs ⁱᵐnᵢʲ (renormalised to unit length); ESTIMATES the leg
         directions ᶜuᵢ in the camera frame from each leg's two limbs with the ESTIMATED
-        intrinsics K̂ ((3.7), then (3.10) with the sign of DESIGN.md §2). Image noise enters here.
+        intrinsics K̂ ((3.7), then (3.10) with the sign of docs/conventions.md §Limb signs). Image
+        noise enters here.
 
         Inputs ``image_limbs`` (legs × 2 × 3) and ``target_pose`` (12). Outputs ``limbs`` (same
         layout), ``leg_directions_C`` (legs × 3) and ``target_pose_C`` (the measured target pose,

@@ -104,9 +104,10 @@ class LimbExtractor(LeafSystem):
     t = 0, period, 2·period, ...) and held in between; the outputs depend on that state only, so
     the image is rendered once per frame, not at every integrator stage. Outputs:
     ``image_limbs`` (legs × 2 × 3 pixel-frame unit normals, in the convention and sign of the
-    analytic camera, DESIGN.md §2; an invalid leg keeps its last measured or predicted limbs),
-    ``leg_validity`` (1 for a measured leg, else 0), ``leg_status`` (a LegStatus per leg: why
-    a leg is invalid) and ``limb_segments`` (legs × 2 × 2 × 2: the tracked extremities, px).
+    analytic camera, docs/conventions.md §Limb signs; an invalid leg keeps its last measured or
+    predicted limbs), ``leg_validity`` (1 for a measured leg, else 0), ``leg_status`` (a
+    LegStatus per leg: why a leg is invalid) and ``limb_segments`` (legs × 2 × 2 × 2: the tracked
+    extremities, px).
 
     Args:
         initial: the prediction the tracking starts from.
