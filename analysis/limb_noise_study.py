@@ -90,9 +90,12 @@ def main() -> None:
         "- the I4R's rotation is the least observable DOF (rack-and-pinion radius h0 = 2 cm: "
         "θ moves the legs by 2 cm per radian), so the noise shows most there — the thesis notes "
         "that noise is amplified in rotation on the I4 (Annexe A);\n"
-        "- on the Space robot (three legs seen from 2.5 m, cond(N) ≈ 700 at the goal) the noisy "
-        "loop wanders until a leg leaves the image (the `failed` column): with these proposed "
-        "dimensions and camera, 0.2° of limb noise is too much for its limb law.\n"
+        "- the Space robot's limb law reaches its goal under the noise, as the thesis reports "
+        "(§4.3.3, Fig. 4.34, 4.36), within about a centimetre on a robot whose base and platform "
+        "are unit circles in metres (cond(N) ≈ 670 at the goal, `analysis/camera_search.py`): "
+        "its proposed camera keeps both ends of every leg at least 40 px inside the image; from "
+        "the earlier one, which left an end 4 px from the border, the noise pushed a leg out of "
+        "the image and every run stopped (robots/space.yaml).\n"
     )
     out.with_suffix(".json").write_text(json.dumps(results, indent=1))
     print(table)

@@ -1,9 +1,9 @@
-"""The thesis's robustness study in simulation (Tab. 2.9–2.10): the Gough-Stewart with every
-estimated base point A0i off by 1, 6 and 20 cm along x and along z, pose law and limb law — the
-linearized margin, whether the loop converges, how the trajectory bends (figures of the
-end-effector's path in the camera frame against the nominal run), the final errors with and
-without the 0.2° limb noise — and the critical error along each axis (bisection on the margin's
-sign), for every robot.
+"""The thesis's robustness study in simulation (§2.2, Tab. 2.9–2.10): the Gough-Stewart with
+every estimated base point ᶜA0i off by 1, 6 and 20 cm along the camera's x and z axes (and, as an
+extra, along the base's), pose law and limb law — the linearized margin, whether the loop
+converges, how the path of the target's origin in the camera frame bends away from the straight
+line, the final errors with and without the 0.2° limb noise — and the critical error along each
+camera axis (bisection on the margin's sign), for every robot.
 
     python analysis/robustness_study.py [--out docs/robustness.md]
 """
@@ -21,10 +21,16 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from drake_servo.analysis.observability import observability
-from drake_servo.analysis.robustness import critical_error, margin_along, with_base_points_shifted
+from drake_servo.analysis.robustness import (
+    critical_error,
+    margin_along,
+    path_progress_and_bend,
+    target_path,
+    with_base_points_shifted,
+    with_base_points_shifted_in_camera,
+)
 from drake_servo.analysis.simulation import SimulationResult, simulate
 from drake_servo.diagrams.scenario import Scenario, make_setup
-from drake_servo.math.pose import pose_from_coordinates
 from drake_servo.robots.description import (
     available_robots,
     load_robot_description,
@@ -33,7 +39,11 @@ from drake_servo.robots.description import (
 from drake_servo.robots.model import ParallelRobotModel
 
 SIZES_M = (0.01, 0.06, 0.20)
-AXES = {"x": np.array([1.0, 0.0, 0.0]), "z": np.array([0.0, 0.0, 1.0])}
+UNIT = {"x": np.array([1.0, 0.0, 0.0]), "z": np.array([0.0, 0.0, 1.0])}
+# The thesis moved ᶠA0i = ᶜA0i (the fixed frame is the camera's, §2.1.1): camera axes; the base's
+# as an extra.
+AXES = ("x_C", "z_C")
+EXTRA_AXES = ("x_B", "z_B")
 DURATION_S = 30.0  # at λ = 1; scaled by 1/λ
 NOISE_DEG = 0.2
 
@@ -67,30 +77,17 @@ LOOPS = (
 )
 
 
-def shift(axis):
-    return lambda setup, size: with_base_points_shifted(setup, size * AXES[axis])
+def shift(axis: str):
+    """Every estimated base point moved by ``size`` along ``axis``: "x_C" (camera x), "z_B"."""
+    direction, frame = UNIT[axis[0]], axis[2]
+    if frame == "C":
+        return lambda setup, size: with_base_points_shifted_in_camera(setup, size * direction)
+    return lambda setup, size: with_base_points_shifted(setup, size * direction)
 
 
-def camera_path(result: SimulationResult) -> np.ndarray:
-    """(k, 3) positions of the end-effector E in the camera frame, m (the thesis's plots)."""
-    setup = result.setup
-    X_CB = setup.camera.X_CB
-    return np.array(
-        [
-            X_CB.multiply(pose_from_coordinates(x, setup.model.dof)).translation()
-            for x in result.logs["pose_log"].values
-        ]
-    )
-
-
-def bend(path: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Progress along the straight segment from start to end (0 → 1) and the distance from
-    that segment (m) of each point of a path."""
-    chord = path[-1] - path[0]
-    length = np.linalg.norm(chord)
-    along = (path - path[0]) @ chord / length
-    across = np.linalg.norm(path - path[0] - np.outer(along, chord / length), axis=1)
-    return along / length, across
+def deviation_mm(result: SimulationResult) -> float:
+    """The largest distance of the target origin's path from the straight start–end segment."""
+    return 1e3 * path_progress_and_bend(target_path(result))[1].max()
 
 
 def _errors(summary) -> str:
@@ -110,15 +107,14 @@ def thesis_study() -> tuple[str, dict]:
         "| --- | --- | --- | --- | --- | --- | --- |",
     ]
     runs: dict = {}
-    for loop in LOOPS:
+    for index, loop in enumerate(LOOPS):
         base = make_setup(loop.scenario())
         nominal = simulate(loop.scenario(), base)
-        for axis in AXES:
+        rows.append(_row(loop, "none", margin_along(base, shift("x_C"), 0.0), nominal, base))
+        for axis in AXES + (EXTRA_AXES if index == 0 else ()):
             runs[loop, axis] = [(0.0, nominal)]
-        rows.append(_row(loop, "none", margin_along(base, shift("x"), 0.0), nominal, base))
-        for axis in AXES:
             for size in SIZES_M:
-                setup = with_base_points_shifted(base, size * AXES[axis])
+                setup = shift(axis)(base, size)
                 result = simulate(loop.scenario(), setup)
                 runs[loop, axis].append((size, result))
                 margin = margin_along(base, shift(axis), size)
@@ -129,7 +125,7 @@ def thesis_study() -> tuple[str, dict]:
 
 def _row(loop: Loop, error: str, margin: float, clean: SimulationResult, setup) -> str:
     s = clean.summary
-    deviation = 1e3 * bend(camera_path(clean))[1].max()
+    deviation = deviation_mm(clean)
     if loop.law == "pose":
         noisy = "– (no limbs)"
     else:
@@ -142,41 +138,33 @@ def _row(loop: Loop, error: str, margin: float, clean: SimulationResult, setup) 
 
 
 def plot_trajectories(loop: Loop, runs: dict):
-    """For errors along x and along z: the end-effector's path in the camera frame (3D, mm)
-    and its distance from the straight start–goal segment against the progress along it."""
+    """For errors along the camera's x and z: the target origin's path in the camera frame (3D,
+    mm) and its distance from the straight start–goal segment against the progress along it."""
     figure = plt.figure(figsize=(11.0, 8.0), layout="constrained")
-    figure.suptitle(f"Gough-Stewart, {loop.name} law: trajectories with A0i errors")
+    figure.suptitle(f"Gough-Stewart, {loop.name} law: paths with ᶜA0i errors")
     for column, axis in enumerate(AXES):
         space = figure.add_subplot(2, 2, column + 1, projection="3d")
         plane = figure.add_subplot(2, 2, column + 3)
         for size, result in runs[loop, axis]:
-            path = 1e3 * camera_path(result)
+            path = 1e3 * target_path(result)
             label = "no error" if size == 0.0 else f"{100 * size:g} cm along {axis}"
             style = {"color": "k", "linestyle": "--"} if size == 0.0 else {}
             space.plot(*path.T, label=label, **style)
-            progress, across = bend(path)
+            progress, across = path_progress_and_bend(path)
             plane.plot(progress, across, label=label, **style)
-        goal = 1e3 * camera_path_goal(result)
         space.scatter(*path[0], color="tab:green", label="start")
-        space.scatter(*goal, color="tab:red", marker="*", s=80, label="goal")
+        space.scatter(*path[-1], color="tab:red", marker="*", s=80, label="end")
         space.set_xlabel("x_C (mm)")
         space.set_ylabel("y_C (mm)")
         space.set_zlabel("z_C (mm)")
-        space.set_title(f"path of E in the camera frame, errors along {axis}", fontsize="small")
+        space.set_title(f"target origin in the camera frame, errors along {axis}", fontsize="small")
         space.legend(fontsize="x-small")
-        plane.set_xlabel("progress along the straight start–goal segment")
+        plane.set_xlabel("progress along the straight start–end segment")
         plane.set_ylabel("distance from the segment (mm)")
         plane.set_title(f"bending, errors along {axis}", fontsize="small")
         plane.grid(True, alpha=0.3)
         plane.legend(fontsize="x-small")
     return figure
-
-
-def camera_path_goal(result: SimulationResult) -> np.ndarray:
-    setup = result.setup
-    return setup.camera.X_CB.multiply(
-        pose_from_coordinates(setup.goal, setup.model.dof)
-    ).translation()
 
 
 def scattered(setup, size):
@@ -190,7 +178,7 @@ def scattered(setup, size):
 
 def critical_table() -> str:
     rows = [
-        "| robot | law | critical A0i error along x (cm) | along z (cm) | scattered (cm) |",
+        "| robot | law | critical ᶜA0i error along x_C (cm) | along z_C (cm) | scattered (cm) |",
         "| --- | --- | --- | --- | --- |",
     ]
     for robot in available_robots():
@@ -199,7 +187,7 @@ def critical_table() -> str:
             if not observability(setup).observable:
                 continue
             cells = []
-            for perturb in (shift("x"), shift("z"), scattered):
+            for perturb in (shift("x_C"), shift("z_C"), scattered):
                 critical = critical_error(setup, perturb, largest=0.5, tolerance=1e-3)
                 cells.append("> 50" if critical is None else f"{100 * critical:.1f}")
             rows.append(f"| {robot} | {law} | {' | '.join(cells)} |")
@@ -239,52 +227,64 @@ def convergence_sentence(runs: dict) -> str:
 
 
 def bending_sentence(runs: dict) -> str:
-    """The largest deviation from the straight line: nominal, and the largest error per axis."""
+    """The largest deviation from the straight line, per loop and axis, by error size."""
     parts = []
-    for loop in LOOPS:
-        deviation = {
-            axis: [1e3 * bend(camera_path(r))[1].max() for _, r in runs[loop, axis]]
-            for axis in AXES
-        }
-        parts.append(
-            f"{loop.name}: {deviation['x'][0]:.3g} mm without error, "
-            + ", ".join(
-                f"{deviation[a][-1]:.3g} mm with {100 * SIZES_M[-1]:g} cm along {a}" for a in AXES
-            )
+    for (loop, axis), results in runs.items():
+        sizes = ", ".join(
+            f"{deviation_mm(r):.3g}" + (" (none)" if size == 0.0 else f" ({100 * size:g} cm)")
+            for size, r in results
         )
+        parts.append(f"{loop.name}, along {axis}: {sizes} mm")
     return "Largest deviation from the straight line — " + "; ".join(parts) + "."
+
+
+def thesis_trial(runs: dict) -> str:
+    """The initial errors of the study's runs against the thesis's trial."""
+    s = next(iter(runs.values()))[0][1].summary
+    return (
+        f"The runs start from the robot file's start, {1e3 * s['initial_translation_error_m']:.1f}"
+        f" mm and {np.degrees(s['initial_rotation_error_rad']):.1f}° from the goal; the thesis's "
+        "trial (its Essai 1, Fig. 2.14) started 94.16 mm and 17.87° away (Tab. 2.9–2.10)."
+    )
 
 
 def page(thesis: str, runs: dict, critical: str, pictures: list[str]) -> str:
     return (
         "# Robustness to calibration errors\n\n"
-        "Produced by `python analysis/robustness_study.py`. Every estimated base point A0i is "
-        "moved by the same error (the thesis's study, Tab. 2.9–2.10, moved the points of the "
-        "calibrated model along x and z); the plant and camera keep the true geometry. The margin "
-        "is the largest real part of the eigenvalues of Drake's `Linearize` of the loop at the "
-        f"goal; the runs last {DURATION_S:g}/λ s from the robot file's start; converged means "
-        "both final errors below 0.1 mm and 0.1 mrad. The thesis ran its study with the pose "
-        "law, λ = 3 and no joint sensors (the pose is then the measured one, (2.43)); the table "
-        "adds the pose and limb laws at λ = 1 with joint sensors (the limb law needs them on "
-        "the Gough-Stewart). The limb noise is the thesis's model (every limb turned by a random "
-        f"angle of amplitude {NOISE_DEG}° at each camera frame, seed 1); the pose law observes "
-        "no limbs.\n\n"
+        "Produced by `python analysis/robustness_study.py`. Every estimated base point is moved "
+        "by the same error; the plant and camera keep the true geometry. The thesis's study "
+        "(§2.2, Tab. 2.9–2.10, Fig. 2.30–2.35) moved the points ᶠA0i of the model by 1, 6 and 20 "
+        "cm along x and along z, ᶠ being the fixed frame, the camera's for a camera watching the "
+        "robot (§2.1.1): the table moves ᶜA0i along the camera's x_C and z_C, and, for the "
+        "thesis's loop, along the base's x_B and z_B as well. The margin is the largest real "
+        "part of the eigenvalues of Drake's `Linearize` of the loop at the goal; the runs last "
+        f"{DURATION_S:g}/λ s; converged means both final errors below 0.1 mm and 0.1 mrad. The "
+        "thesis ran its study with the pose law, λ = 3 and no joint measurements (§2.2: « la "
+        "commande basée sur l'identification (pas de mesures articulaires) »; the pose is then "
+        "the measured one, (2.43)); the table adds the pose and limb laws at λ = 1 with joint "
+        "sensors (the limb law needs them on the Gough-Stewart). The limb noise is this "
+        f"project's model of image noise (every limb turned by a random angle of amplitude "
+        f"{NOISE_DEG}° at each camera frame, seed 1); the pose law observes no limbs. "
+        f"{thesis_trial(runs)}\n\n"
         "## The thesis's study on the Gough-Stewart\n\n"
         f"{thesis}\n\n"
         f"{convergence_sentence(runs)} The deviation column is the largest distance of the "
-        "end-effector's path (in the camera frame, as the thesis's Tab. 2.9–2.10 plot it) from "
-        "the straight segment between its start and its end; the figures show the paths (top) "
-        "and that distance along the way (bottom). "
-        f"{bending_sentence(runs)} (The thesis saw its paths stay nearly straight below 6 cm "
-        "along x and turn parabolic beyond, and measured final errors of 1.9–2.7 mm and "
-        "0.5–0.9° on the real robot, with its image noise.)\n\n"
+        "target origin's path in the camera frame — the point the pose law (2.24) drives "
+        "along a straight line when the geometry is exact (docs/laws.md) — from the straight "
+        "segment between its start and its end; the figures show the paths (top) and that "
+        "distance along the way (bottom). "
+        f"{bending_sentence(runs)} The thesis's runs were experiments on the real robot: its "
+        "3D trajectories stayed nearly linear below about 6 cm of error along x and turned "
+        "parabolic beyond (§2.2), and its final errors were 1.88–2.5 mm and 0.61–0.89° along x, "
+        "1.9–2.7 mm and 0.52–0.88° along z (Tab. 2.9–2.10): a real camera and real actuators, "
+        "which this kinematic simulation does not model.\n\n"
         + "\n".join(pictures)
-        + "\n\n## Critical error along each axis, every robot and law\n\n"
-        "The smallest shift of all base points along x or z — or of each base point in its own "
-        'random direction ("scattered", seed 0) — at which the linearized loop loses '
-        "stability (bisection to 1 mm on the sign of the margin; searched up to 50 cm). A common "
-        "shift of every base point is tolerated far beyond the thesis's 20 cm; scattered errors "
-        "are not always (last column). Maps over error directions, camera rotation and "
+        + "\n\n## Critical error along each camera axis, every robot and law\n\n"
+        "The smallest shift of all base points along the camera's x or z — or of each base "
+        'point in its own random direction ("scattered", seed 0) — at which the linearized loop '
+        "loses stability (bisection to 1 mm on the sign of the margin; searched up to 50 cm). A "
+        "common shift of every base point is tolerated far beyond the thesis's 20 cm; scattered "
+        "errors are not always (last column). Maps over error directions, camera rotation and "
         "focal errors: [stability maps](stability.md).\n\n"
         f"{critical}\n"
     )

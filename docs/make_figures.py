@@ -298,9 +298,26 @@ def rendered_frames() -> None:
         )
 
 
+DEMO_BEGIN, DEMO_END = "<!-- demo output: docs/make_figures.py demo -->\n```\n", "```\n"
+
+
+def demo_output() -> str:
+    """What the README demo prints, without the files it writes (its --out lines)."""
+    from drake_servo.cli import main
+
+    with tempfile.TemporaryDirectory() as folder, contextlib.redirect_stdout(io.StringIO()) as out:
+        main(["simulate", "--robot", "gough-stewart", "--law", "limbs", "--out", folder])
+    return "".join(line for line in out.getvalue().splitlines(True) if "wrote " not in line)
+
+
 def demo_figures() -> None:
-    """The figures of the default run shown on the home page."""
+    """The figures of the default run shown on the home page, and the demo's output there."""
     write_figures(simulate(Scenario()), FIGURES, camera_frames=0)
+    page = DOCS / "index.md"
+    text = page.read_text()
+    before, rest = text.split(DEMO_BEGIN, 1)
+    after = rest.split(DEMO_END, 1)[1]
+    page.write_text(before + DEMO_BEGIN + demo_output() + DEMO_END + after)
 
 
 def robot_pages() -> None:

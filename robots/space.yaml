@@ -45,10 +45,14 @@ camera:
   alpha_v: 731.0
   u0: 509.0
   v0: 382.0
-  # Pose: proposed, above the robot: the best conditioned N at the goal among the camera poses
-  # tried that see the three legs whole.
-  position_B: [-0.73, -0.74, 2.29]
-  look_at_B: [0.0, 0.0, 0.5]
+  # Pose: proposed, above the robot: the best conditioned limb matrix N at the goal among the
+  # camera poses about the earlier proposal (at -0.73, -0.74, 2.29, looking at 0, 0, 0.5) that
+  # keep both ends of every leg at least 40 px inside the image along the start–goal path
+  # (python analysis/camera_search.py --robot space --margin-px 40 --position=-0.73,-0.74,2.29
+  # --look-at 0,0,0.5). The earlier camera saw the legs whole with an end 4 px from the border,
+  # which the 0.2° limb noise pushed out of the image: every noisy run stopped within 1.5 s.
+  position_B: [-0.445, -0.645, 2.738]
+  look_at_B: [0.0, 0.0, 0.6]
   up_B: [0.0, 0.0, 1.0]
 
 # With the legs parallel (home pose, yaw 0) the limbs cannot see vz, ωx, ωy (the legs slide

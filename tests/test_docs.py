@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.util
+import sys
 from pathlib import Path
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
@@ -74,3 +75,53 @@ def test_the_project_cites_no_file_outside_it():
             continue  # figures and other binary files
         offenders += [f"{path.relative_to(root)}: {word}" for word in forbidden if word in text]
     assert not offenders, "cite docs/conventions.md or the thesis instead:\n" + "\n".join(offenders)
+
+
+def _without_wall_time(text: str) -> str:
+    import re
+
+    return re.sub(r"simulated in [0-9.e+-]+ s", "simulated in … s", text)
+
+
+def test_the_demo_output_on_the_home_page_is_what_the_demo_prints():
+    spec = importlib.util.spec_from_file_location("make_figures", DOCS / "make_figures.py")
+    make_figures = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(make_figures)
+    page = (DOCS / "index.md").read_text()
+    shown = page.split(make_figures.DEMO_BEGIN, 1)[1].split(make_figures.DEMO_END, 1)[0]
+    assert _without_wall_time(shown) == _without_wall_time(make_figures.demo_output()), (
+        "docs/index.md's demo output is stale: run python docs/make_figures.py demo"
+    )
+
+
+def test_the_robustness_page_rows_are_what_the_study_computes():
+    """Two rows of docs/robustness.md's thesis table, recomputed by the study's own code."""
+    spec = importlib.util.spec_from_file_location(
+        "robustness_study", DOCS.parent / "analysis" / "robustness_study.py"
+    )
+    study = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = study  # its dataclasses look their module up
+    spec.loader.exec_module(study)
+    from drake_servo.analysis.simulation import simulate
+    from drake_servo.diagrams.scenario import make_setup
+
+    loop = study.LOOPS[0]  # the thesis's: pose law, λ = 3, no joint sensors
+    base = make_setup(loop.scenario())
+    page = (DOCS / "robustness.md").read_text()
+    nominal = simulate(loop.scenario(), base)
+    margin = study.margin_along(base, study.shift("x_C"), 0.0)
+    shifted = study.shift("x_C")(base, 0.01)
+    rows = [
+        study._row(loop, "none", margin, nominal, base),
+        study._row(
+            loop,
+            "1 cm along x_C",
+            study.margin_along(base, study.shift("x_C"), 0.01),
+            simulate(loop.scenario(), shifted),
+            shifted,
+        ),
+    ]
+    for row in rows:
+        assert row in page, (
+            f"docs/robustness.md is stale (python analysis/robustness_study.py): {row}"
+        )

@@ -34,3 +34,20 @@ def test_noisy_runs_are_reproducible_from_their_seed_and_stay_near_the_goal():
         assert s["failure"] is None
         assert s["final_translation_error_m"] < 5e-3 and s["final_rotation_error_rad"] < 2e-2
         assert s["final_translation_error_m"] > 1e-6  # the noise does show
+
+
+def test_the_space_robot_reaches_its_goal_under_the_thesis_noise():
+    """§4.3.3 (Fig. 4.34, 4.36): the Space robot's limb servo is robust to 0.2° of limb noise.
+    Every seed runs the 15 s from the robot file's start without stopping (its proposed camera
+    keeps every leg end 40 px inside the image) and ends within 2 cm of the goal, from 87 mm
+    (a robot of unit-circle base and platform, in metres: the noise leaves it a jitter of about
+    a centimetre, docs/noise.md)."""
+    finals = []
+    for seed in range(20):
+        summary = simulate(
+            Scenario(robot="space", law="limbs", limb_noise_deg=0.2, noise_seed=seed)
+        ).summary
+        assert summary["failure"] is None, (seed, summary["failure"])
+        finals.append(summary["final_translation_error_m"])
+    initial = summary["initial_translation_error_m"]
+    assert max(finals) < 0.02 and np.median(finals) < 0.01 < initial, (finals, initial)

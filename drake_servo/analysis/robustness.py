@@ -14,6 +14,7 @@ from drake_servo.analysis.linearization import linearize_at_goal
 from drake_servo.diagrams.scenario import ServoSetup
 from drake_servo.robots.description import load_robot_description, with_shifted_base_points
 from drake_servo.robots.model import ParallelRobotModel
+from drake_servo.systems.camera import analytic_target_pose
 
 Perturbation = Callable[[ServoSetup, float], ServoSetup]
 
@@ -24,6 +25,40 @@ def with_base_points_shifted(setup: ServoSetup, offset_B) -> ServoSetup:
     description = load_robot_description(setup.robot)
     offsets = np.broadcast_to(np.asarray(offset_B, dtype=float), (len(description.legs), 3))
     return setup.with_estimates(ParallelRobotModel(with_shifted_base_points(description, offsets)))
+
+
+def with_base_points_shifted_in_camera(setup: ServoSetup, offset_C) -> ServoSetup:
+    """The set-up whose estimated base points are moved by ``offset_C`` (m) expressed in the
+    camera frame: ᶜÂ0i = ᶜA0i + offset_C, the thesis's perturbation of Tab. 2.9–2.10."""
+    R_BC = setup.camera.X_BC.rotation().matrix()
+    return with_base_points_shifted(setup, np.asarray(offset_C, dtype=float) @ R_BC.T)
+
+
+def target_path(result) -> np.ndarray:
+    """(k, 3) positions ᶜp_P of the target's origin in the camera frame along a run, m: the
+    point whose path the pose law (2.24) makes straight (features/pose.py)."""
+    setup = result.setup
+    return np.array(
+        [
+            analytic_target_pose(setup.model, setup.camera, x)[1]
+            for x in result.logs["pose_log"].values
+        ]
+    )
+
+
+def path_progress_and_bend(path: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Progress along the straight segment from a path's first to its last point (0 → 1) and the
+    distance of each point from that segment (m)."""
+    chord = path[-1] - path[0]
+    length = np.linalg.norm(chord)
+    along = (path - path[0]) @ chord / length
+    across = np.linalg.norm(path - path[0] - np.outer(along, chord / length), axis=1)
+    return along / length, across
+
+
+def path_bend(path: np.ndarray) -> np.ndarray:
+    """The distance of each point of a path from the straight segment joining its ends, m."""
+    return path_progress_and_bend(path)[1]
 
 
 def with_camera_rotated(setup: ServoSetup, axis_C, angle: float) -> ServoSetup:

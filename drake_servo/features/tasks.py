@@ -91,8 +91,9 @@ class DirectionTask:
 
 @dc.dataclass(frozen=True)
 class PoseTask:
-    """3D pose servo: s = (t, θu) of the target frame to its desired pose (2.6), ṡ = L_s A V
-    ((2.9)–(2.10) composed with the target's twist from V; (2.24) at the goal).
+    """3D pose servo: s = (ᶜp_P* − ᶜp_P, θu) (2.6), ṡ = L_s A V ((2.9)–(2.10) composed with the
+    target's twist from V); the controller's V = −λ (L_s A)⁺ s is then u_c = λ s (2.24), a linear
+    feedback everywhere (features.pose).
 
     Args:
         R_CP_desired, p_CP_desired: the target pose taught at the goal.

@@ -1,0 +1,84 @@
+"""The 3D pose law of chapter 2 as the thesis defines it ((2.6)–(2.24); issue 15): its
+interaction matrix against finite differences on every robot, the exact linear feedback with a
+straight path of the target's origin in the camera frame, and a bend that grows with the
+base-point errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from test_kinematics_all_robots import (
+    ROBOTS,
+    check_blocks,
+    configurations,
+    fd_interaction,
+    leg_block_errors,
+)
+
+from drake_servo.analysis.linearization import true_interaction_matrix
+from drake_servo.analysis.robustness import path_bend, target_path, with_base_points_shifted
+from drake_servo.analysis.simulation import simulate
+from drake_servo.diagrams.scenario import Scenario, make_setup
+from drake_servo.diagrams.servo import servo_task
+from drake_servo.features.tasks import Measurements
+from drake_servo.systems.camera import analytic_target_pose
+
+
+def _pose_setup(robot: str, **options):
+    return make_setup(Scenario(robot=robot, law="pose", **options))
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_pose_interaction_matches_finite_differences(robot):
+    """ṡ = L_s A V ((2.9)–(2.10) with τ_P = A V), V the reduced twist at the camera origin in
+    C, against finite differences of s = (ᶜp_P* − ᶜp_P, θu) at random configurations."""
+    setup = _pose_setup(robot)
+    model, camera = setup.model, setup.camera
+    task = servo_task(setup)
+
+    def error(x):
+        R_CP, p_CP = analytic_target_pose(model, camera, x)
+        return task.error(Measurements(None, None, R_CP, p_CP))
+
+    errors = []
+    for x in (setup.goal, *configurations(robot)[:20]):
+        L = true_interaction_matrix(setup, x)
+        fd = fd_interaction(error, x, model.dof, camera.X_CB, np.zeros(3))
+        errors.append(leg_block_errors(L, fd, 2))  # translation rows, rotation rows
+    check_blocks(robot, "L_s A (pose), C at Co", errors)
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_exact_geometry_gives_a_straight_path_in_the_camera_frame(robot):
+    """With exact geometry (2.24) is an exact linear feedback, ṡ = −λ s: the target's origin
+    goes to its goal along the straight segment of the camera frame (deviation < 1e-3 of its
+    length), and the error decays as exp(−λt)."""
+    scenario = Scenario(robot=robot, law="pose", duration=6.0, tolerance=1e-2)
+    result = simulate(scenario)
+    assert result.summary["failure"] is None
+    path = target_path(result)
+    length = np.linalg.norm(path[-1] - path[0])
+    assert length > 0.01
+    assert path_bend(path).max() < 1e-3 * length
+    times, errors = result.logs["feature_error_log"].times, result.logs["feature_error_log"].values
+    decay = np.linalg.norm(errors, axis=1) / np.linalg.norm(errors[0])
+    np.testing.assert_allclose(decay, np.exp(-times), rtol=1e-4, atol=1e-9)
+
+
+@pytest.mark.parametrize("axis_C", [[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]], ids=["x_C", "z_C"])
+def test_the_bend_grows_with_the_base_point_errors(axis_C):
+    """The thesis's robustness study (Tab. 2.9–2.10): every ᶜA0i shifted by 1, 6 and 20 cm along
+    the camera's x or z, pose law, λ = 3, no joint sensors: the path bends more as the error
+    grows."""
+    base = _pose_setup("gough-stewart", gain=3.0, joint_sensors=False)
+    scenario = Scenario(
+        robot="gough-stewart", law="pose", gain=3.0, joint_sensors=False, duration=10.0
+    )
+    R_BC = base.camera.X_BC.rotation().matrix()
+    bends = []
+    for size in (0.0, 0.01, 0.06, 0.20):
+        setup = with_base_points_shifted(base, size * R_BC @ np.asarray(axis_C))
+        result = simulate(scenario, setup)
+        assert result.summary["failure"] is None
+        bends.append(path_bend(target_path(result)).max())
+    assert bends[0] < 1e-6 and all(np.diff(bends) > 0), bends
