@@ -1,12 +1,13 @@
 """Identification accuracy and the loop on what it finds (issue 6).
 
-For every method and every robot where it applies: the largest parameter error over seeds with the
-thesis's 64 configurations and limb noise 0.2° (pose-and-joint: pose noise 0.5 mm, 1 mrad), then
-the closed loop (limb law, joint sensors) on the identified robot file: does it converge, and the
-linearized margin (largest real part of the eigenvalues, linearize_at_goal). Also the error against
-the number of configurations, and (nacelle) against the limb noise. Writes docs/identification*.md,
-docs/figures/identification_*.png and docs/identification_study.json. Seed s of a case is
-calibrate(..., seed=s): the study is reproducible whatever runs it.
+For every method and every robot where it applies: the largest parameter error over seeds with 64
+configurations (as many as the thesis's identification on the real Gough-Stewart, §4.1.3) and the
+thesis's simulated limb noise 0.2° (§4.3.3; pose-and-joint: pose noise 0.5 mm, 1 mrad, our choice),
+then the closed loop (limb law, joint sensors) on the identified robot file: does it converge, and
+the linearized margin (largest real part of the eigenvalues, linearize_at_goal). Also the error
+against the number of configurations, and (nacelle) against the limb noise. Writes
+docs/identification*.md, docs/figures/identification_*.png and docs/identification_study.json. Seed
+s of a case is calibrate(..., seed=s): the study is reproducible whatever runs it.
 
     python analysis/identification_study.py [--seeds 50] [--robots par4,h4] [--methods nacelle]
         [--workers 2] [--docs docs]
@@ -294,14 +295,17 @@ PAGES = {
         "--out gs.yaml --json\n"
         "    drake-servo simulate --robot gough-stewart --estimates gs.yaml\n\n"
         "The error lies mostly along the viewing ray: every limb plane contains the optical "
-        "centre, so the joint's depth is fixed only through the offset R (the thesis finds its "
-        'estimates good "in the horizontal plane" of a vertical camera, §4.2.2.2).\n',
+        "centre, so the joint's depth is fixed only through the offset R. The thesis's "
+        "joint-invariant identification on the real Gough-Stewart (64 configurations, §4.1.3) is "
+        "judged by the estimated points' projections in the image and by the reconstructed base "
+        "against the CAD model (Figs. 4.6–4.7), without a figure of accuracy.\n",
     ),
     "identification_nacelle.md": (
         "nacelle",
         "# Nacelle identification (4.26)–(4.31)\n\n"
         "On the Par4, H4, I4R and I4L the legs 1, 2 (and 3, 4) hold one half of the nacelle: "
-        "their observed bars end at points with a constant offset (4.29),\n\n"
+        "their observed bars end at points with a constant offset (4.29, which the thesis writes "
+        "for the Par4 and the I4R),\n\n"
         "    cA¹21 = cA¹22 + γ cx_b − H cz_p1        (4.29)\n\n"
         "and each limb is tangent to its bar (4.26): cnʲ_iᵀ cA¹2i = −R. With (γ, H) known, the "
         "four limbs of legs 1 and 2 give cA¹22, hence cA¹21, by the linear system (4.31) — the "
@@ -317,15 +321,19 @@ PAGES = {
         "--json\n"
         "    drake-servo simulate --robot par4 --estimates par4.yaml\n\n"
         "Refused with a clear error: fewer configurations than parameters + 1, a leg whose limbs "
-        "do not move (a pure rotation of the Par4's nacelle leaves legs 3, 4 still, thesis "
-        "§4.2.3), a stacked (4.31) of σ_min/σ_max < 1e-7 on the nominal model's limbs (identical "
+        "do not move (a pure rotation of the Par4's nacelle leaves legs 3, 4 still, as the "
+        "thesis's experiment on the real Par4 shows, §4.2.3, Fig. 4.23), a stacked (4.31) of "
+        "σ_min/σ_max < 1e-7 on the nominal model's limbs (identical "
         "or collinear configurations). The I4L is refused structurally: its halves slide along "
         "the rails x_b and no limb sees γ (the stacked system is rank deficient along γ).\n\n"
         "What the limbs can and cannot give. The two limb planes of a bar 1 cm in radius seen "
         "from 1.8 m meet at 1.3°; a limb noise of 0.2° moves the bar's depth by tens of cm. With "
         "the nacelle geometry known (the thesis's use) the points cA¹2i are good in the "
-        "horizontal plane (≈ 1 cm) and poor in depth (≈ 20 cm), as the thesis reports (Fig. "
-        "4.21–4.22). The offsets themselves are weakly observable (the stacked system's "
+        "horizontal plane (≈ 1 cm), as the thesis finds from their projections in the image on "
+        "the I4R and the Par4 (« une estimation correcte, dans le plan horizontal », §4.2.2.2, "
+        "Figs. 4.21–4.22), and poor in depth (≈ 20 cm), which the thesis does not report (their "
+        "projection in the image of a camera looking down does not show it). The offsets "
+        "themselves are weakly observable (the stacked system's "
         "σ_min/σ_max ≈ 1e-5): their least squares estimate is biased by about a metre at the "
         "thesis's noise, does not improve with N, and stays at several centimetres even at "
         "0.001° (table below). Take (γ, H) from the design at realistic noise. The limb law with "
@@ -349,7 +357,9 @@ def write_pages(
         "# Identification of the geometry from vision\n\n"
         + header
         + "Simulated measurements at N = 64 configurations spread uniformly within ±6 cm and "
-        "±0.15 rad of the goal (the thesis used 64 spread over the workspace); the largest error "
+        "±0.15 rad of the goal (the thesis used the 64 configurations « les plus réparties dans "
+        "l'espace de travail » for its joint-invariant identification on the real Gough-Stewart, "
+        "§4.1.3); the largest error "
         "of any identified coordinate, in mm, over " + f"{seeds} seeds; then the limb law (joint "
         "sensors, λ = 1) run on the identified robot file from the robot's start for 30 s: "
         "converged (final pose error ≤ 1e-6 m and rad; simulated for the first "
@@ -362,7 +372,8 @@ def write_pages(
         "identified robot file; `drake-servo simulate --robot R --estimates FILE` runs the loop "
         "on it. With noise-free data every method recovers the true parameters to rounding "
         "(`tests/test_identification.py`: < 1e-8 m). The measurements here are the analytic "
-        "camera's limbs and poses with the thesis's noise; the same table measured in rendered "
+        "camera's limbs and poses with the thesis's simulated limb noise (0.2°, §4.3.3) and a "
+        "pose noise of our choice; the same table measured in rendered "
         "images is on [Identification from rendered images](identification_rendered.md).\n\n"
         + "\n".join(table)
         + "\n\n"

@@ -1,8 +1,10 @@
 """Final errors of the leg servos under the thesis's limb noise (issue 3, acceptance 4).
 
-Each limb of each frame (30 Hz) is rotated by a random angle of amplitude 0.2° (§4.3, Annexe B);
-for every robot and every leg law it observes, 20 seeded runs from the robot file's default start,
-λ = 1, 15 s; the table reports the final pose errors (mean, 95th percentile, maximum over seeds).
+Each limb of each frame is rotated by a random angle of amplitude 0.2°, the thesis's simulated
+noise (§4.3.3, Annexes A and B; the distribution and the 30 Hz frame rate are the project's
+choices, docs/conventions.md §Camera); for every robot and every leg law it observes, 20 seeded
+runs from the robot file's default start, λ = 1, 15 s; the table reports the final pose errors
+(mean, 95th percentile, maximum over seeds).
 
     python analysis/limb_noise_study.py [--seeds 20] [--workers 2] [--out docs/noise.md]
 """
@@ -79,20 +81,27 @@ def main() -> None:
     out = Path(args.out)
     out.write_text(
         "# Limb noise: final errors of the leg servos\n\n"
-        f"Each limb rotated by a random angle of amplitude {NOISE_DEG}° at every frame (30 Hz), "
-        f"{args.seeds} seeds per robot and law, λ = 1, 15 s from the robot file's start "
-        "(thesis §4.3, Annexe B). Produced by\n\n"
+        f"Each limb rotated by a random angle of amplitude {NOISE_DEG}°, the thesis's simulated "
+        "noise (§4.3.3, Annexes A and B), at every frame; the distribution (uniform axis, angle "
+        "uniform within the amplitude) and the 30 Hz frame rate are our choices "
+        f"(docs/conventions.md §Camera). {args.seeds} seeds per robot and law, λ = 1, 15 s from "
+        "the robot file's start. Produced by\n\n"
         f"    python analysis/limb_noise_study.py --seeds {args.seeds}\n\n{table}\n\n"
         "The laws converge to a neighbourhood of the goal whose size the noise sets. Read with the "
         "robot pages (`docs/robots/`):\n\n"
         "- the direction law, whose features (3.10) amplify the noise of nearly parallel limbs, "
-        "ends further away than the limb law on most robots (cf. §4.1.4);\n"
+        "ends further away than the limb law on most robots (cf. §4.1.4 and §4.4: on the real "
+        "Gough-Stewart the thesis found the direction servo very noisy and the limb servo more "
+        "robust to noise);\n"
         "- the I4R's rotation is the least observable DOF (rack-and-pinion radius h0 = 2 cm: "
-        "θ moves the legs by 2 cm per radian), so the noise shows most there — the thesis notes "
-        "that noise is amplified in rotation on the I4 (Annexe A);\n"
-        "- the Space robot's limb law reaches its goal under the noise, as the thesis reports "
-        "(§4.3.3, Fig. 4.34, 4.36), within about a centimetre on a robot whose base and platform "
-        "are unit circles in metres (cond(N) ≈ 670 at the goal, `analysis/camera_search.py`): "
+        "θ moves the legs by 2 cm per radian), so the noise shows most there — in its "
+        "simulations the thesis notes that in rotation the noise is amplified by the "
+        "amplification system, and finds the I4L more robust to the noise than the I4R "
+        "(Annexe A, Figs. A.10, A.13);\n"
+        "- the Space robot's limb law reaches its goal under the noise, as in the thesis's "
+        "simulations (§4.3.3, Figs. 4.34, 4.36), within about a centimetre on a robot whose "
+        "base and platform are unit circles in metres (cond(N) ≈ 670 at the goal, "
+        "`analysis/camera_search.py`): "
         "its proposed camera keeps both ends of every leg at least 40 px inside the image; from "
         "the earlier one, which left an end 4 px from the border, the noise pushed a leg out of "
         "the image and every run stopped (robots/space.yaml).\n"

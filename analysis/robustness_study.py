@@ -1,9 +1,9 @@
-"""The thesis's robustness study in simulation (§2.2, Tab. 2.9–2.10): the Gough-Stewart with
-every estimated base point ᶜA0i off by 1, 6 and 20 cm along the camera's x and z axes (and, as an
-extra, along the base's), pose law and limb law — the linearized margin, whether the loop
-converges, how the path of the target's origin in the camera frame bends away from the straight
-line, the final errors with and without the 0.2° limb noise — and the critical error along each
-camera axis (bisection on the margin's sign), for every robot.
+"""The thesis's robustness study (§2.2.3.2, Tab. 2.9–2.10: experiments on the real platform) in
+simulation: the Gough-Stewart with every estimated base point ᶜA0i off by 1, 6 and 20 cm along the
+camera's x and z axes (and, as an extra, along the base's), pose law and limb law — the linearized
+margin, whether the loop converges, how the path of the target's origin in the camera frame bends
+away from the straight line, the final errors with and without the 0.2° limb noise — and the
+critical error along each camera axis (bisection on the margin's sign), for every robot.
 
     python analysis/robustness_study.py [--out docs/robustness.md]
 """
@@ -40,8 +40,8 @@ from drake_servo.robots.model import ParallelRobotModel
 
 SIZES_M = (0.01, 0.06, 0.20)
 UNIT = {"x": np.array([1.0, 0.0, 0.0]), "z": np.array([0.0, 0.0, 1.0])}
-# The thesis moved ᶠA0i = ᶜA0i (the fixed frame is the camera's, §2.1.1): camera axes; the base's
-# as an extra.
+# The thesis moved ᶠA0i = ᶜA0i (the fixed frame is the camera's, §2.1, §2.2.3.1): camera axes;
+# the base's as an extra.
 AXES = ("x_C", "z_C")
 EXTRA_AXES = ("x_B", "z_B")
 DURATION_S = 30.0  # at λ = 1; scaled by 1/λ
@@ -222,7 +222,7 @@ def convergence_sentence(runs: dict) -> str:
         if not result.summary["converged"]
     ]
     if not failed:
-        return "Every run of the study converges, as the thesis reported."
+        return "Every run of the study converges, as the thesis's runs did (§2.2.3.2)."
     return "These runs do not converge: " + "; ".join(failed) + "."
 
 
@@ -252,19 +252,21 @@ def page(thesis: str, runs: dict, critical: str, pictures: list[str]) -> str:
     return (
         "# Robustness to calibration errors\n\n"
         "Produced by `python analysis/robustness_study.py`. Every estimated base point is moved "
-        "by the same error; the plant and camera keep the true geometry. The thesis's study "
-        "(§2.2, Tab. 2.9–2.10, Fig. 2.30–2.35) moved the points ᶠA0i of the model by 1, 6 and 20 "
-        "cm along x and along z, ᶠ being the fixed frame, the camera's for a camera watching the "
-        "robot (§2.1.1): the table moves ᶜA0i along the camera's x_C and z_C, and, for the "
+        "by the same error; the plant and camera keep the true geometry. The thesis's study, "
+        "experiments on the real platform (§2.2.3.2, Tab. 2.9–2.10, Figs. 2.30–2.35), moved the "
+        "points ᶠA0i of the model by 1, 6 and 20 cm along x and along z, ᶠ being the fixed frame, "
+        "the camera's for a camera watching the robot (§2.1; ᶠA0i = ᶜA0i, §2.2.3.1): the table "
+        "moves ᶜA0i along the camera's x_C and z_C, and, for the "
         "thesis's loop, along the base's x_B and z_B as well. The margin is the largest real "
         "part of the eigenvalues of Drake's `Linearize` of the loop at the goal; the runs last "
         f"{DURATION_S:g}/λ s; converged means both final errors below 0.1 mm and 0.1 mrad. The "
-        "thesis ran its study with the pose law, λ = 3 and no joint measurements (§2.2: « la "
+        "thesis ran its study with the pose law, λ = 3 and no joint measurements (§2.2.3.2: « la "
         "commande basée sur l'identification (pas de mesures articulaires) »; the pose is then "
         "the measured one, (2.43)); the table adds the pose and limb laws at λ = 1 with joint "
-        "sensors (the limb law needs them on the Gough-Stewart). The limb noise is this "
-        f"project's model of image noise (every limb turned by a random angle of amplitude "
-        f"{NOISE_DEG}° at each camera frame, seed 1); the pose law observes no limbs. "
+        "sensors (the limb law needs them on the Gough-Stewart). The limb noise is the thesis's "
+        f"simulated image noise, every limb turned by a random angle of amplitude {NOISE_DEG}° "
+        "(§4.3.3), drawn as this project does (docs/conventions.md §Camera) at each camera frame, "
+        "seed 1; the pose law observes no limbs. "
         f"{thesis_trial(runs)}\n\n"
         "## The thesis's study on the Gough-Stewart\n\n"
         f"{thesis}\n\n"
@@ -275,8 +277,8 @@ def page(thesis: str, runs: dict, critical: str, pictures: list[str]) -> str:
         "distance along the way (bottom). "
         f"{bending_sentence(runs)} The thesis's runs were experiments on the real robot: its "
         "3D trajectories stayed nearly linear below about 6 cm of error along x and turned "
-        "parabolic beyond (§2.2), and its final errors were 1.88–2.5 mm and 0.61–0.89° along x, "
-        "1.9–2.7 mm and 0.52–0.88° along z (Tab. 2.9–2.10): a real camera and real actuators, "
+        "parabolic beyond (§2.2.3.2), and its final errors were 1.88–2.5 mm and 0.61–0.89° along "
+        "x, 1.9–2.7 mm and 0.52–0.88° along z (Tab. 2.9–2.10): a real camera and real actuators, "
         "which this kinematic simulation does not model.\n\n"
         + "\n".join(pictures)
         + "\n\n## Critical error along each camera axis, every robot and law\n\n"

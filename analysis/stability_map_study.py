@@ -1,7 +1,8 @@
 """Stability maps of every robot and law (issue 5): the linearized loop's margin (Drake's
 ``Linearize`` at the goal, cross-checked with the model) against the size and direction of an
-error of the estimated base points A0i (the thesis's x and z, random directions, a random plane),
-camera orientation and focal lengths; the critical size along each direction (bisection).
+error of the estimated base points A0i (along x and z of B, like the thesis's x and z of the
+camera frame in Tab. 2.9–2.10; random directions; a random plane), camera orientation and focal
+lengths; the critical size along each direction (bisection).
 
     python analysis/stability_map_study.py [--robots gough-stewart,par4] [--laws limbs,pose] \
         [--directions 24] [--sizes 12] [--seed 0] [--workers 2] [--out docs/stability.md]
@@ -170,7 +171,8 @@ def page(command: str, args, tables: list[str], pictures: list[str], wall_time: 
         "stable iff the margin is negative; with exact estimates it is −λ.\n\n"
         "The error families (`drake_servo.analysis.stability_map`):\n\n"
         "- **A0i shifted**: every estimated base point moved by the same vector in the x–z plane "
-        "of B (+x and +z are the thesis's Tab. 2.9–2.10), and along random directions of the "
+        "of B (+x and +z of B in place of the thesis's x and z, which are the camera's, Tab. "
+        "2.9–2.10: see [robustness](robustness.md)), and along random directions of the "
         "legs×3 space of base-point errors (each leg its own offset; seed "
         f"{args.seed}). The size is the RMS displacement of the base points.\n"
         "- **A0i errors in a random plane** of that space (seed "

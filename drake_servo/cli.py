@@ -195,7 +195,7 @@ def _add_scenario_options(parser: argparse.ArgumentParser) -> None:
         type=number(at_least=0.0, at_most=90.0),
         default=0.0,
         help="limb noise: each limb rotated by a random angle of this amplitude, degrees, at "
-        "each camera frame (the thesis's study: 0.2)",
+        "each camera frame (the thesis's simulations, §4.3.3: 0.2)",
     )
     parser.add_argument("--seed", type=SEED, default=0, help="seed of the limb noise")
     parser.add_argument(

@@ -1,7 +1,9 @@
-# Gough-Stewart platform: 6 UPS legs, a prismatic actuator in each (thesis §2.2, §4.1, Tab. 4.1).
+# Gough-Stewart platform: 6 legs of variable length, a prismatic actuator in each, spherical
+# joints at both ends (thesis §2.2.1, §4.1, Tab. 4.1).
 #
-# The thesis gives no dimensions of its Deltalab platform; the geometry below is a representative
-# semi-regular hexagon pair of that size (see `sources`). The camera intrinsics are the thesis's.
+# The thesis gives no dimensions of its Deltalab platform (§2.2); the geometry below is a
+# semi-regular hexagon pair of desktop size, proposed (see `sources`). The camera intrinsics are
+# the thesis's.
 name: gough-stewart
 
 # Leg i joins the base joint centre A1i = base_point_B (base frame B, z up) to the platform joint
@@ -28,7 +30,7 @@ legs:
     platform_point: [0.038823, -0.144889, 0.0]
     actuator: {kind: leg_length, range: [0.36, 0.64]}
 
-leg_radius: 0.015  # leg cylinder radius, m (a 30 mm electric jack, Fig. 4.3)
+leg_radius: 0.015  # leg radius, m (proposed; the thesis gives no size of its jacks, Fig. 4.3)
 
 nacelle: {kind: rigid}  # one solid: 6 DOF
 
@@ -50,18 +52,22 @@ camera:
   up_B: [0.0, 0.0, 1.0]
 
 # Platform poses of E in B: [x, y, z, roll, pitch, yaw] (m, rad).
-# The dot target of the pose law (§2.2), on a mount 8 cm above the platform, tilted to face the
-# camera (its normal at 57° from z_E): seen edge-on, a flat target's dots would be too thin.
+# The dot target of the pose law (the thesis's, §2.2: 9 white discs on black, on the platform's
+# inner face); its mounting is proposed: 8 cm above the platform, tilted to face the camera (its
+# normal at 57° from z_E): seen edge-on, a flat target's dots would be too thin.
 target: {position_E: [0.0, 0.0, 0.09], rpy_E: [0.9328, 0.4343, 0.2212], pitch: 0.05, dot_radius: 0.0075}
 
 goal: [0.0, 0.0, 0.45, 0.0, 0.0, 0.0]  # centred, platform level (leg length 0.487 m)
-# Start: 9.9 cm and 15.4° from the goal (the thesis's trials start "~10 cm, ~15°" away, §2.2.4).
+# Start: 9.9 cm and 15.7° from the goal (proposed; the thesis's pose-servo experiments on the real
+# platform start 33–113 mm and 1.4–23.9° from their goals, §2.2.3.2, Tab. 2.1–2.8).
 start: [0.06, -0.05, 0.39, 0.10, -0.15, 0.20]
 
 sources:
-  legs: representative dimensions of a desktop Gough-Stewart platform (the thesis gives none)
+  legs: proposed, dimensions of a desktop Gough-Stewart platform (the thesis gives none)
   camera.intrinsics: thesis §2.2 (1024×780 px, αu = αv = 731 px, (509, 382)); docs/conventions.md §Camera
   camera.pose: "chosen here: every leg seen, none hiding another, in rendered images"
-  target: proposed (the thesis gives the pattern, not its mounting)
+  target: mounting proposed (the thesis's pattern, 9 white discs on black, is on the inner face of
+    the platform, §2.2)
   goal: centred level pose, chosen here
-  start: chosen here, about 10 cm and 15° from the goal as in the thesis's experiments
+  start: chosen here, 9.9 cm and 15.7° from the goal, within the range of the thesis's experiments
+    on the real platform (33–113 mm, 1.4–23.9°, §2.2.3.2, Tab. 2.1–2.8)

@@ -6,7 +6,8 @@ name: i4l
 
 # Leg i: slider from A0i (its position at q = 0, on a rail at y = ±0.35 m) along x_pi = ±x_b; the
 # observed bar of length L = 1.20 m is offset by −(H/2) z_pi. Nacelle: A¹2i = E + c_i − ε_i h0 θ x_b
-# − (H/2) z_pi with h0 = 0.02 m, ε = (1, 1, −1, −1) (A.11, E on the pinion); c_i proposed.
+# − (H/2) z_pi with ε = (1, 1, −1, −1) as in (A.11) (E on the pinion); h0 = 0.02 m and c_i
+# proposed.
 legs:
   - base_point_B: [0.0, 0.35, 0.0]
     platform_point: [0.07, 0.07, 0.0]
@@ -46,9 +47,10 @@ camera:
   alpha_v: 731.0
   u0: 509.0
   v0: 382.0
-  # Pose: above the base origin looking down (x_c = x_b, y_c = −y_b, z_c = −z_b): the thesis's
-  # orientation, "placée verticalement sur la base" (§4.2.2.2, inferred from Fig. 2.43's axes),
-  # raised so that each forearm is seen whole (from the base itself only part of it is).
+  # Pose: above the base origin looking down (x_c = x_b, y_c = −y_b, z_c = −z_b), proposed: the
+  # orientation of the thesis's camera on the Par4 (z_c = −z_b, §2.3, §4.2.2.2; x_c, y_c inferred
+  # from Fig. 2.43), raised so that each forearm is seen whole (from the base itself only
+  # part of it is). The thesis gives no camera for its I4L simulations (Annexe A).
   position_B: [0.0, 0.0, 1.6]
   look_at_B: [0.0, 0.0, -1.0]
   up_B: [0.0, 1.0, 0.0]
@@ -61,5 +63,6 @@ sources:
     (bar offset −(H/2) z_pi with z_pi as the Par4's), tube radius 0.01 m
   nacelle: thesis (A.11)-(A.13), ε = (1, 1, −1, −1); h0 and c_i proposed
   camera.pose: as the Par4's, higher for the wider rails (proposed)
-  goal: proposed (the Annexe A poses were lost with the figures)
-  start: proposed, 6.5 cm and 0.3 rad from the goal
+  goal: proposed (the configurations of the thesis's Annexe A trials, Figs. A.6–A.14, are
+    not available)
+  start: proposed, 7.5 cm and 0.3 rad from the goal

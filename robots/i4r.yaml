@@ -1,10 +1,11 @@
 # I4R (LIRMM), 4 legs, revolute motors, parallelogram forearms, a nacelle of two halves
-# translating along x_b against each other through a rack and pinion of radius h0, the tool
-# turning by θ = T/h0 (thesis Annexe A, Tab. A.1, (A.11)–(A.15)). Coordinates (x, y, z, θ) of E.
+# translating along x_b against each other through a rack and pinion of ratio h0 (a length, the
+# pinion's radius), the tool turning by θ = T/h0 (thesis Annexe A, Tab. A.1, (A.11)–(A.15)).
+# Coordinates (x, y, z, θ) of E.
 name: i4r
 
-# Legs as the Par4's. Nacelle: A¹2i = E + c_i − ε_i h0 θ x_b − (H/2) z_pi with h0 = 0.02 m,
-# ε = (1, 1, 0, 0) (A.11); c_i proposed.
+# Legs as the Par4's. Nacelle: A¹2i = E + c_i − ε_i h0 θ x_b − (H/2) z_pi with
+# ε = (1, 1, 0, 0) as in (A.11); h0 = 0.02 m and c_i proposed.
 legs:
   - base_point_B: [0.194454, 0.194454, 0.0]
     platform_point: [0.07, 0.07, 0.0]
@@ -44,9 +45,11 @@ camera:
   alpha_v: 731.0
   u0: 509.0
   v0: 382.0
-  # Pose: above the base origin looking down (x_c = x_b, y_c = −y_b, z_c = −z_b): the thesis's
-  # orientation, "placée verticalement sur la base" (§4.2.2.2, inferred from Fig. 2.43's axes),
-  # raised so that each forearm is seen whole (from the base itself only part of it is).
+  # Pose: above the base origin looking down (x_c = x_b, y_c = −y_b, z_c = −z_b), proposed: the
+  # orientation of the thesis's camera on the Par4 and for its I4R identification (z_c = −z_b,
+  # §2.3, §4.2.2.2; x_c, y_c inferred from Fig. 2.43), raised so that each forearm is seen whole
+  # (from the base itself only part of it is). The thesis gives no camera for its I4R servo
+  # simulations (Annexe A).
   position_B: [0.0, 0.0, 0.8]
   look_at_B: [0.0, 0.0, -1.0]
   up_B: [0.0, 1.0, 0.0]
@@ -55,10 +58,12 @@ goal: [0.05, -0.05, -0.95, 0.0]
 start: [0.0, -0.01, -0.99, 0.3]
 
 sources:
-  alpha_i: "thesis §2.3.1 (Fig. 2.39), α_i = π/4 + (i−1)π/2"
+  alpha_i: "the Par4's (thesis §2.3.1: α_i = α + (i−1)π/2 with α ≃ π/4, taken = π/4), kept here"
   dimensions: proposed (the thesis gives none), Quattro-like, base radius 0.275 m, arm l = 0.375 m,
     forearm L = 0.825 m, ball spacing H = 0.10 m (bar offset −(H/2) z_pi, (4.23)), tube radius 0.01 m
-  camera.pose: orientation inferred from Fig. 2.43 (looking down); height proposed
+  camera.pose: proposed, the orientation of the thesis's Par4 camera (z_c = −z_b, §2.3,
+    §4.2.2.2; x_c, y_c inferred from Fig. 2.43); height proposed
   nacelle: thesis (A.11)-(A.13), ε = (1, 1, 0, 0); h0 and c_i proposed
-  goal: proposed (the Annexe A poses were lost with the figures)
-  start: proposed, 6.5 cm and 0.3 rad from the goal
+  goal: proposed (the configurations of the thesis's Annexe A trials, Figs. A.6–A.14, are
+    not available)
+  start: proposed, 7.5 cm and 0.3 rad from the goal

@@ -38,15 +38,17 @@ camera:
   look_at_B: [-0.1, -0.1, -0.1]
   up_B: [0.0, 0.0, 1.0]
 
-# The dot target of the pose law (§2.2), 7 cm above the platform frame: clear of the platform
-# (its joint centres reach 4 cm above E).
+# The dot target of the pose law (the pattern of §2.2; its mounting proposed), 7 cm above the
+# platform frame: clear of the platform (its joint centres reach 4 cm above E).
 target: {position_E: [0.0, 0.0, 0.07]}
 
-goal: [0.0, 0.0, 0.0]  # thesis Fig. B.4 (Annexe B, Essai 1)
-start: [0.1, 0.1, 0.0]  # thesis Fig. B.4
+# Goal and start: the thesis's Essai 1 of Annexe B (Figs. B.3 and B.4, the same trial without and
+# with noise), bE = (0.1, 0.1, 0) to bE = (0, 0, 0); the values are printed with Fig. B.4.
+goal: [0.0, 0.0, 0.0]
+start: [0.1, 0.1, 0.0]
 
 sources:
   architecture: thesis Annexe B, Tab. B.1
   dimensions: proposed (the thesis gives none); L = 0.31 m, slider origins, bar offsets 0.04 m
   camera.pose: proposed (limbs at least 200 px from the pixel origin around the goal)
-  goal, start: thesis Fig. B.4 (Essai 1)
+  goal, start: thesis Annexe B, Essai 1 (Figs. B.3–B.4; the configurations printed with Fig. B.4)

@@ -5,8 +5,8 @@ name: par4
 
 # Leg i: motor axis z_pi through A0i; arm A0i→A1i of length l; the observed bar [A¹1i A¹2i] of the
 # forearm (length L) is offset by −(H/2) z_pi from the arm end and the nacelle joint (4.23).
-# Nacelle: A¹2i = D24 + ε_i h y_e(θ) + c_i − (H/2) z_pi with h = 0.10 m, ε = (1, 1, 0, 0)
-# (legs 1, 2 on D21 = D24 + h y_e, legs 3, 4 on D24), c_i the joint offsets (2.49), proposed.
+# Nacelle: A¹2i = D24 + ε_i h y_e(θ) + c_i − (H/2) z_pi with ε = (1, 1, 0, 0) as in (2.49) (legs
+# 1, 2 on D21 = D24 + h y_e, legs 3, 4 on D24); h = 0.10 m and the joint offsets c_i proposed.
 legs:
   - base_point_B: [0.194454, 0.194454, 0.0]
     platform_point: [0.07, 0.02, 0.0]
@@ -46,9 +46,10 @@ camera:
   alpha_v: 731.0
   u0: 509.0
   v0: 382.0
-  # Pose: above the base origin looking down (x_c = x_b, y_c = −y_b, z_c = −z_b): the thesis's
-  # orientation, "placée verticalement sur la base" (§4.2.2.2, inferred from Fig. 2.43's axes),
-  # raised so that each forearm is seen whole (from the base itself only part of it is).
+  # Pose: above the base origin looking down (x_c = x_b, y_c = −y_b, z_c = −z_b). z_c = −z_b is the
+  # thesis's (§2.3, Fig. 2.36; « placée verticalement sur la base », §4.2.2.2); x_c = x_b and
+  # y_c = −y_b are inferred from the axes of Fig. 2.43; the height is proposed, raised so that each
+  # forearm is seen whole (from the base itself only part of it is).
   position_B: [0.0, 0.0, 0.8]
   look_at_B: [0.0, 0.0, -1.0]
   up_B: [0.0, 1.0, 0.0]
@@ -57,10 +58,12 @@ goal: [0.051, 0.02, -1, 0.086]
 start: [0.05, -0.05, -0.98, 0.0]
 
 sources:
-  alpha_i: "thesis §2.3.1 (Fig. 2.39), α_i = π/4 + (i−1)π/2"
+  alpha_i: "thesis §2.3.1: α_i = α + (i−1)π/2 with α ≃ π/4, taken = π/4"
   dimensions: proposed (the thesis gives none), Quattro-like, base radius 0.275 m, arm l = 0.375 m,
     forearm L = 0.825 m, ball spacing H = 0.10 m (bar offset −(H/2) z_pi, (4.23)), tube radius 0.01 m
-  camera.pose: orientation inferred from Fig. 2.43 (looking down); height proposed
+  camera.pose: z_c = −z_b as in the thesis (§2.3, §4.2.2.2); x_c, y_c inferred from Fig. 2.43;
+    height proposed
   nacelle: thesis ε_i (2.49), κ = 3 (§2.3.1); h and c_i proposed
-  goal: thesis ch. 2 Essai 2 goal (§2.3.3, Fig. 2.45), D24 = (0.051, 0.02, −1), θ = 0.086 rad
-  start: thesis ch. 2 Essai 2 start (§2.3.3, Fig. 2.45), D24 = (0.05, −0.05, −0.98), θ = 0
+  goal: the goal of the thesis's Essai 2 of the pose servo on the real Par4 (§2.3.3, Fig. 2.45),
+    D24 = (0.051, 0.02, −1), θ = 0.086 rad
+  start: the start of that experiment (§2.3.3, Fig. 2.45), D24 = (0.05, −0.05, −0.98), θ = 0

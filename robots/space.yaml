@@ -59,12 +59,15 @@ camera:
 # along their own axes): the goal is turned by 0.6 rad so that the legs lean (proposed).
 goal: [0.0, 0.0, 1.0, 0.0, 0.0, 0.6]
 # Start: 8.7 cm and 6.4° from the goal (proposed). The limb law's domain of convergence is small
-# on this robot: three legs seen from 2.5 m give cond(N) ≈ 700 at the goal; from 8.7 cm and 11°
-# (roll 0.087, yaw +0.175) the loop loses leg 1 from the image.
+# on this robot: three legs seen from about 2.3 m give cond(N) ≈ 670 at the goal
+# (analysis/camera_search.py); with the earlier camera, a start 8.7 cm and 11° away (roll 0.087,
+# yaw +0.175) lost leg 1 from the image.
 start: [0.05, -0.05, 0.95, 0.05, 0.0, 0.7]
 
 sources:
   geometry: thesis (4.32) (unit circles, α_i = (i−1)2π/3); units taken as metres
-  second_actuator: radial motorised axis proposed (the thesis's figures are lost); α̇1i computed
+  second_actuator: radial motorised axis proposed (the thesis's text does not give the axis, and
+    its Figs. 4.28–4.30 are not available); α̇1i computed
     with the factor 1/cos β1i that (4.44)–(4.46) omit
-  leg_radius, camera.pose, goal, start: proposed (the thesis gives none)
+  leg_radius, camera.pose, goal, start: proposed (the thesis gives no radius and no camera; the
+    configurations of its Space trials, Figs. 4.31–4.36, are not available)

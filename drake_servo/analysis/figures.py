@@ -129,8 +129,8 @@ def plot_cartesian_velocities(result: SimulationResult):
 
 
 def plot_trajectory_3d(result: SimulationResult):
-    """The platform origin E in the camera frame C (as the thesis draws it), from the start
-    (circle) to the goal (star)."""
+    """The platform origin E in the camera frame C (as the thesis draws the end-effector's
+    trajectory, e.g. Figs. 2.42–2.43), from the start (circle) to the goal (star)."""
     X_CB = result.setup.camera.X_CB
     R_CB, p_CB = X_CB.rotation().matrix(), X_CB.translation()
     p = (result.logs["pose_log"].values[:, :3] @ R_CB.T + p_CB) * 1e3
@@ -304,8 +304,8 @@ def camera_view_frames(result: SimulationResult, samples: Sequence[int] | None =
 
 
 def plot_camera_view_sequence(result: SimulationResult, samples: Sequence[int] | None = None):
-    """The camera views of a run side by side (cf. the thesis's image figures): at each sample
-    the limbs seen (solid) and the desired ones (dashed)."""
+    """The camera views of a run side by side: at each sample the limbs seen (solid) and the
+    desired ones (dashed)."""
     samples = camera_view_samples(result) if samples is None else samples
     setup, poses = result.setup, result.logs["pose_log"].values
     figure, panels = _image_figure(setup.camera, len(samples))

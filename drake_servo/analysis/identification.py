@@ -10,10 +10,11 @@
   joints of "leg_length" legs.
 - Nacelle identification (§4.2.2.2, (4.26)–(4.31)): two legs on one half of an articulated
   nacelle (Par4, H4, I4R, I4L: legs 1–2 and 3–4) keep a constant offset between their joints,
-  A¹2a = A¹2b + d with d = γ x_b − H z_pa (4.29). Each limb is tangent to its cylinder (4.26), so
-  over N configurations the stacked system (4.31) is linear in the points A¹2b (one per
-  configuration) and in the nacelle's parameters (γ, H) (or a free d): linear least squares,
-  then Tukey reweighting. With d known, (4.31) alone gives the points cA¹2i of one image.
+  A¹2a = A¹2b + d with d = γ x_b − H z_pa (4.29, written in the thesis for the Par4 and the
+  I4R). Each limb is tangent to its cylinder (4.26), so over N configurations the stacked system
+  (4.31) is linear in the points A¹2b (one per configuration) and in the nacelle's parameters
+  (γ, H) (or a free d): linear least squares, then Tukey reweighting. With d known, (4.31) alone
+  gives the points cA¹2i of one image.
 
 `calibrate` simulates the measurements (noise-free or with the thesis's limb noise), identifies,
 and returns a robot description holding the identified geometry, in the robot-file format, so

@@ -5,7 +5,8 @@ each direction (bisection on the margin's sign, :mod:`drake_servo.analysis.robus
 
 An :class:`ErrorFamily` is a space of errors of one kind (the base points A0i, the camera
 orientation, the focal lengths) with a plane of directions for the polar map and named
-directions for the curves and the table (e.g. A0i along x and along z, Tab. 2.9–2.10).
+directions for the curves and the table (e.g. A0i along x and along z of B, as Tab. 2.9–2.10
+along those of the camera).
 """
 
 from __future__ import annotations
@@ -78,8 +79,9 @@ def _common(axis, legs: int) -> np.ndarray:
 
 
 def base_point_family(legs: int, random_directions: int = 3, seed: int = 0) -> ErrorFamily:
-    """Every A0i moved together in the x–z plane of B (the thesis's study), plus random
-    directions of the legs·3 error space (each leg its own offset); size: RMS shift, m."""
+    """Every A0i moved together in the x–z plane of B (the thesis's study, Tab. 2.9–2.10, moves
+    them along the camera's x and z), plus random directions of the legs·3 error space (each leg
+    its own offset); size: RMS shift, m."""
     rng = np.random.default_rng(seed)
     named = {"+x": _common([1, 0, 0], legs), "+z": _common([0, 0, 1], legs)}
     named |= {"-x": -named["+x"], "-z": -named["+z"]}

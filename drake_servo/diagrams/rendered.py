@@ -5,8 +5,8 @@ Camera (TRUE geometry and camera) → ``limb_extractor`` (moving-edge limb track
 ESTIMATED geometry and camera. Their seeds and the desired features are measured, not computed:
 the tracking starts from the limbs and target pose the estimated model predicts at the start
 configuration given by the joint sensors (forward kinematics), and the desired features are
-measured in an image rendered at the goal ("teaching by showing", as in the thesis's
-experiments), so that the extraction's own biases cancel at the goal.
+measured in an image rendered at the goal ("teaching by showing"; the thesis does not say how it
+obtained its desired features), so that the extraction's own biases cancel at the goal.
 """
 
 from __future__ import annotations

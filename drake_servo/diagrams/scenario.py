@@ -64,7 +64,8 @@ class Scenario:
         joint_sensors: whether the controller and IK use the joint sensors; without them the pose
             law evaluates D_inv from the measured pose (2.43) and the leg laws from the
             configuration fitted to the limbs (4.26) (translating and 4-DOF nacelles).
-        limb_noise_deg: amplitude of the limb noise, degrees (the thesis's study: 0.2).
+        limb_noise_deg: amplitude of the limb noise, degrees (the thesis's simulations: 0.2,
+            §4.3.3).
         noise_seed: seed of the limb noise.
         camera: "analytic", the exact projection of the leg cylinders (differentiable, can be
             linearized); "rendered", images rendered by Drake (RenderEngineVtk) from which

@@ -40,9 +40,11 @@ def leg_direction_from_image_limbs(n_im: np.ndarray, K: np.ndarray) -> np.ndarra
 
 @functools.lru_cache(maxsize=64)
 def limb_noise_rotations(seed: int, frame: int, count: int, amplitude_rad: float) -> np.ndarray:
-    """The thesis's limb noise (§4.3, B: "each limb rotated by a random angle of amplitude
-    0.2°"): ``count`` rotations (count, 3, 3) about uniformly random axes by angles uniform in
-    [−amplitude, amplitude], a pure function of (seed, frame) so that runs are reproducible."""
+    """The thesis's simulated limb noise, a random rotation of each limb vector of amplitude 0.2°
+    (§4.3.3; Annexes A, B): ``count`` rotations (count, 3, 3) about uniformly random axes by angles
+    uniform in [−amplitude, amplitude] (the distribution is the project's choice: the thesis gives
+    none, docs/conventions.md §Camera), a pure function of (seed, frame) so that runs are
+    reproducible."""
     rng = np.random.default_rng([seed, frame])
     axes = rng.normal(size=(count, 3))
     axes /= np.linalg.norm(axes, axis=1, keepdims=True)

@@ -3,8 +3,9 @@
 The camera measures the pose X_CP of the target frame P (a dot pattern on the tool). The error is
 s = (t, θu) (2.6): t = ᶜp_P* − ᶜp_P, the translation from the target's origin to its desired
 origin, expressed in the camera frame C, and θu the rotation ᴾR_P* between the current and the
-desired target frames. The camera is fixed (eye-to-hand), so C is a fixed frame and t changes only
-with the velocity v_P of P's origin: with the target's twist τ_P = (v_P in C, ω_P in P),
+desired target frames ((2.6) writes ᵐt_m*, the same translation expressed in the moving target
+frame R_m; docs/laws.md). The camera is fixed (eye-to-hand), so C is a fixed frame and t changes
+only with the velocity v_P of P's origin: with the target's twist τ_P = (v_P in C, ω_P in P),
 
     ṡ = L_s τ_P,   L_s = diag(−I, −L_w)   ((2.7)–(2.10)),
 

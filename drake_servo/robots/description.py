@@ -137,7 +137,8 @@ class NacelleDescription:
             (Par4 (2.49), H4 (A.8)); "rack_and_pinion": 4 DOF, A2i = p + a_i − λ_i θ x_B
             (I4R, I4L (A.11)).
         tool_rotation_ratio: κ, for 4-DOF nacelles: the tool (which carries the target) turns by
-            κθ about z_B (Par4: −3, the pulley amplification of Fig. 2.40; H4, I4: 1).
+            κθ about z_B (Par4: −3, the thesis's β = −κθ with its κ = 3, the pulley amplification
+            of §2.3.1, Fig. 2.40; H4, I4: 1).
     """
 
     kind: str = ""
@@ -471,7 +472,8 @@ def validate_robot_description(d: RobotDescription) -> None:
 
 def with_shifted_base_points(d: RobotDescription, offsets_B) -> RobotDescription:
     """A copy of ``d`` whose base points A0i are moved by ``offsets_B`` (legs, 3), m: the kind of
-    calibration error of the thesis's robustness study (Tab. 2.9–2.10)."""
+    calibration error of the thesis's robustness study (Tab. 2.9–2.10, which moves them along the
+    camera's axes)."""
     offsets = np.asarray(offsets_B, dtype=float).reshape(len(d.legs), 3)
     legs = [
         dc.replace(leg, base_point_B=(np.asarray(leg.base_point_B) + offset).tolist())

@@ -42,10 +42,10 @@ class LegGeometry:
 
 
 def rigid_nacelle_point_velocity_matrix(p_FA2: np.ndarray, p_FR: np.ndarray) -> np.ndarray:
-    """G^1_2i for a rigid nacelle (Tab. 4.1, (4.6)): Ȧ2i = [I, −[A2i − R]×] τ_R.
+    """G^1_2i for a rigid nacelle (Tab. 4.1, (4.6)–(4.7)): Ȧ2i = [I, −[A2i − R]×] τ_R.
 
-    (4.9)–(4.10) print A1i in place of A2i; only A2i gives the right M_i (docs/conventions.md
-    §Print corrections).
+    (4.9), (4.10) and (4.12) print A1i in place of A2i; only A2i gives the right M_i
+    (docs/conventions.md §Print corrections).
     """
     S = -skew(p_FA2 - p_FR)
     identity = np.broadcast_to(np.eye(3), S.shape).astype(S.dtype)

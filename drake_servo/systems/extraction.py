@@ -32,16 +32,17 @@ def LimbFeatureExtraction_(T):
         Sampled camera: with ``sampled`` (or noise) the features of each frame (``frame_rate_hz``)
         are held until the next, and delivered ``latency_frames`` frames late. Noise: with
         ``noise_deg`` > 0 each limb's camera-frame normal ᶜnᵢʲ (3.7, with K̂) is rotated by a
-        random angle of that amplitude (features.limbs.limb_noise_rotations; 0.2° is about 2 px
-        at the end of a 600 px segment, §4.3), drawn from ``seed`` and the frame index. Otherwise
-        the block is continuous (and the loop can be linearized by Drake).
+        random angle of that amplitude (features.limbs.limb_noise_rotations; the thesis's 0.2° is
+        about 2 px at the end of a 600 px segment, §4.3.3; the rotated vector and the draw are the
+        project's choices, docs/conventions.md §Camera), drawn from ``seed`` and the frame index.
+        Otherwise the block is continuous (and the loop can be linearized by Drake).
 
         Args:
             leg_count: number of observed legs.
             K_estimated: the intrinsic matrix K̂ the controller believes in; (samples, 3, 3) for
                 a batch of independent loops (float only, stacked_setup), every port then
                 holding all samples, sample-major.
-            noise_deg: amplitude of the limb noise, degrees (the thesis used 0.2).
+            noise_deg: amplitude of the limb noise, degrees (the thesis's simulations used 0.2).
             frame_rate_hz: the camera's frame rate.
             seed: the noise's seed (one per sample for a batch).
             sampled: hold the features between frames even without noise.

@@ -16,14 +16,15 @@ from drake_servo.systems.estimation import ESTIMATED_KINEMATICS_PORT
 def InverseKinematics_(T):
     class Impl(LeafSystem_[T]):
         """q̇ = D̂_inv V with the ESTIMATED geometry and camera pose, rows (3.30) (and (3.34) for
-        second actuators). Two ways to evaluate D̂_inv, as in the thesis:
+        second actuators). Three ways to evaluate D̂_inv, as in the thesis:
 
         - from the legs (leg laws): MEASURED directions ᶜûᵢ (vision) and joint positions q (joint
           sensors), Â1i = A1i(q), Â2i = Â1i + L ûᵢ; for the Gough-Stewart, row i = [ûᵢᵀ,
-          (Â2i × ûᵢ)ᵀ] (Tab. 4.1, (4.11));
+          (Â2i × ûᵢ)ᵀ] (Tab. 4.1, (4.11); (4.12) with Â1i × ûᵢ = Â2i × ûᵢ);
         - from the target pose (pose law): the pose x̂ MEASURED by vision, with the joint sensors
           (2.40) or without them (2.43);
-        - by vision alone (leg laws without joint sensors): the configuration fitted to the limbs.
+        - by vision alone (leg laws without joint sensors): the configuration fitted to the limbs
+          (§4.2.2.2).
 
         Inputs ``platform_twist_at_Co_in_C`` V and ``estimated_kinematics`` (the estimation
         block's output, systems.estimation, which evaluates D̂_inv in one of those ways). Output

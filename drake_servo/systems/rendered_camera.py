@@ -2,11 +2,11 @@
 
 The sensor sits at the camera pose X_BC of the robot's PinholeCamera; B is SceneGraph's world.
 Drake's camera frame is x right, y down, z forward, as ours (docs/conventions.md §Frames). Pixel
-centres: ours (the thesis's and OpenCV's) are at integer coordinates, pixel (0, 0) centred at
-(0, 0). CameraInfo's documentation says the same of Drake's, but RenderEngineVtk (drake 1.51) draws
-a point projected at (u, v) by CameraInfo's K centred on pixel (u − ½, v − ½): the principal point
-handed to CameraInfo is therefore (u0 + ½, v0 + ½). The tests measure both facts with rendered
-spheres.
+centres: ours (and OpenCV's; the thesis does not say) are at integer coordinates, pixel (0, 0)
+centred at (0, 0). CameraInfo's documentation says the same of Drake's, but RenderEngineVtk
+(drake 1.51) draws a point projected at (u, v) by CameraInfo's K centred on pixel (u − ½, v − ½):
+the principal point handed to CameraInfo is therefore (u0 + ½, v0 + ½). The tests measure both
+facts with rendered spheres.
 
 The renderer samples each pixel at its centre with little anti-aliasing (FXAA): edges are
 staircases, which bounds how well a nearly horizontal or vertical limb can be located from a short
