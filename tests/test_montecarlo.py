@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import gc
 import json
 import os
 import signal
@@ -65,6 +66,7 @@ def test_same_seed_same_results_with_one_two_workers_and_dask(tmp_path, monkeypa
     # Workers replaced every 2 samples (montecarlo.SAMPLES_PER_WORKER): the results do not move.
     monkeypatch.setattr(montecarlo, "SAMPLES_PER_WORKER", 2)
     run_study(STUDY, tmp_path / "pool.db", workers=2, progress=None)
+    gc.collect()  # the earlier tests' pydrake objects: not in Dask's threads (montecarlo.run_study)
     with (
         distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True) as cluster,
         distributed.Client(cluster) as client,

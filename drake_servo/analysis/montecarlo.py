@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses as dc
 import functools
+import gc
 import itertools
 import json
 import sqlite3
@@ -415,6 +416,10 @@ def run_study(
     without one, a local pool of ``workers`` processes (1 included: a serial study runs in one
     child process, replaced every SAMPLES_PER_WORKER samples, so that its memory stays bounded).
     """
+    # Collected here, in the calling thread: pydrake objects left by earlier runs of this
+    # process, if a garbage collection in another thread (an executor's, Dask's) destroyed them,
+    # have aborted the process on drake 1.58 (nanobind).
+    gc.collect()
     store = StudyStore(db)
     study_id = store.study_id(study, resume)
     todo = sorted(set(range(study.samples)) - store.completed(study_id))
