@@ -6,6 +6,8 @@ import importlib.util
 import sys
 from pathlib import Path
 
+import pytest
+
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 
 
@@ -122,6 +124,16 @@ def test_the_robustness_page_rows_are_what_the_study_computes():
         ),
     ]
     for row in rows:
-        assert row in page, (
+        label = row.split("|")[1:3]
+        shown = next((line for line in page.splitlines() if line.split("|")[1:3] == label), "")
+        # Round-off-level numbers (the exact loop's final errors, ~1e-11 mm) differ between
+        # NumPy/drake builds: figures are compared to 1 % or 1e-6 mm / mrad.
+        assert _numbers(shown) == pytest.approx(_numbers(row), rel=1e-2, abs=1e-6), (
             f"docs/robustness.md is stale (python analysis/robustness_study.py): {row}"
         )
+
+
+def _numbers(row: str) -> list[float]:
+    import re
+
+    return [float(x) for x in re.findall(r"(?<![\w.])-?\d+(?:\.\d+)?(?:e[-+]?\d+)?", row)]
