@@ -52,6 +52,13 @@ print(len(spent), sum(spent), file=sys.stderr)
 NEUTRAL = tempfile.gettempdir()
 
 
+def _python(code: str) -> subprocess.CompletedProcess:
+    """Run ``code`` in a fresh interpreter from the neutral folder; its output captured."""
+    return subprocess.run(
+        [sys.executable, "-c", code], check=True, text=True, capture_output=True, cwd=NEUTRAL
+    )
+
+
 def wall_time(command: list[str], repeats: int) -> float:
     """Median wall time of ``command`` over ``repeats`` runs, s."""
     times = []
@@ -76,29 +83,9 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as out:
         demo = [*cli, "simulate", "--robot", "gough-stewart", "--law", "limbs", "--out", out]
         print(f"  the README demo:    {wall_time(demo, args.repeats):.2f} s")
-    imports = [
-        float(
-            subprocess.run(
-                [sys.executable, "-c", IMPORT_BLOCKS],
-                check=True,
-                text=True,
-                capture_output=True,
-                cwd=NEUTRAL,
-            ).stdout
-        )
-        for _ in range(args.repeats)
-    ]
+    imports = [float(_python(IMPORT_BLOCKS).stdout) for _ in range(args.repeats)]
     print(f"  importing the six blocks: {1e3 * statistics.median(imports):.0f} ms")
-    lookups = [
-        subprocess.run(
-            [sys.executable, "-c", STACK_LOOKUPS],
-            check=False,
-            text=True,
-            capture_output=True,
-            cwd=NEUTRAL,
-        ).stderr.split()[-2:]
-        for _ in range(args.repeats)
-    ]
+    lookups = [_python(STACK_LOOKUPS).stderr.split()[-2:] for _ in range(args.repeats)]
     calls = int(lookups[0][0])
     seconds = statistics.median(float(spent) for _, spent in lookups)
     print(f"  inspect.stack() look-ups while simulate starts: {calls}, {1e3 * seconds:.0f} ms")

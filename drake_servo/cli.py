@@ -542,18 +542,7 @@ def _run_montecarlo(args: argparse.Namespace) -> tuple[int, str]:
         ),
         **({"batch_size": args.batch_size} if args.batch_size else {}),
     )
-    # The study's robot, law and options, checked before the database is touched.
-    make_setup(
-        Scenario(
-            robot=study.robot,
-            law=study.law,
-            gain=study.gain,
-            duration=study.duration,
-            tolerance=study.tolerance,
-            joint_sensors=study.joint_sensors,
-            limb_noise_deg=study.limb_noise_deg,
-        )
-    )
+    make_setup(study.scenario())  # the study's options, checked before the database is touched
     executor = _dask_executor(args.scheduler) if args.scheduler else None
     progress = _progress(args, study.samples, "samples", "montecarlo")
     try:

@@ -212,6 +212,16 @@ def test_json_is_valid_for_a_run_that_does_not_converge(capsys):
     assert summary["estimates"] is None
 
 
+def _check_the_contract(status: int, out: str, err: str) -> None:
+    """Exit 0, 1 or 2, no traceback; bad input in one line; valid JSON otherwise."""
+    assert status in (0, 1, 2), err
+    assert "Traceback" not in err and "Failure at" not in err
+    if status == 2:
+        assert len(err.strip().splitlines()) == 1, err
+    else:
+        json.loads(out, parse_constant=_no_constants)
+
+
 def _no_constants(name: str):
     raise ValueError(f"{name} is not JSON")
 
@@ -259,13 +269,7 @@ def test_random_option_values_never_crash(capsys, option, value, command):
         base += ["--max-wall-time", "1"] if option != "--max-wall-time" else []
         base += ["--duration", "0.3"] if option != "--duration" else []
     status = main([*base, f"{option}={value}"])
-    out, err = capsys.readouterr()
-    assert status in (0, 1, 2), err
-    assert "Traceback" not in err and "Failure at" not in err
-    if status == 2:
-        assert len(err.strip().splitlines()) == 1, err
-    else:
-        json.loads(out, parse_constant=_no_constants)
+    _check_the_contract(status, *capsys.readouterr())
 
 
 def _paths(data, prefix=()):
@@ -313,13 +317,7 @@ def test_corrupted_robot_files_never_crash(tmp_path_factory, capsys, leaf, junk)
     path = tmp_path_factory.mktemp("robot") / "corrupted.yaml"
     path.write_text(yaml.safe_dump(data))
     status = main(["observability", "--robot", str(path), "--json"])
-    out, err = capsys.readouterr()
-    assert status in (0, 1, 2), err
-    assert "Traceback" not in err and "Failure at" not in err
-    if status == 2:
-        assert len(err.strip().splitlines()) == 1, err
-    else:
-        json.loads(out, parse_constant=_no_constants)
+    _check_the_contract(status, *capsys.readouterr())
 
 
 def _stored(db: Path) -> list[int]:

@@ -111,6 +111,24 @@ class MonteCarloStudy:
     def to_json(self) -> str:
         return json.dumps(dc.asdict(self), sort_keys=True)
 
+    def scenario(self) -> Scenario:
+        """The scenario every sample runs (before its own start, noise seed and estimates)."""
+        return Scenario(
+            robot=self.robot,
+            law=self.law,
+            gain=self.gain,
+            duration=self.duration,
+            tolerance=self.tolerance,
+            joint_sensors=self.joint_sensors,
+            limb_noise_deg=self.limb_noise_deg,
+            max_wall_time_s=self.max_wall_time_s,
+            simulator=SimulatorConfig(
+                integration_scheme="runge_kutta5",
+                accuracy=self.accuracy,
+                max_step_size=self.max_step_size,
+            ),
+        )
+
 
 def _perturbed_camera(camera: PinholeCamera, errors: ParameterErrors, rng) -> PinholeCamera:
     K = camera.K.copy()
@@ -189,21 +207,7 @@ def run_batch(study_json: str, indices: list[int], batch: bool = True) -> list[d
     """Run samples (in a worker), together as one batch (alone without ``batch``): per sample
     its inputs, outcome and linearized margin at the goal (Drake's Linearize of its own loop)."""
     study = _study_from_json(study_json)
-    scenario = Scenario(
-        robot=study.robot,
-        law=study.law,
-        gain=study.gain,
-        duration=study.duration,
-        tolerance=study.tolerance,
-        joint_sensors=study.joint_sensors,
-        limb_noise_deg=study.limb_noise_deg,
-        max_wall_time_s=study.max_wall_time_s,
-        simulator=SimulatorConfig(
-            integration_scheme="runge_kutta5",
-            accuracy=study.accuracy,
-            max_step_size=study.max_step_size,
-        ),
-    )
+    scenario = study.scenario()
     inputs = [sample_inputs(study, index) for index in indices]
     setups = [_sample_setup(study, sample) for sample in inputs]
     rows = []
