@@ -1,7 +1,8 @@
 """Camera placement for a robot file (not a test): the camera poses about the file's own, ranked
 by the conditioning of the limb law's interaction matrix at the goal, among those that keep
-every leg's two ends at least a margin inside the image along the straight start–goal path. The
-proposed camera of robots/space.yaml was chosen with it (docs/robots/space.md).
+every leg's two ends at least a margin inside the image along the straight start–goal paths (the
+file's default and its trials'). The proposed camera of robots/space.yaml was chosen with it
+(docs/robots/space.md).
 
     python analysis/camera_search.py [--robot space] [--margin-px 40] [--law limbs] [--show 8]
         [--position=X,Y,Z --look-at X,Y,Z]
@@ -20,6 +21,7 @@ import itertools
 import numpy as np
 
 from drake_servo.analysis.linearization import true_interaction_matrix
+from drake_servo.analysis.trials import path_image_margin
 from drake_servo.diagrams.scenario import Scenario, make_setup
 from drake_servo.robots.camera import PinholeCamera
 from drake_servo.robots.description import load_robot_description
@@ -28,23 +30,12 @@ SCALES = (1.0, 1.1, 1.2, 1.3, 1.45)
 AZIMUTHS_DEG = (-20, -10, 0, 10, 20)
 ELEVATIONS_DEG = (-10, -5, 0, 5, 10)
 LOOK_AT_SHIFTS_M = (-0.1, 0.0, 0.1)
-PATH_POINTS = 6
 
 
-def image_margin(setup, camera, description) -> float:
-    """The smallest distance (px) of a leg end to the image border along the start–goal path;
-    −inf when one is behind the camera."""
-    worst = np.inf
-    for s in np.linspace(0.0, 1.0, PATH_POINTS):
-        x = setup.start + s * (setup.goal - setup.start)
-        legs = setup.model.legs(x, X_FB=camera.X_CB)
-        for ends in (legs.p_FA1, legs.p_FA2):
-            if np.any(ends[:, 2] <= 0.05):
-                return -np.inf
-            uv = (camera.K @ (ends / ends[:, 2:3]).T).T[:, :2]
-            w, h = description.camera.width, description.camera.height
-            worst = min(worst, float(np.min([uv[:, 0], w - uv[:, 0], uv[:, 1], h - uv[:, 1]])))
-    return worst
+def paths(setup, description) -> list[tuple]:
+    """The start–goal paths the camera must see: the file's default one and its trials'."""
+    trials = description.trials.values()
+    return [(setup.start, setup.goal)] + [(t.start, t.goal) for t in trials]
 
 
 def evaluate(base, description, position, look_at) -> tuple[float, float]:
@@ -53,7 +44,7 @@ def evaluate(base, description, position, look_at) -> tuple[float, float]:
         dc.replace(description.camera, position_B=list(position), look_at_B=list(look_at))
     )
     setup = dc.replace(base, camera=camera, estimated_camera=camera)
-    margin = image_margin(setup, camera, description)
+    margin = min(path_image_margin(setup.model, camera, a, b) for a, b in paths(setup, description))
     if not np.isfinite(margin):
         return margin, np.inf
     singular = np.linalg.svd(true_interaction_matrix(setup, setup.goal), compute_uv=False)

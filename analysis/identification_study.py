@@ -423,8 +423,8 @@ RENDERED_PAGE = (
     "    drake-servo calibrate --robot gough-stewart --method joint-invariant --camera rendered "
     "--configurations 64 --seed 0 --out id.yaml --json\n"
     "    drake-servo simulate --robot gough-stewart --estimates id.yaml\n\n"
-    "The table, {seeds} seeds per row: produced by `{command}` ({minutes:.0f} min on this "
-    "machine); `docs/identification_rendered.json` holds every run.\n\n"
+    "The table, {seeds} seeds per row: produced by {commands}; "
+    "`docs/identification_rendered.json` holds every run.\n\n"
     "{table}\n\n"
     "The tracked limbs (0.02 px median, about 0.003° on these segments, "
     "[rendering](rendering.md)) are far more precise than the thesis's 0.2° noise model: the "
@@ -444,7 +444,9 @@ RENDERED_PAGE = (
 
 
 def rendered_study(cases, seeds, loop_seeds, workers, docs: Path, command: str) -> None:
-    """The acceptance table from rendered images: docs/identification_rendered.{md,json}."""
+    """The acceptance table from rendered images: docs/identification_rendered.{md,json}. Rows
+    of the cases not run (``--robots`` or ``--methods`` chose fewer) are kept from the JSON,
+    with the command that made them."""
     start = time.perf_counter()
     with process_pool(workers) as pool:
         jobs = [
@@ -455,30 +457,47 @@ def rendered_study(cases, seeds, loop_seeds, workers, docs: Path, command: str) 
         print(f"rendered: {len(jobs)} identifications and loops", file=sys.stderr)
         rows = _run_all(pool, jobs, "rendered")
     wall = time.perf_counter() - start
-    (docs / "identification_rendered.json").write_text(
-        json.dumps(
-            {"rows": rows, "wall_time_s": wall, "command": command.strip()},
-            indent=1,
-            default=float,
-        )
-    )
+    path = docs / "identification_rendered.json"
+    kept, runs = [], []
+    if path.exists():
+        previous = json.loads(path.read_text())
+        kept = [r for r in previous["rows"] if (r["robot"], r["method"]) not in set(cases)]
+        superseded = set(cases)
+        runs = [
+            run
+            for run in _rendered_runs(previous)
+            if not {tuple(case) for case in run["cases"]} <= superseded
+        ]
+    runs.append({"command": command.strip(), "cases": cases, "wall_time_s": wall})
+    path.write_text(json.dumps({"rows": kept + rows, "runs": runs}, indent=1, default=float))
     print(write_rendered_page(docs, seeds, loop_seeds))
     print(f"wall time {wall:.0f} s", file=sys.stderr)
+
+
+def _rendered_runs(stored: dict) -> list[dict]:
+    """The commands that made docs/identification_rendered.json's rows (one, in older files)."""
+    if "runs" in stored:
+        return stored["runs"]
+    cases = sorted({(r["robot"], r["method"]) for r in stored["rows"]})
+    return [{"command": stored["command"], "cases": cases, "wall_time_s": stored["wall_time_s"]}]
 
 
 def write_rendered_page(docs: Path, seeds: int, loop_seeds: int) -> str:
     """docs/identification_rendered.md from the runs in docs/identification_rendered.json;
     returns the table."""
-    runs = json.loads((docs / "identification_rendered.json").read_text())
-    table = "\n".join(acceptance_table(runs["rows"], camera="rendered"))
+    stored = json.loads((docs / "identification_rendered.json").read_text())
+    table = "\n".join(acceptance_table(stored["rows"], camera="rendered"))
+    runs = _rendered_runs(stored)
+    described = []
+    for k, run in enumerate(runs):
+        later = {tuple(c) for later_run in runs[k + 1 :] for c in later_run["cases"]}
+        rows = [f"{r} / {m}" for r, m in run["cases"] if (r, m) not in later]
+        which = f", the rows {', '.join(rows)}" if len(runs) > 1 else ""
+        minutes = run["wall_time_s"] / 60
+        described.append(f"`{run['command']}` ({minutes:.0f} min on this machine{which})")
+    commands = "; then ".join(described)
     (docs / "identification_rendered.md").write_text(
-        RENDERED_PAGE.format(
-            loop_seeds=loop_seeds,
-            seeds=seeds,
-            command=runs["command"],
-            minutes=runs["wall_time_s"] / 60,
-            table=table,
-        )
+        RENDERED_PAGE.format(loop_seeds=loop_seeds, seeds=seeds, commands=commands, table=table)
     )
     return table
 

@@ -17,6 +17,7 @@ import tempfile
 from pathlib import Path
 
 import matplotlib.pyplot as plt
+import numpy as np
 
 from drake_servo.analysis.figures import (
     plot_camera_view,
@@ -34,6 +35,7 @@ from drake_servo.analysis.montecarlo import (
 )
 from drake_servo.analysis.observability import observability
 from drake_servo.analysis.simulation import simulate
+from drake_servo.analysis.trials import run_trial
 from drake_servo.diagrams.scenario import LAWS, Scenario, make_setup
 from drake_servo.diagrams.servo import build_servo_diagram
 from drake_servo.math.pose import COORDINATE_NAMES
@@ -60,9 +62,8 @@ def diagram_picture() -> None:
         print("Graphviz `dot` not found: wrote only", dot_file)
 
 
-def robot_page(name: str) -> str:
-    """docs/robots/<name>.md: the robot's data, figures and laws, drawn from its file."""
-    description = load_robot_description(name)
+def robot_figures(name: str) -> None:
+    """docs/figures/robots/<name>_{geometry,camera_view}.png."""
     setup = make_setup(Scenario(robot=name))
     folder = FIGURES / "robots"
     for figure, suffix in (
@@ -71,6 +72,13 @@ def robot_page(name: str) -> str:
     ):
         figure.savefig(folder / f"{name}_{suffix}.png", dpi=100)
         plt.close(figure)
+
+
+def robot_page(name: str) -> str:
+    """docs/robots/<name>.md: the robot's data, figures and laws, drawn from its file
+    (tests/test_docs.py checks the shipped pages against it)."""
+    description = load_robot_description(name)
+    setup = make_setup(Scenario(robot=name))
     model = setup.model
     coordinates = ", ".join(COORDINATE_NAMES[model.dof])
     laws = []
@@ -105,13 +113,103 @@ Where the numbers come from:
 {sources}
 
 Run it: `drake-servo simulate --robot {name} --law limbs --out out/{name}`.
-
+{trials_section(name)}
 ## The robot file
 
 ```yaml
 {robot_file_path(name).read_text().rstrip()}
 ```
 """
+
+
+TRIAL_OTHER_LAWS = ("limbs", "directions")
+
+
+def _reported(report, kind: str) -> str:
+    """A trial's errors as its source reports them ("–" if it reports none)."""
+    if not report.reported:
+        return "–"
+    translation = report.reported[f"{kind}_translation_mm"]
+    return f"{translation:g} mm, {report.reported[f'{kind}_rotation_deg']:g}°"
+
+
+def _outcome(run) -> str:
+    if run.converged:
+        return f"converged ({_millimetres(run.final_translation_m)})"
+    if run.failure:
+        return f"stopped: {run.failure}"
+    return f"stuck {run.final_translation_m * 1e3:.0f} mm from the goal"
+
+
+def _resting_note(trial: str, run) -> str:
+    """Why a run that was not stopped did not converge: the law came to rest short of the goal."""
+    return (
+        f"On {trial} the {run.law} law (λ = {run.gain:g}) comes to rest "
+        f"{run.final_translation_m * 1e3:.0f} mm and {np.degrees(run.final_rotation_rad):.2f}° "
+        f"from the goal: its feature error stays at ‖e‖ = {run.final_feature_error:.3g} while the "
+        f"twist −λL⁺e is {run.final_twist:.1e} — a local minimum of a law with more features "
+        "than DOF, where e lies in the null space of Lᵀ."
+    )
+
+
+def trials_section(name: str) -> str:
+    """The robot file's trials run with their law and gain, and with the other laws at λ = 1,
+    beside the errors their source reports ("" for a file without trials)."""
+    description = load_robot_description(name)
+    if not description.trials:
+        return ""
+    rows, notes = [], []
+    for trial in description.trials:
+        report = run_trial(name, trial, TRIAL_OTHER_LAWS)
+        theta_z = np.degrees(report.initial_theta_u_rad[2])
+        cells = [
+            trial,
+            f"{report.start} → {report.goal}",
+            _reported(report, "initial"),
+            f"{report.initial_translation_m * 1e3:.1f} mm, {theta_z:.2f}°",
+            _reported(report, "final"),
+            *(_outcome(run) for run in report.runs[:1]),
+            f"{report.image_margin_px:.0f} px",
+            *(_outcome(run) for run in report.runs[1:]),
+        ]
+        rows.append("| " + " | ".join(cells) + " |")
+        notes += [
+            _resting_note(trial, run) for run in report.runs if not (run.converged or run.failure)
+        ]
+    own = report.runs[0]
+    header = [
+        "trial",
+        "start → goal (m, rad)",
+        "initial error, reported",
+        "initial error, here",
+        "final error, reported",
+        f"{own.law}, λ = {own.gain:g}, here",
+        "image margin",
+        *(f"{law}, λ = 1" for law in TRIAL_OTHER_LAWS),
+    ]
+    sources = "; ".join(f"{n}: {t.source}" for n, t in description.trials.items())
+    return f"""
+## The thesis's trials
+
+The robot file's `trials` ({sources}), each run with exact geometry and the analytic camera:
+`drake-servo simulate --robot {name} --trial NAME --law LAW --gain λ`. The reported errors are
+the thesis's measurements on the real robot (the pose law's error at the start and at the end:
+translation, and the rotation's u_z θ); "here" are the same errors of this model, the rotation
+being the z component of θu in the target frame. The margin is the smallest distance of a leg
+end to the image border along the straight path from start to goal.
+
+| {" | ".join(header)} |
+| {" | ".join("---" for _ in header)} |
+{chr(10).join(rows)}
+
+{" ".join(notes)}
+"""
+
+
+def _millimetres(metres: float) -> str:
+    """A final error in mm, "< 0.001 mm" below that (the integrator's residue, which differs
+    between builds)."""
+    return "< 0.001 mm" if metres < 1e-6 else f"{metres * 1e3:.3g} mm"
 
 
 def robot_file_comment(name: str) -> str:
@@ -324,6 +422,7 @@ def robot_pages() -> None:
     """docs/robots/<name>.md and their figures, for every shipped robot."""
     (DOCS / "robots").mkdir(exist_ok=True)
     for name in available_robots():
+        robot_figures(name)
         (DOCS / "robots" / f"{name}.md").write_text(robot_page(name))
 
 

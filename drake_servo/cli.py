@@ -185,6 +185,13 @@ def _add_scenario_options(parser: argparse.ArgumentParser) -> None:
         "--goal", type=_numbers, default=None, help="goal pose, same form (default: the file's)"
     )
     parser.add_argument(
+        "--trial",
+        default="",
+        metavar="NAME",
+        help="start and goal of one of the robot file's trials (the thesis's experiments, e.g. "
+        "par4's essai-1); --start and --goal still win",
+    )
+    parser.add_argument(
         "--estimates",
         default="",
         help="robot file with the geometry the controller believes in, of the same robot "
@@ -264,6 +271,7 @@ def _scenario(args: argparse.Namespace) -> Scenario:
         duration=getattr(args, "duration", None),
         start=args.start or [],
         goal=args.goal or [],
+        trial=args.trial,
         tolerance=getattr(args, "tolerance", None),
         estimated_robot=args.estimates,
         max_wall_time_s=getattr(args, "max_wall_time", None),

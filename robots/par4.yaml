@@ -49,21 +49,42 @@ camera:
   # Pose: above the base origin looking down (x_c = x_b, y_c = −y_b, z_c = −z_b). z_c = −z_b is the
   # thesis's (§2.3, Fig. 2.36; « placée verticalement sur la base », §4.2.2.2); x_c = x_b and
   # y_c = −y_b are inferred from the axes of Fig. 2.43; the height is proposed, raised so that each
-  # forearm is seen whole (from the base itself only part of it is).
-  position_B: [0.0, 0.0, 0.8]
+  # forearm is seen whole in both of the thesis's trials below (from the base itself only part of
+  # it is; at 0.8 m the forearms leave the image in Essai 1, whose platform is 0.45 m higher).
+  position_B: [0.0, 0.0, 1.3]
   look_at_B: [0.0, 0.0, -1.0]
   up_B: [0.0, 1.0, 0.0]
 
 goal: [0.051, 0.02, -1, 0.086]
 start: [0.05, -0.05, -0.98, 0.0]
 
+# The thesis's two pose-servo experiments on the real Par4 (§2.3.3), with the errors it reports
+# (mm; degrees, as printed: Tab. 2.11, 2.12).
+trials:
+  essai-1:
+    start: [0.051, -0.05, -0.667, 0.0]
+    goal: [0.052, -0.049, -0.534, 0.0]
+    law: pose
+    gain: 0.1
+    source: "thesis §2.3.3, Fig. 2.44 and Tab. 2.11: a pure translation (≈ 133 mm along z), λ = 0.1"
+    reported: {initial_translation_mm: 132, initial_rotation_deg: -0.26, final_translation_mm: 0.2, final_rotation_deg: -0.02}
+  essai-2:
+    start: [0.05, -0.05, -0.98, 0.0]
+    goal: [0.051, 0.02, -1.0, 0.086]
+    law: pose
+    gain: 0.1
+    source: "thesis §2.3.3, Fig. 2.45 and Tab. 2.12: translations along the three axes and θ = 0.086 rad, λ = 0.1"
+    reported: {initial_translation_mm: 75.32, initial_rotation_deg: -14.8625, final_translation_mm: 1, final_rotation_deg: -1.1345}
+
 sources:
   alpha_i: "thesis §2.3.1: α_i = α + (i−1)π/2 with α ≃ π/4, taken = π/4"
   dimensions: proposed (the thesis gives none), Quattro-like, base radius 0.275 m, arm l = 0.375 m,
     forearm L = 0.825 m, ball spacing H = 0.10 m (bar offset −(H/2) z_pi, (4.23)), tube radius 0.01 m
   camera.pose: z_c = −z_b as in the thesis (§2.3, §4.2.2.2); x_c, y_c inferred from Fig. 2.43;
-    height proposed
+    height proposed (1.3 m above the base, so that both trials keep every forearm in the image)
   nacelle: thesis ε_i (2.49), κ = 3 (§2.3.1); h and c_i proposed
   goal: the goal of the thesis's Essai 2 of the pose servo on the real Par4 (§2.3.3, Fig. 2.45),
     D24 = (0.051, 0.02, −1), θ = 0.086 rad
   start: the start of that experiment (§2.3.3, Fig. 2.45), D24 = (0.05, −0.05, −0.98), θ = 0
+  trials: the thesis's Essai 1 and Essai 2 (§2.3.3, Fig. 2.44, 2.45) with their reported errors
+    (Tab. 2.11, 2.12)

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import sqlite3
 import subprocess
@@ -52,6 +53,11 @@ def workdir(tmp_path, monkeypatch):
         )
     )
     (tmp_path / "misspelt.yaml").write_text(text.replace("leg_radius:", "leg_radiuss:"))
+    par4 = GS_FILE.with_name("par4.yaml").read_text()
+    (tmp_path / "bad_trial.yaml").write_text(par4.replace("law: pose", "law: psychic", 1))
+    (tmp_path / "unsourced_trial.yaml").write_text(
+        re.sub(r'(essai-2:(?:\n .*)*?\n    source: )"[^"]*"', r'\1""', par4)
+    )
     (tmp_path / "tag.yaml").write_text("!!python/object/apply:os.system ['true']\n")
     return tmp_path
 
@@ -103,6 +109,10 @@ BAD_INVOCATIONS = [
     ([*SIMULATE, "--start=nan,0,0.45,0,0,0"], "--start"),
     ([*SIMULATE, "--start=0,0,0.9,0,0,0"], "start"),
     ([*SIMULATE, "--goal=a,b"], "--goal"),
+    ([*SIMULATE, "--trial", "essai-1"], "essai-1"),
+    ([*SIMULATE, "--robot", "par4", "--trial", "essai-9"], "essai-9"),
+    ([*SIMULATE, "--robot", "bad_trial.yaml"], "trials.essai-1.law"),
+    ([*SIMULATE, "--robot", "unsourced_trial.yaml"], "trials.essai-2.source"),
     ([*SIMULATE, "--adaptive-gain", "1,2"], "adaptive_gain"),
     ([*SIMULATE, "--adaptive-gain=-1,1,1"], "adaptive_gain"),
     ([*SIMULATE, "--adaptive-gain", "1,inf,3"], "--adaptive-gain"),
@@ -284,8 +294,14 @@ def _paths(data, prefix=()):
         yield prefix
 
 
-ROBOT = yaml.safe_load(GS_FILE.read_text())
-LEAVES = [p for p in _paths(ROBOT) if p and p[0] != "sources"]
+# The Gough-Stewart's file, and the Par4's for its trials.
+FUZZED_FILES = (GS_FILE, GS_FILE.with_name("par4.yaml"))
+LEAVES = [
+    (file, p)
+    for file in FUZZED_FILES
+    for p in _paths(yaml.safe_load(file.read_text()))
+    if p and p[0] != "sources"
+]
 JUNK = st.sampled_from(
     [
         float("nan"),
@@ -309,7 +325,8 @@ JUNK = st.sampled_from(
 @settings(max_examples=EXAMPLES or 60, **FUZZ)
 @given(leaf=st.sampled_from(LEAVES), junk=JUNK)
 def test_corrupted_robot_files_never_crash(tmp_path_factory, capsys, leaf, junk):
-    data = yaml.safe_load(GS_FILE.read_text())
+    file, leaf = leaf
+    data = yaml.safe_load(file.read_text())
     node = data
     for key in leaf[:-1]:
         node = node[key]

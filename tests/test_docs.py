@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import importlib.util
+import re
 import sys
 from pathlib import Path
 
 import pytest
+
+from drake_servo.robots.description import available_robots
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 
@@ -80,20 +83,34 @@ def test_the_project_cites_no_file_outside_it():
 
 
 def _without_wall_time(text: str) -> str:
-    import re
-
     return re.sub(r"simulated in [0-9.e+-]+ s", "simulated in … s", text)
 
 
-def test_the_demo_output_on_the_home_page_is_what_the_demo_prints():
+def _make_figures():
     spec = importlib.util.spec_from_file_location("make_figures", DOCS / "make_figures.py")
     make_figures = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(make_figures)
+    return make_figures
+
+
+def test_the_demo_output_on_the_home_page_is_what_the_demo_prints():
+    make_figures = _make_figures()
     page = (DOCS / "index.md").read_text()
     shown = page.split(make_figures.DEMO_BEGIN, 1)[1].split(make_figures.DEMO_END, 1)[0]
     assert _without_wall_time(shown) == _without_wall_time(make_figures.demo_output()), (
         "docs/index.md's demo output is stale: run python docs/make_figures.py demo"
     )
+
+
+@pytest.mark.parametrize("robot", available_robots())
+def test_the_robot_pages_are_what_their_generator_writes(robot):
+    """Each docs/robots/<robot>.md, its numbers (observability, the thesis's trials run) included,
+    is what docs/make_figures.py robots writes from the robot file today."""
+    shown = (DOCS / "robots" / f"{robot}.md").read_text()
+    expected = _make_figures().robot_page(robot)
+    stale = f"docs/robots/{robot}.md is stale: run python docs/make_figures.py robots"
+    assert _words(shown) == _words(expected), stale
+    assert _numbers(shown) == pytest.approx(_numbers(expected), rel=1e-2, abs=1e-12), stale
 
 
 def test_the_robustness_page_rows_are_what_the_study_computes():
@@ -133,7 +150,39 @@ def test_the_robustness_page_rows_are_what_the_study_computes():
         )
 
 
-def _numbers(row: str) -> list[float]:
-    import re
+NUMBER = r"(?<![\w.])-?\d+(?:\.\d+)?(?:e[-+]?\d+)?"
 
-    return [float(x) for x in re.findall(r"(?<![\w.])-?\d+(?:\.\d+)?(?:e[-+]?\d+)?", row)]
+
+def _numbers(text: str) -> list[float]:
+    return [float(x) for x in re.findall(NUMBER, text)]
+
+
+def _words(text: str) -> str:
+    """The text with its numbers blanked out."""
+    return re.sub(NUMBER, "#", text)
+
+
+def test_the_readme_figures_that_are_not_timings_are_the_codes():
+    """The README's speed table quotes the default run's integrator steps and settings, the
+    Monte Carlo batch size and the worker replacement period: each is what the code does."""
+    from drake_servo.analysis.montecarlo import SAMPLES_PER_WORKER, MonteCarloStudy
+    from drake_servo.analysis.simulation import simulate
+    from drake_servo.diagrams.scenario import Scenario, default_duration
+
+    readme = (DOCS.parent / "README.md").read_text()
+    scenario = Scenario()
+    steps = simulate(scenario).summary["integrator_steps"]
+    quoted = re.search(
+        r"default Gough-Stewart run \((\S+) s, RK5, accuracy (\S+), (\d+) steps\)", readme
+    )
+    assert quoted, "README.md: the default run's row of the speed table is gone"
+    assert float(quoted[1]) == default_duration(scenario)
+    assert scenario.simulator.integration_scheme == "runge_kutta5"
+    assert float(quoted[2]) == scenario.simulator.accuracy
+    # Steps differ by one or two between drake builds (an adaptive integrator's round-off).
+    assert int(quoted[3]) == pytest.approx(steps, abs=3), (
+        f"README.md: the default run takes {steps} steps"
+    )
+    batch = MonteCarloStudy.__dataclass_fields__["batch_size"].default
+    assert f"batches of {batch}:" in readme and f"evaluates {batch} loops at once" in readme
+    assert f"replaced every {SAMPLES_PER_WORKER} samples" in readme

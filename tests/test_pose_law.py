@@ -82,3 +82,21 @@ def test_the_bend_grows_with_the_base_point_errors(axis_C):
         assert result.summary["failure"] is None
         bends.append(path_bend(target_path(result)).max())
     assert bends[0] < 1e-6 and all(np.diff(bends) > 0), bends
+
+
+@pytest.mark.parametrize("trial", ["essai-1", "essai-2"])
+def test_the_par4_trials_of_the_thesis_run(trial):
+    """Fig. 2.44 and 2.45 (§2.3.3): both trials start in view, their initial errors are those of
+    Tab. 2.11 and 2.12 up to the real robot's measurement (the thesis's rotation printed
+    signed: −0.26° for the pure translation of Essai 1), and the limb law reaches both goals (the
+    pose law at the thesis's λ = 0.1 is run by the Par4 page's test, tests/test_docs.py)."""
+    from drake_servo.analysis.trials import target_error
+    from drake_servo.robots.description import load_robot_description
+
+    reported = load_robot_description("par4").trials[trial].reported
+    setup = _pose_setup("par4", trial=trial)
+    translation, theta_u = target_error(setup, setup.start)
+    assert translation * 1e3 == pytest.approx(reported.initial_translation_mm, abs=3.0)
+    assert np.degrees(theta_u[2]) == pytest.approx(reported.initial_rotation_deg, abs=0.3)
+    summary = simulate(Scenario(robot="par4", law="limbs", trial=trial)).summary
+    assert summary["converged"], summary["failure"]

@@ -31,7 +31,7 @@ from drake_servo.visualization.camera_frames import FrameRecording
 # The rendered loops: gain and duration so that a 10 cm start error falls below 1 mm.
 GAIN, DURATION, FRAME_RATE = 2.5, 3.0, 30.0
 # How far the rendered run may stray from the analytic one (m, rad).
-TRAJECTORY_TRANSLATION, TRAJECTORY_ROTATION = 3e-3, np.radians(0.5)
+TRAJECTORY_TRANSLATION, TRAJECTORY_ROTATION = 2e-3, np.radians(0.25)
 
 
 def rotation_angle(R: np.ndarray) -> float:
@@ -119,8 +119,10 @@ def loop_scenario(robot: str, law: str, camera: str) -> Scenario:
 )
 def test_rendered_loops_converge_near_the_analytic_run(robot, law, tmp_path):
     """Acceptance 3: from the default start, final errors < 1 mm and < 0.1°, the trajectory
-    within a few millimetres of the analytic-camera run; frames and a video are written."""
-    analytic = simulate(loop_scenario(robot, law, "analytic"))
+    within 2 mm and 0.25° of the analytic camera's run sampled at the same frame rate (so that
+    the difference is what the pixels measure, not the sampling); frames and a video are
+    written."""
+    analytic = simulate(dc.replace(loop_scenario(robot, law, "analytic"), sampled_camera=True))
     recording = FrameRecording(tmp_path, (0.0, DURATION / 2, DURATION), tmp_path / "run.avi")
     rendered = simulate(loop_scenario(robot, law, "rendered"), recording=recording)
     s = rendered.summary

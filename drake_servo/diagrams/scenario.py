@@ -58,6 +58,8 @@ class Scenario:
         start: start pose in the robot's coordinates (6 DOF: x, y, z, roll, pitch, yaw; 4 DOF:
             x, y, z, θ; 3 DOF: x, y, z; m and rad); empty: the robot file's.
         goal: goal pose, same form; empty: the robot file's.
+        trial: a trial of the robot file (its ``trials``): its start and goal replace the file's
+            defaults (an explicit start or goal still wins); empty: none.
         tolerance: convergence tolerance on the final pose error (m and rad); None: 1e-6
             (DEFAULT_TOLERANCE) with the analytic camera, 2e-3 (RENDERED_TOLERANCE) with a
             rendered one (convergence_tolerance).
@@ -93,6 +95,7 @@ class Scenario:
     duration: float | None = None
     start: list[float] = dc.field(default_factory=list)
     goal: list[float] = dc.field(default_factory=list)
+    trial: str = ""
     tolerance: float | None = None
     joint_sensors: bool = True
     limb_noise_deg: float = 0.0
@@ -335,6 +338,15 @@ def make_setup(scenario: Scenario) -> ServoSetup:
         estimated = load_robot_description(scenario.estimated_robot)
         check_estimates(description, estimated, scenario.estimated_robot)
     dof = ParallelRobotModel(description).dof
+    default_start, default_goal = description.start, description.goal
+    if scenario.trial:
+        if scenario.trial not in description.trials:
+            raise ScenarioError(
+                f"unknown trial {scenario.trial!r} of the {description.name}; available: "
+                f"{', '.join(description.trials) or 'none'}"
+            )
+        trial = description.trials[scenario.trial]
+        default_start, default_goal = trial.start, trial.goal
     setup = ServoSetup(
         robot=description.name,
         law=scenario.law,
@@ -342,8 +354,8 @@ def make_setup(scenario: Scenario) -> ServoSetup:
         camera=PinholeCamera.from_description(description.camera),
         estimated_model=ParallelRobotModel(estimated),
         estimated_camera=PinholeCamera.from_description(estimated.camera),
-        goal=_pose_vector(scenario.goal, description.goal, dof, "goal"),
-        start=_pose_vector(scenario.start, description.start, dof, "start"),
+        goal=_pose_vector(scenario.goal, default_goal, dof, "goal"),
+        start=_pose_vector(scenario.start, default_start, dof, "start"),
         gain=float(scenario.gain),
         joint_sensors=scenario.joint_sensors,
         adaptive_gain=tuple(float(v) for v in scenario.adaptive_gain),

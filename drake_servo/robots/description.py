@@ -7,11 +7,14 @@ and the field (:class:`RobotFileError`).
 
 # No `from __future__ import annotations`: yaml_load_typed reads the field types at run time.
 import dataclasses as dc
+import re
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
 from pydrake.common.yaml import yaml_load_typed
+
+TRIAL_NAME = re.compile(r"[a-z0-9][a-z0-9-]*")
 
 
 class RobotFileError(ValueError):
@@ -168,6 +171,38 @@ class TargetDescription:
 
 
 @dc.dataclass
+class ReportedErrors:
+    """Pose errors a publication reports for a trial: translation (mm) and rotation (degrees,
+    signed as printed), at the start and at the end."""
+
+    initial_translation_mm: float = 0.0
+    initial_rotation_deg: float = 0.0
+    final_translation_mm: float = 0.0
+    final_rotation_deg: float = 0.0
+
+
+@dc.dataclass
+class TrialDescription:
+    """A named start–goal pair, typically an experiment of the thesis (``--trial NAME``).
+
+    Args:
+        start: start pose in the robot's coordinates (as RobotDescription.goal).
+        goal: goal pose, same form.
+        law: the law the experiment ran ("limbs", "directions" or "pose").
+        gain: its gain λ, 1/s.
+        source: where the trial comes from (section, figure).
+        reported: the errors the source reports for it, if any (their table).
+    """
+
+    start: list[float] = dc.field(default_factory=list)
+    goal: list[float] = dc.field(default_factory=list)
+    law: str = "pose"
+    gain: float = 1.0
+    source: str = ""
+    reported: ReportedErrors | None = None
+
+
+@dc.dataclass
 class RobotDescription:
     """One robot file.
 
@@ -181,6 +216,7 @@ class RobotDescription:
         goal: default goal pose in the robot's coordinates (6 DOF: x, y, z, roll, pitch, yaw;
             4 DOF: x, y, z, θ; 3 DOF: x, y, z; m and rad).
         start: default start pose, same form.
+        trials: named start–goal pairs (``--trial NAME``), e.g. the thesis's experiments.
         sources: where the numbers come from, one entry per field.
     """
 
@@ -192,6 +228,7 @@ class RobotDescription:
     target: TargetDescription = dc.field(default_factory=TargetDescription)
     goal: list[float] = dc.field(default_factory=list)
     start: list[float] = dc.field(default_factory=list)
+    trials: dict[str, TrialDescription] = dc.field(default_factory=dict)
     sources: dict[str, str] = dc.field(default_factory=dict)
 
 
@@ -468,6 +505,26 @@ def validate_robot_description(d: RobotDescription) -> None:
         raise RobotFileError("field 'nacelle.tool_rotation_ratio': expected a non-zero number")
     _vector(d.goal, dof, "goal")
     _vector(d.start, dof, "start")
+    for name, trial in d.trials.items():
+        where = f"trials.{name}"
+        if not TRIAL_NAME.fullmatch(name):
+            raise RobotFileError(
+                f"field '{where}': expected a name of lower-case letters, digits and '-'"
+            )
+        _vector(trial.start, dof, f"{where}.start")
+        _vector(trial.goal, dof, f"{where}.goal")
+        if trial.law not in ("limbs", "directions", "pose"):
+            raise RobotFileError(
+                f"field '{where}.law': expected limbs, directions or pose, got {trial.law!r}"
+            )
+        _finite(trial.gain, f"{where}.gain", minimum=0.0)
+        if trial.gain == 0.0:
+            raise RobotFileError(f"field '{where}.gain': expected a positive gain")
+        if not trial.source.strip():
+            raise RobotFileError(f"field '{where}.source': say where the trial comes from")
+        if trial.reported is not None:
+            for field in dc.fields(ReportedErrors):
+                _finite(getattr(trial.reported, field.name), f"{where}.reported.{field.name}")
 
 
 def with_shifted_base_points(d: RobotDescription, offsets_B) -> RobotDescription:
