@@ -151,6 +151,19 @@ def _numbers(text: str) -> list[float]:
     return values
 
 
+def _leg_numbers(text: str) -> list[int]:
+    """Comma-separated leg numbers, from 1."""
+    try:
+        legs = [int(v) for v in text.split(",")]
+    except ValueError:
+        legs = []
+    if not legs or min(legs) < 1:
+        raise argparse.ArgumentTypeError(
+            f"expected comma-separated leg numbers from 1 (e.g. 1,3,5), got {text!r}"
+        )
+    return legs
+
+
 POSITIVE = number(above=0.0)
 GAIN = number(above=0.0, at_most=MAX_GAIN)
 NON_NEGATIVE = number(at_least=0.0)
@@ -183,6 +196,14 @@ def _add_scenario_options(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--goal", type=_numbers, default=None, help="goal pose, same form (default: the file's)"
+    )
+    parser.add_argument(
+        "--legs",
+        type=_leg_numbers,
+        default=None,
+        metavar="I,J,...",
+        help="the legs the leg laws observe, numbered from 1 as in the robot file (the hidden "
+        "robot's actuators; needs the joint sensors); default: every leg",
     )
     parser.add_argument(
         "--trial",
@@ -272,6 +293,7 @@ def _scenario(args: argparse.Namespace) -> Scenario:
         start=args.start or [],
         goal=args.goal or [],
         trial=args.trial,
+        legs=args.legs or [],
         tolerance=getattr(args, "tolerance", None),
         estimated_robot=args.estimates,
         max_wall_time_s=getattr(args, "max_wall_time", None),
@@ -402,6 +424,15 @@ def _run_simulate(args: argparse.Namespace) -> tuple[int, str]:
     lines.append(f"  {verdict} (tolerance {s['tolerance']:g} m and rad){when}")
     if s["failure"]:
         lines.append(f"  stopped: {s['failure']}")
+    elif s["outcome"] == "wrong pose":
+        lines.append(
+            f"  the features reached their goal (‖e‖ = {s['final_feature_error']:.3g}) at another "
+            "pose: an assembly mode of the observed legs, or an estimation bias"
+        )
+    elif not s["converged"]:
+        lines.append(
+            f"  the features did not reach their goal: ‖e‖ = {s['final_feature_error']:.3g}"
+        )
     for path in [*s.get("figures", []), *s.get("data", []), s.get("replay")]:
         if path:
             lines.append(f"  wrote {path}")
@@ -471,6 +502,24 @@ def _run_linearize(args: argparse.Namespace) -> tuple[int, str]:
     return status, "\n".join(lines)
 
 
+def _minimal_leg_sets(setup, args: argparse.Namespace) -> dict:
+    import numpy as np
+
+    from drake_servo.analysis.identification import design_configurations
+    from drake_servo.analysis.observability import minimal_leg_sets
+
+    if setup.law == "pose":
+        raise BadInputError("--minimal-leg-sets: the pose law observes the target, not the legs")
+    sample = design_configurations(setup, args.workspace_samples, 0.05, 0.1, args.seed)
+    workspace = np.vstack([setup.goal, sample])
+    return {
+        "minimal_leg_sets": {
+            "at_the_goal": minimal_leg_sets(setup, setup.goal),
+            f"over_{len(workspace)}_workspace_configurations": minimal_leg_sets(setup, workspace),
+        }
+    }
+
+
 def _run_observability(args: argparse.Namespace) -> tuple[int, str]:
     from drake_servo.analysis.observability import observability
 
@@ -484,6 +533,7 @@ def _run_observability(args: argparse.Namespace) -> tuple[int, str]:
         "goal": setup.goal.tolist(),
         "observable": report.observable,
         **report.summary(),
+        **(_minimal_leg_sets(setup, args) if args.minimal_leg_sets else {}),
         "exit_status": status,
         "exit_reason": "full rank" if report.observable else "rank-deficient",
     }
@@ -496,6 +546,9 @@ def _run_observability(args: argparse.Namespace) -> tuple[int, str]:
     ]
     if not report.observable:
         lines.append(f"  unobservable motions (coordinate rates): {report.describe()}")
+    for where, sets in summary.get("minimal_leg_sets", {}).items():
+        listed = ", ".join("{" + ",".join(map(str, legs)) + "}" for legs in sets) or "none"
+        lines.append(f"  minimal leg sets of full rank {where.replace('_', ' ')}: {listed}")
     return status, "\n".join(lines)
 
 
@@ -541,6 +594,7 @@ def _run_montecarlo(args: argparse.Namespace) -> tuple[int, str]:
         duration=args.duration,
         tolerance=args.tolerance,
         joint_sensors=not args.no_joint_sensors,
+        legs=args.legs or [],
         limb_noise_deg=args.noise_deg,
         errors=ParameterErrors(
             base_point_m=args.base_point_error,
@@ -595,6 +649,8 @@ def _run_montecarlo(args: argparse.Namespace) -> tuple[int, str]:
             f" samples, {100 * summary['converged_fraction']:.1f} % converged (tolerance "
             f"{study.tolerance:g}), {100 * summary['linearized_stable_fraction']:.1f} % "
             "linearly stable",
+            "  outcomes: "
+            + ", ".join(f"{count} {name}" for name, count in summary["outcomes"].items()),
             f"  final translation error p50/p95/max: {g(t['p50'])} / {g(t['p95'])} / "
             f"{g(t['max'])} m; rotation {g(r['p50'])} / {g(r['p95'])} / {g(r['max'])} rad",
             f"  {summary['samples_per_second']:.2f} samples/s; results in {args.db}",
@@ -774,6 +830,9 @@ def parser() -> argparse.ArgumentParser:
         "--no-joint-sensors", action="store_true", help="as simulate's --no-joint-sensors"
     )
     montecarlo.add_argument(
+        "--legs", type=_leg_numbers, default=None, metavar="I,J,...", help="as simulate's --legs"
+    )
+    montecarlo.add_argument(
         "--export", default="", metavar="FILE", help="also write the samples to a .csv or .parquet"
     )
     montecarlo.add_argument("--json", action="store_true", help="print one JSON object")
@@ -841,6 +900,19 @@ def parser() -> argparse.ArgumentParser:
         **formatting,
     )
     _add_scenario_options(observe)
+    observe.add_argument(
+        "--minimal-leg-sets",
+        action="store_true",
+        help="also list the minimal leg sets that keep a leg law's full rank, at the goal and "
+        "over a sample of the workspace about it",
+    )
+    observe.add_argument(
+        "--workspace-samples",
+        type=number(int, at_least=1, at_most=10_000),
+        default=50,
+        help="configurations of that sample (±5 cm, ±0.1 rad about the goal; reachable, "
+        "regular, every leg seen; seed --seed)",
+    )
     observe.set_defaults(run=_run_observability)
     return root
 

@@ -99,7 +99,15 @@ def true_interaction_matrix(setup: ServoSetup, x=None) -> np.ndarray:
     measured = Measurements(limbs, leg_direction_from_image_limbs(limbs, camera.K), R_CP, p_CP)
     # The task of the TRUE geometry and camera (K, X_EP, camera axes), not the controller's.
     truth = setup.with_estimates(setup.model, setup.camera)
-    return servo_task(truth).interaction(measured, legs, G12, M)
+    return observed_rows(setup, servo_task(truth).interaction(measured, legs, G12, M))
+
+
+def observed_rows(setup: ServoSetup, L: np.ndarray) -> np.ndarray:
+    """The rows of a leg law's L (or e) that come from the legs the set-up observes."""
+    per_leg = L.shape[-2] // setup.model.leg_count if setup.law != "pose" else 0
+    if not setup.observed_legs or per_leg == 0:
+        return L
+    return L[..., np.repeat(setup.observed, per_leg), :]
 
 
 def predicted_closed_loop_matrix(setup: ServoSetup) -> np.ndarray:
@@ -118,7 +126,9 @@ def predicted_closed_loop_matrix(setup: ServoSetup) -> np.ndarray:
     context = _goal_context(diagram, setup)
     controller = diagram.GetSubsystemByName("controller")
     ik = diagram.GetSubsystemByName("inverse_kinematics")
-    L_hat = controller.interaction_matrix(controller.GetMyContextFromRoot(context))
+    L_hat = observed_rows(
+        setup, controller.interaction_matrix(controller.GetMyContextFromRoot(context))
+    )
     D_hat = ik.inverse_kinematic_matrix(ik.GetMyContextFromRoot(context))
     gain = setup.gain_law.at_zero
     return -gain * np.linalg.solve(D, D_hat @ left_pseudo_inverse(L_hat) @ L)

@@ -29,7 +29,7 @@ from pydrake.systems.analysis import SimulatorConfig
 
 from drake_servo.analysis.linearization import linearize_at_goal
 from drake_servo.analysis.pools import process_pool, stop_pool
-from drake_servo.analysis.simulation import SimulationResult, simulate, simulate_batch
+from drake_servo.analysis.simulation import OUTCOMES, SimulationResult, simulate, simulate_batch
 from drake_servo.diagrams.scenario import (
     Scenario,
     ScenarioError,
@@ -71,7 +71,7 @@ class MonteCarloStudy:
     """A Monte Carlo study.
 
     Args:
-        robot, law, gain, duration, tolerance, joint_sensors: as in Scenario.
+        robot, law, gain, duration, tolerance, joint_sensors, legs: as in Scenario.
         samples: number of samples.
         seed: the study's seed; sample i draws from (seed, i) only.
         errors: the estimated parameters' errors.
@@ -99,6 +99,7 @@ class MonteCarloStudy:
     duration: float | None = None
     tolerance: float = 1e-4
     joint_sensors: bool = True
+    legs: list[int] = dc.field(default_factory=list)
     errors: ParameterErrors = dc.field(default_factory=ParameterErrors)
     limb_noise_deg: float = 0.0
     start_spread_m: float = 0.05
@@ -120,6 +121,7 @@ class MonteCarloStudy:
             duration=self.duration,
             tolerance=self.tolerance,
             joint_sensors=self.joint_sensors,
+            legs=self.legs,
             limb_noise_deg=self.limb_noise_deg,
             max_wall_time_s=self.max_wall_time_s,
             simulator=SimulatorConfig(
@@ -229,6 +231,8 @@ def run_batch(study_json: str, indices: list[int], batch: bool = True) -> list[d
         summary = result.summary
         row.update(
             converged=summary["converged"],
+            outcome=summary["outcome"],
+            final_feature_error=summary["final_feature_error"],
             final_translation_error_m=summary["final_translation_error_m"],
             final_rotation_error_rad=summary["final_rotation_error_rad"],
             time_to_converge_s=interpolated_time_to_converge(result, study.tolerance),
@@ -292,8 +296,11 @@ CREATE TABLE IF NOT EXISTS samples (
     study INTEGER NOT NULL REFERENCES studies(id), sample INTEGER NOT NULL,
     inputs TEXT NOT NULL, converged INTEGER NOT NULL, final_translation_error_m REAL,
     final_rotation_error_rad REAL, time_to_converge_s REAL, linearized_margin REAL,
-    failure TEXT, wall_time_s REAL, PRIMARY KEY (study, sample));
+    failure TEXT, wall_time_s REAL, outcome TEXT, final_feature_error REAL,
+    PRIMARY KEY (study, sample));
 """
+# Columns added since the first schema, with their types: added to older files on opening.
+ADDED_COLUMNS = {"outcome": "TEXT", "final_feature_error": "REAL"}
 
 
 class StudyStore:
@@ -304,6 +311,11 @@ class StudyStore:
         self.path = Path(path)
         self.connection = sqlite3.connect(self.path)
         self.connection.executescript(SCHEMA)
+        present = {row[1] for row in self.connection.execute("PRAGMA table_info(samples)")}
+        with self.connection:
+            for name, kind in ADDED_COLUMNS.items():
+                if name not in present:
+                    self.connection.execute(f"ALTER TABLE samples ADD COLUMN {name} {kind}")
 
     def study_id(self, study: MonteCarloStudy, resume: bool) -> int:
         description = study.to_json()
@@ -332,7 +344,10 @@ class StudyStore:
         """Store rows (a batch's) in one transaction: all of them or, killed, none."""
         with self.connection:
             self.connection.executemany(
-                "INSERT OR REPLACE INTO samples VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                "INSERT OR REPLACE INTO samples (study, sample, inputs, converged, "
+                "final_translation_error_m, final_rotation_error_rad, time_to_converge_s, "
+                "linearized_margin, failure, wall_time_s, outcome, final_feature_error) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                 [
                     (
                         study_id,
@@ -345,6 +360,8 @@ class StudyStore:
                         row["linearized_margin"],
                         row["failure"],
                         row["wall_time_s"],
+                        row["outcome"],
+                        row["final_feature_error"],
                     )
                     for row in rows
                 ],
@@ -500,6 +517,7 @@ def summarize(rows: list[dict], study: MonteCarloStudy, wall_time: float, ran: i
         "samples": study.samples,
         "completed": len(rows),
         "converged_fraction": float(np.mean([r["converged"] for r in rows])) if rows else 0.0,
+        "outcomes": {name: sum(r["outcome"] == name for r in rows) for name in OUTCOMES},
         "final_translation_error_m": _percentiles(r["final_translation_error_m"] for r in rows),
         "final_rotation_error_rad": _percentiles(r["final_rotation_error_rad"] for r in rows),
         "linearized_stable_fraction": float(np.mean([r["linearized_margin"] < 0 for r in rows]))

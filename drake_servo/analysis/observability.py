@@ -3,12 +3,15 @@
 The direction law cannot see every motion of every robot: on the I4L, equal motions of the
 motors translate the whole mechanism without changing any leg direction. This module reports,
 for a robot, a law and a configuration, the rank and singular values of the interaction matrix
-and the motions it cannot see.
+and the motions it cannot see; for a leg law, with a subset of the legs observed too, and which
+minimal leg sets keep full rank (servoing some legs only: the hidden robot of Briot, Martinet and
+Rosenzveig, IEEE T-RO 31(6), 2015, whose actuators are the observed features).
 """
 
 from __future__ import annotations
 
 import dataclasses as dc
+import itertools
 
 import numpy as np
 
@@ -41,6 +44,7 @@ class Observability:
     rank: int
     singular_values: np.ndarray
     unobservable: np.ndarray
+    legs: tuple[int, ...] = ()  # the observed legs, from 1; (): every leg
 
     @property
     def observable(self) -> bool:
@@ -58,6 +62,7 @@ class Observability:
 
     def summary(self) -> dict:
         return {
+            "legs": list(self.legs) or None,
             "rank": self.rank,
             "dof": self.dof,
             "singular_values": self.singular_values.tolist(),
@@ -73,16 +78,56 @@ def observability(setup: ServoSetup, x=None) -> Observability:
     L = true_interaction_matrix(setup, x)
     S = setup.model.twist_from_coordinate_rates(x, setup.camera.X_CB, TWIST_ORIGIN_C)
     _, s, Vt = np.linalg.svd(L @ S)
-    rank = int(np.sum(s > RANK_TOLERANCE * s[0]))
-    return Observability(setup.robot, setup.law, setup.model.dof, rank, s, Vt[rank:])
+    rank = _rank(s)
+    legs = tuple(i + 1 for i in setup.observed_legs)
+    return Observability(setup.robot, setup.law, setup.model.dof, rank, s, Vt[rank:], legs)
+
+
+def _rank(singular_values: np.ndarray) -> int:
+    return int(np.sum(singular_values > RANK_TOLERANCE * singular_values[0]))
+
+
+def full_rank_leg_set(setup: ServoSetup, L_rates: list[np.ndarray], legs: tuple[int, ...]) -> bool:
+    """Whether observing ``legs`` (0-based) gives full rank at every configuration, from each
+    configuration's L for coordinate rates with every leg observed."""
+    per_leg = L_rates[0].shape[0] // setup.model.leg_count
+    rows = np.concatenate([np.arange(i * per_leg, (i + 1) * per_leg) for i in legs])
+    return all(_rank(np.linalg.svd(L[rows], compute_uv=False)) == setup.model.dof for L in L_rates)
+
+
+def minimal_leg_sets(setup: ServoSetup, configurations) -> list[tuple[int, ...]]:
+    """The minimal sets of legs (from 1) whose features give a leg law full rank at every one of
+    ``configurations`` (coordinates, (k, dof)): full rank is kept by adding legs (rows), so the
+    sets are searched by increasing size, skipping supersets of the sets already found."""
+    if setup.law == "pose":
+        raise ScenarioError("the pose law observes the target, not the legs")
+    every_leg = dc.replace(setup, observed_legs=())
+    L_rates = [
+        true_interaction_matrix(every_leg, x)
+        @ setup.model.twist_from_coordinate_rates(x, setup.camera.X_CB, TWIST_ORIGIN_C)
+        for x in np.atleast_2d(configurations)
+    ]
+    found: list[tuple[int, ...]] = []
+    for size in range(1, setup.model.leg_count + 1):
+        for legs in itertools.combinations(range(setup.model.leg_count), size):
+            if any(set(m) <= set(legs) for m in found):
+                continue
+            if full_rank_leg_set(setup, L_rates, legs):
+                found.append(legs)
+    return [tuple(i + 1 for i in legs) for legs in found]
 
 
 def require_observable(setup: ServoSetup) -> None:
     """Raise ScenarioError when the law cannot observe every controlled DOF at the goal."""
     report = observability(setup)
     if not report.observable:
+        law = f"the {setup.law} law"
+        hint = "use another law (e.g. --law limbs)"
+        if report.legs:
+            law += f" observing legs {', '.join(map(str, report.legs))}"
+            hint = "observe more legs (drake-servo observability --minimal-leg-sets)"
         raise ScenarioError(
-            f"the {setup.law} law cannot servo the {setup.robot}: at the goal its interaction "
-            f"matrix has rank {report.rank} < {report.dof}, it does not see the motions "
-            f"{report.describe()} (coordinate rates); use another law (e.g. --law limbs)"
+            f"{law} cannot servo the {setup.robot}: at the goal its interaction matrix has rank "
+            f"{report.rank} < {report.dof}, it does not see the motions {report.describe()} "
+            f"(coordinate rates); {hint}"
         )

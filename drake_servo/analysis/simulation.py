@@ -48,6 +48,21 @@ def pose_errors(poses: np.ndarray, goal: np.ndarray, dof: int) -> np.ndarray:
     return np.array([pose_error(pose_from_coordinates(x, dof), X_goal) for x in poses])
 
 
+OUTCOMES = ("converged", "wrong pose", "failed")
+
+
+def outcome(converged: bool, failure: str | None, feature_error: float, tolerance: float) -> str:
+    """How a run ended: "converged" (the pose within the tolerance of the goal), "wrong pose"
+    (not stopped, the observed features at their goal — ‖e‖ ≤ the tolerance — but the pose not:
+    another pose with the same features, an assembly mode of the hidden robot, or an estimation
+    bias), "failed" (stopped, or the features not at their goal either)."""
+    if converged:
+        return "converged"
+    if failure is None and feature_error <= tolerance:
+        return "wrong pose"
+    return "failed"
+
+
 def time_to_converge(times: np.ndarray, errors: np.ndarray, tolerance: float) -> float | None:
     """First logged time from which both pose errors stay ≤ tolerance to the end (else None)."""
     inside = np.all(errors <= tolerance, axis=1)
@@ -185,6 +200,7 @@ def _result(
     final = errors[-1]
     tolerance = convergence_tolerance(scenario)
     converged = run.failure is None and bool(np.all(final <= tolerance))
+    feature_error = float(np.linalg.norm(logs["feature_error_log"].values[-1]))
     summary = {
         "robot": setup.robot,
         "law": setup.law,
@@ -202,6 +218,8 @@ def _result(
         "initial_rotation_error_rad": initial[1],
         "final_translation_error_m": float(final[0]),
         "final_rotation_error_rad": float(final[1]),
+        "final_feature_error": feature_error,
+        "outcome": outcome(converged, run.failure, feature_error, tolerance),
         "time_to_converge_s": (
             time_to_converge(pose_log.times, errors, tolerance) if converged else None
         ),

@@ -58,6 +58,9 @@ class Scenario:
         start: start pose in the robot's coordinates (6 DOF: x, y, z, roll, pitch, yaw; 4 DOF:
             x, y, z, θ; 3 DOF: x, y, z; m and rad); empty: the robot file's.
         goal: goal pose, same form; empty: the robot file's.
+        legs: the legs the leg laws observe, numbered from 1 as in the robot file (the hidden
+            robot's "actuators": Briot, Martinet, Rosenzveig, IEEE T-RO 31(6), 2015); empty:
+            every leg.
         trial: a trial of the robot file (its ``trials``): its start and goal replace the file's
             defaults (an explicit start or goal still wins); empty: none.
         tolerance: convergence tolerance on the final pose error (m and rad); None: 1e-6
@@ -95,6 +98,7 @@ class Scenario:
     duration: float | None = None
     start: list[float] = dc.field(default_factory=list)
     goal: list[float] = dc.field(default_factory=list)
+    legs: list[int] = dc.field(default_factory=list)
     trial: str = ""
     tolerance: float | None = None
     joint_sensors: bool = True
@@ -137,6 +141,14 @@ class ServoSetup:
     latency_frames: int = 0
     rendered_camera: bool = False
     supersampling: int = 2
+    observed_legs: tuple[int, ...] = ()  # 0-based; () = every leg
+
+    @property
+    def observed(self) -> np.ndarray:
+        """(legs,) booleans: the legs the law observes."""
+        mask = np.zeros(self.model.leg_count, dtype=bool)
+        mask[list(self.observed_legs) or slice(None)] = True
+        return mask
 
     @property
     def gain_law(self) -> AdaptiveGain:
@@ -174,7 +186,7 @@ def stacked_setup(setups: list[ServoSetup]) -> ServoSetup:
     if reference.rendered_camera:
         raise ScenarioError("a rendered camera does not run in batches (images, one per loop)")
     shared = ("robot", "law", "goal", "gain", "joint_sensors", "adaptive_gain", "limb_noise_deg")
-    shared += ("frame_rate_hz", "sampled_camera", "latency_frames")
+    shared += ("frame_rate_hz", "sampled_camera", "latency_frames", "observed_legs")
     for setup in setups[1:]:
         different = [
             name
@@ -217,7 +229,7 @@ def check_pose(setup: ServoSetup, x: np.ndarray, what: str) -> None:
         raise ScenarioError(f"{what} {x.tolist()}: {error}") from None
     if setup.law == "pose" and not analytic_target_visibility(setup.model, setup.camera, x):
         raise ScenarioError(f"{what} {x.tolist()}: the target's dots leave the camera image")
-    seen = analytic_leg_visibility(setup.model, setup.camera, x)
+    seen = analytic_leg_visibility(setup.model, setup.camera, x) | ~setup.observed
     if not np.all(seen):
         legs = ", ".join(str(i + 1) for i in np.flatnonzero(~seen))
         raise ScenarioError(f"{what} {x.tolist()}: leg(s) {legs} leave the camera image")
@@ -333,6 +345,7 @@ def make_setup(scenario: Scenario) -> ServoSetup:
             f"the {scenario.law} law needs the joint sensors on the {description.name}: the "
             "leg lengths (rigid 6-DOF nacelle, as in the thesis's Gough-Stewart loop, §4.1)"
         )
+    observed_legs = _observed_legs(scenario, description)
     estimated = description
     if scenario.estimated_robot:
         estimated = load_robot_description(scenario.estimated_robot)
@@ -366,10 +379,36 @@ def make_setup(scenario: Scenario) -> ServoSetup:
         latency_frames=int(scenario.latency_frames),
         rendered_camera=rendered,
         supersampling=scenario.supersampling,
+        observed_legs=observed_legs,
     )
     check_pose(setup, setup.goal, "goal")
     check_pose(setup, setup.start, "start")
     return setup
+
+
+def _observed_legs(scenario: Scenario, description: RobotDescription) -> tuple[int, ...]:
+    """The observed legs, 0-based ((): every leg), from the scenario's 1-based numbers."""
+    if not scenario.legs:
+        return ()
+    count = len(description.legs)
+    legs = list(scenario.legs)
+    if not all(isinstance(i, int | np.integer) and 1 <= i <= count for i in legs) or len(
+        set(legs)
+    ) != len(legs):
+        raise ScenarioError(
+            f"legs: expected distinct leg numbers from 1 to {count} (the {description.name}'s), "
+            f"got {legs}"
+        )
+    if scenario.law == "pose":
+        raise ScenarioError("legs: the pose law observes the target, not the legs")
+    if not scenario.joint_sensors:
+        raise ScenarioError(
+            "legs: vision alone fits the configuration to every leg's limbs (4.26); a partial "
+            "leg set needs the joint sensors"
+        )
+    if len(legs) == count:
+        return ()
+    return tuple(sorted(int(i) - 1 for i in legs))
 
 
 def convergence_tolerance(scenario: Scenario) -> float:

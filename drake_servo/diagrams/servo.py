@@ -172,7 +172,9 @@ def build_servo_diagram(
     )
     controller = builder.AddNamedSystem(
         "controller",
-        ServoController(model_hat, servo_task(setup, taught), setup.gain_law, samples),
+        ServoController(
+            model_hat, servo_task(setup, taught), setup.gain_law, samples, setup.observed
+        ),
     )
     ik = builder.AddNamedSystem(
         "inverse_kinematics",

@@ -42,7 +42,8 @@ def ServoController_(T):
 
         Lost features: the rows of legs whose features are invalid are left out of L̂ and e; if
         the remaining ones no longer determine the twist, or the pose law's target is not seen,
-        V = 0 (the robot stops) and ``stop_reason`` says why.
+        V = 0 (the robot stops) and ``stop_reason`` says why. Legs the law does not observe
+        (``observed``) are left out the same way, always, and their rows of e are 0.
 
         Args:
             model: the ParallelRobotModel with the ESTIMATED geometry.
@@ -50,11 +51,15 @@ def ServoController_(T):
             gain: λ, 1/s: a number or an AdaptiveGain λ(‖e‖).
             samples: for a batch of independent loops (float only, stacked_setup), their
                 number: the task then holds one K̂ per sample and every port all samples.
+            observed: (legs,) booleans, the legs the law observes; None: every leg.
         """
 
-        def _construct(self, model, task, gain, samples=None, converter=None):
+        def _construct(self, model, task, gain, samples=None, observed=None, converter=None):
             LeafSystem_[T].__init__(self, converter)
             self.model = model
+            self.observed = (
+                np.ones(model.leg_count, dtype=bool) if observed is None else np.asarray(observed)
+            )
             self.task = task
             self.gain = gain if isinstance(gain, AdaptiveGain) else AdaptiveGain.constant(gain)
             self.batch_size = samples
@@ -103,7 +108,13 @@ def ServoController_(T):
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(
-                self, other.model, other.task, other.gain, other.batch_size, converter=converter
+                self,
+                other.model,
+                other.task,
+                other.gain,
+                other.batch_size,
+                other.observed,
+                converter=converter,
             )
 
         def _measurements(self, context) -> Measurements:
@@ -122,7 +133,7 @@ def ServoController_(T):
 
         def _leg_validity(self, context) -> np.ndarray:
             validity = values_of(self._validity.Eval(context))
-            return validity.reshape(*self.samples, self.model.leg_count) > 0.5
+            return (validity.reshape(*self.samples, self.model.leg_count) > 0.5) & self.observed
 
         def _row_weights(self, valid: np.ndarray) -> np.ndarray:
             """1 for the rows of L and e that come from legs whose features are ``valid``, else
@@ -153,7 +164,7 @@ def ServoController_(T):
             for sample in np.ndindex(self.samples):
                 if not too_few[sample] and cond[sample] <= SINGULAR_CONDITION_NUMBER:
                     continue
-                lost = [int(i) + 1 for i in np.flatnonzero(~valid[sample])]
+                lost = [int(i) + 1 for i in np.flatnonzero(self.observed & ~valid[sample])]
                 if too_few[sample]:
                     reasons[sample] = f"features of legs {lost} lost: too few left"
                 else:
@@ -200,7 +211,12 @@ def ServoController_(T):
             return self.stop_reasons(context)[0]
 
         def _calc_error(self, context, output):
-            output.SetFromVector(self.task.error(self._measurements(context)).reshape(-1))
+            error = self.task.error(self._measurements(context))
+            if not self.observed.all():
+                error = error * self._row_weights(
+                    np.broadcast_to(self.observed, (*self.samples, self.model.leg_count))
+                )
+            output.SetFromVector(error.reshape(-1))
 
     return Impl
 

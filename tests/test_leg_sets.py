@@ -1,0 +1,85 @@
+"""Partial leg sets (issue 18): a leg law that observes some legs only — the hidden robot's
+actuators (Briot, Martinet, Rosenzveig, IEEE T-RO 31(6), 2015). The minimal leg sets of full rank
+against brute force over every subset, for every robot; the partial-set loop linearized and
+simulated; rank-deficient sets refused."""
+
+from __future__ import annotations
+
+import dataclasses as dc
+import itertools
+
+import numpy as np
+import pytest
+from test_kinematics_all_robots import ROBOTS
+
+from drake_servo.analysis.identification import design_configurations
+from drake_servo.analysis.linearization import linearize_at_goal
+from drake_servo.analysis.observability import minimal_leg_sets, observability
+from drake_servo.analysis.simulation import simulate
+from drake_servo.cli import main
+from drake_servo.diagrams.scenario import Scenario, ScenarioError, make_setup
+
+
+@pytest.mark.parametrize("law", ["limbs", "directions"])
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_minimal_leg_sets_are_those_of_brute_force(robot, law):
+    """Every subset's rank from its own set-up (the controller's observed rows), at the goal and
+    at four workspace configurations; the minimal full-rank sets are those with no full-rank
+    proper subset."""
+    setup = make_setup(Scenario(robot=robot, law=law))
+    configurations = np.vstack([setup.goal, design_configurations(setup, 4, 0.05, 0.1, seed=3)])
+    n = setup.model.leg_count
+    full = {
+        legs
+        for size in range(1, n + 1)
+        for legs in itertools.combinations(range(n), size)
+        if all(
+            observability(dc.replace(setup, observed_legs=legs), x).observable
+            for x in configurations
+        )
+    }
+    brute = sorted(
+        (tuple(i + 1 for i in s) for s in full if not any(t < set(s) for t in map(set, full))),
+        key=lambda legs: (len(legs), legs),
+    )
+    assert minimal_leg_sets(setup, configurations) == brute
+
+
+def test_three_gough_stewart_legs_servo_the_platform():
+    """Three legs fix three lines through the base points, enough for the six DOF: the loop
+    linearizes to six eigenvalues −λ and converges; two legs are refused with the missing
+    motions named."""
+    scenario = Scenario(robot="gough-stewart", law="limbs", legs=[1, 3, 5])
+    setup = make_setup(scenario)
+    assert setup.observed_legs == (0, 2, 4)
+    eigenvalues = linearize_at_goal(setup).eigenvalues
+    np.testing.assert_allclose(eigenvalues, -np.ones(6), atol=1e-8)
+    result = simulate(scenario)
+    assert result.summary["converged"], result.summary
+    errors = result.logs["feature_error_log"].values
+    unobserved = np.repeat(~setup.observed, 6)
+    assert np.all(errors[:, unobserved] == 0.0)  # e holds the observed legs' rows only
+    with pytest.raises(ScenarioError, match="observing legs 1, 2 cannot servo"):
+        simulate(dc.replace(scenario, legs=[1, 2]))
+
+
+@pytest.mark.parametrize(("robot", "legs"), [("par4", [1, 3]), ("orthoglide", [1, 2])])
+def test_a_minimal_leg_set_linearizes_to_minus_lambda(robot, legs):
+    for law in ("limbs", "directions"):
+        setup = make_setup(Scenario(robot=robot, law=law, legs=legs, gain=2.0))
+        eigenvalues = linearize_at_goal(setup).eigenvalues
+        np.testing.assert_allclose(eigenvalues, -2.0 * np.ones(len(eigenvalues)), atol=1e-8)
+
+
+def test_observability_lists_the_minimal_leg_sets(capsys):
+    import json
+
+    argv = ["observability", "--robot", "par4", "--minimal-leg-sets", "--workspace-samples", "8"]
+    assert main([*argv, "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    sets = report["minimal_leg_sets"]
+    assert sets["at_the_goal"] == [[1, 3], [1, 4], [2, 3], [2, 4]]
+    assert sets["over_9_workspace_configurations"] == sets["at_the_goal"]
+    assert main(["observability", "--robot", "par4", "--legs", "1,2", "--json"]) == 1
+    report = json.loads(capsys.readouterr().out)
+    assert report["legs"] == [1, 2] and report["rank"] < 4
