@@ -69,7 +69,7 @@ def main() -> None:
         f"{args.starts} --laws {args.laws}`. From "
         f"{args.starts} starts per shell — translation {radii} from the goal in random "
         "directions, each angle within ±2 rad per metre of that distance — 30 s at λ = 1; each "
-        "cell counts converged / image only (features at their goal, pose not: the hidden "
+        "cell counts converged / wrong pose (features at their goal, pose not: the hidden "
         "robot) / failed (singularity, lost features, joint limit, or not converged in 30 s).\n\n"
         + "\n".join(rows)
         + "\n\n"

@@ -39,6 +39,7 @@ from drake_servo.analysis.identification import (
     write_robot_file,
 )
 from drake_servo.analysis.pools import process_pool
+from drake_servo.diagrams.scenario import Scenario, make_setup
 
 ROBOTS = {
     "pose-joint": ("gough-stewart", "space"),
@@ -70,7 +71,6 @@ def run_case(
     (loop) linearize and (simulate_loop) simulate the loop on the identified robot file."""
     from drake_servo.analysis.linearization import linearize_at_goal
     from drake_servo.analysis.simulation import simulate
-    from drake_servo.diagrams.scenario import Scenario, make_setup
 
     if noise is None:
         noise = NOISE[method] if camera == "analytic" else {}
@@ -249,6 +249,33 @@ def _growth_table(growth: dict) -> list[str]:
     return lines
 
 
+def _nacelle_figures(sweep: dict) -> dict:
+    """The numbers the nacelle page's text quotes: the Par4 nacelle's distance to the camera and
+    the angle of a bar's limb planes there, and the noise sweep's errors at 0.2° and at its
+    smallest noise."""
+    setup = make_setup(Scenario(robot="par4"))
+    distance = float(
+        np.linalg.norm(setup.camera.X_CB.multiply(setup.model.tool_pose(setup.goal)[1]))
+    )
+    radius = setup.model.leg_radius
+
+    def offset_mm(noise: float) -> float:
+        return 1e3 * float(np.mean([r["max_parameter_error_m"] for r in sweep[noise]]))
+
+    points = 1e3 * np.mean([r["point_error_rms_m"] for r in sweep[0.2]], 0)
+    smallest = min(sweep)
+    return {
+        "radius_cm": 100 * radius,
+        "distance_m": distance,
+        "angle_deg": float(np.degrees(2 * np.arcsin(radius / distance))),
+        "horizontal_mm": float(np.mean(points[:2])),
+        "depth_mm": float(points[2]),
+        "offset_mm": offset_mm(0.2),
+        "smallest_offset_mm": offset_mm(smallest),
+        "smallest_noise": smallest,
+    }
+
+
 def _sweep_table(sweep: dict) -> list[str]:
     lines = [
         "| limb noise, ° | offset error, mm: mean | points cA¹2i (4.31), rms mm: x | y "
@@ -326,19 +353,20 @@ PAGES = {
         "σ_min/σ_max < 1e-7 on the nominal model's limbs (identical "
         "or collinear configurations). The I4L is refused structurally: its halves slide along "
         "the rails x_b and no limb sees γ (the stacked system is rank deficient along γ).\n\n"
-        "What the limbs can and cannot give. The two limb planes of a bar 1 cm in radius seen "
-        "from 1.8 m meet at 1.3°; a limb noise of 0.2° moves the bar's depth by tens of cm. With "
-        "the nacelle geometry known (the thesis's use) the points cA¹2i are good in the "
-        "horizontal plane (≈ 1 cm), as the thesis finds from their projections in the image on "
-        "the I4R and the Par4 (« une estimation correcte, dans le plan horizontal », §4.2.2.2, "
-        "Figs. 4.21–4.22), and poor in depth (≈ 20 cm), which the thesis does not report (their "
-        "projection in the image of a camera looking down does not show it). The offsets "
-        "themselves are weakly observable (the stacked system's "
-        "σ_min/σ_max ≈ 1e-5): their least squares estimate is biased by about a metre at the "
-        "thesis's noise, does not improve with N, and stays at several centimetres even at "
-        "0.001° (table below). Take (γ, H) from the design at realistic noise. The limb law with "
-        "joint sensors is insensitive to these offsets at the goal (its margin stays −1 on the "
-        "identified files): there A¹2i come from the joints and the directions (4.23).\n",
+        "What the limbs can and cannot give. The two limb planes of a bar {radius_cm:g} cm in "
+        "radius seen from {distance_m:.1f} m (the Par4's nacelle at the goal) meet at "
+        "{angle_deg:.2g}°; a limb noise of 0.2° moves the bar's depth by tens of cm. With the "
+        "nacelle geometry known (the thesis's use) the points cA¹2i are good in the horizontal "
+        "plane ({horizontal_mm:.2g} mm rms at 0.2°, table below), as the thesis finds from their "
+        "projections in the image on the I4R and the Par4 (« une estimation correcte, dans le "
+        "plan horizontal », §4.2.2.2, Figs. 4.21–4.22), and poor in depth ({depth_mm:.3g} mm), "
+        "which the thesis does not report (their projection in the image of a camera looking "
+        "down does not show it). The offsets themselves are weakly observable: their least "
+        "squares estimate is {offset_mm:.3g} mm off at the thesis's noise, does not improve with "
+        "N, and stays at {smallest_offset_mm:.3g} mm even at {smallest_noise:g}° (table below). "
+        "Take (γ, H) from the design at realistic noise. The limb law with joint sensors is "
+        "insensitive to these offsets at the goal (its margin stays −1 on the identified "
+        "files): there A¹2i come from the joints and the directions (4.23).\n",
     ),
 }
 
@@ -386,6 +414,11 @@ def write_pages(
     (docs / "identification.md").write_text(overview)
     for name, (method, text) in PAGES.items():
         mine = [line for line in table[2:] if f"| {method} |" in line]
+        if method == "nacelle":
+            if not sweep:
+                print(f"{name} not written: it quotes the Par4's noise sweep", file=sys.stderr)
+                continue
+            text = text.format(**_nacelle_figures(sweep))  # the figures its text quotes
         page = text + "\n" + header + "\n".join(table[:2] + mine) + "\n\n"
         page += f"![errors]({figure.format('errors')})\n\n"
         keys = [k for k in growth if k[1] == method]
@@ -396,7 +429,7 @@ def write_pages(
                 + "\n\n"
                 f"![configurations]({figure.format('configurations')})\n\n"
             )
-        if method == "nacelle" and sweep:
+        if method == "nacelle":
             page += (
                 "Par4, 64 configurations, against the limb noise (mean over "
                 f"{growth_seeds} seeds; the points with the design's offsets):\n\n"
@@ -426,15 +459,16 @@ RENDERED_PAGE = (
     "The table, {seeds} seeds per row: produced by {commands}; "
     "`docs/identification_rendered.json` holds every run.\n\n"
     "{table}\n\n"
-    "The tracked limbs (0.02 px median, about 0.003° on these segments, "
-    "[rendering](rendering.md)) are far more precise than the thesis's 0.2° noise model: the "
-    "joint-invariant method does about ten times better from pixels than the analytic rows "
-    "with that noise, and the nacelle offsets, not identifiable at 0.2°, come within a few "
-    "centimetres. The pose-and-joint method rests on PnP: millimetres on the Gough-Stewart, "
-    "whose target is 1 m from the camera, but centimetres on the Space, whose camera is about "
-    "2 m from its target — PnP's depth error grows with the square of the distance, and this "
-    "method is the weakest on the Space with analytic poses too. The joint-invariant errors "
-    "that remain are biases of edge location on a rendered, staircased image, which a "
+    "The tracked limbs (a few hundredths of a pixel at the median, [rendering](rendering.md)) "
+    "are far more precise than the thesis's 0.2° noise model: compare the joint-invariant and "
+    "nacelle rows with the [analytic rows](identification.md) at that noise. The pose-and-joint "
+    "method rests on PnP, whose depth error grows with the square of the distance: the "
+    "Gough-Stewart's target is {distance[gough-stewart]:.2f} m from its camera at the goal, the "
+    "Space's {distance[space]:.2f} m, and this method is the weakest on the Space with analytic "
+    "poses too. The nacelle offsets rest on the depth of the bars, which the two limb planes of "
+    "a thin bar fix poorly: the Par4's nacelle is {distance[par4]:.2f} m from its camera (raised "
+    "so that the thesis's two trials stay in view, [par4](robots/par4.md)). The joint-invariant "
+    "errors that remain are biases of edge location on a rendered, staircased image, which a "
     "least-squares fit over the workspace does not average out: they vary little from seed to "
     "seed (mean close to p95). The loop on every identified file is stable (linearized, every "
     "seed) and converges where simulated. "
@@ -482,6 +516,19 @@ def _rendered_runs(stored: dict) -> list[dict]:
     return [{"command": stored["command"], "cases": cases, "wall_time_s": stored["wall_time_s"]}]
 
 
+class _MeasuredDistances(dict):
+    """robot → distance (m) from the camera to what the page's sentence says it measures at the
+    goal: the target (pose-and-joint robots) or the tool point (nacelle robots)."""
+
+    def __missing__(self, robot: str) -> float:
+        setup = make_setup(Scenario(robot=robot, law="pose"))
+        if robot in ROBOTS["pose-joint"]:
+            point_B = setup.model.target_pose(setup.goal)[1]
+        else:
+            point_B = setup.model.tool_pose(setup.goal)[1]
+        return float(np.linalg.norm(setup.camera.X_CB.multiply(point_B)))
+
+
 def write_rendered_page(docs: Path, seeds: int, loop_seeds: int) -> str:
     """docs/identification_rendered.md from the runs in docs/identification_rendered.json;
     returns the table."""
@@ -497,7 +544,13 @@ def write_rendered_page(docs: Path, seeds: int, loop_seeds: int) -> str:
         described.append(f"`{run['command']}` ({minutes:.0f} min on this machine{which})")
     commands = "; then ".join(described)
     (docs / "identification_rendered.md").write_text(
-        RENDERED_PAGE.format(loop_seeds=loop_seeds, seeds=seeds, commands=commands, table=table)
+        RENDERED_PAGE.format(
+            loop_seeds=loop_seeds,
+            seeds=seeds,
+            commands=commands,
+            table=table,
+            distance=_MeasuredDistances(),
+        )
     )
     return table
 

@@ -1,9 +1,10 @@
 """Domain of convergence: start poses in growing shells about the goal, classified (issue 5).
 
-Each start ends as one of: "converged" (the pose reached within the tolerance); "image only"
-(the features reached their goal — ‖e‖ below the feature tolerance — but not the pose: the
-"hidden robot" failure reported for leg-based servoing, several poses giving the same features);
-"failed" (a singularity, lost features, a joint limit, or no convergence in the time given).
+Each start ends as one of the run outcomes (analysis.simulation.outcome): "converged" (the pose
+reached within the tolerance); "wrong pose" (the features reached their goal — ‖e‖ below the
+feature tolerance — but not the pose: the "hidden robot" failure reported for leg-based servoing,
+several poses giving the same features); "failed" (a singularity, lost features, a joint limit, or
+no convergence in the time given).
 """
 
 from __future__ import annotations
@@ -12,10 +13,8 @@ import dataclasses as dc
 
 import numpy as np
 
-from drake_servo.analysis.simulation import simulate
+from drake_servo.analysis.simulation import OUTCOMES, simulate
 from drake_servo.diagrams.scenario import Scenario, ServoSetup, check_pose
-
-OUTCOMES = ("converged", "image only", "failed")
 
 
 @dc.dataclass
@@ -66,24 +65,20 @@ def convergence_domain(
     for radius in radii:
         for offset in shell_starts(setup, radius, starts_per_shell, rng, angle_per_metre):
             scenario = Scenario(
-                robot=setup.robot, law=setup.law, duration=duration, tolerance=tolerance
+                robot=setup.robot,
+                law=setup.law,
+                duration=duration,
+                tolerance=tolerance,
+                feature_tolerance=feature_tolerance,
             )
-            result = simulate(scenario, dc.replace(setup, start=setup.goal + offset))
-            s = result.summary
-            feature_error = float(np.linalg.norm(result.logs["feature_error_log"].values[-1]))
-            if s["converged"]:
-                outcome = "converged"
-            elif s["failure"] is None and feature_error < feature_tolerance:
-                outcome = "image only"
-            else:
-                outcome = "failed"
+            s = simulate(scenario, dc.replace(setup, start=setup.goal + offset)).summary
             results.append(
                 StartOutcome(
                     offset,
                     float(radius),
-                    outcome,
+                    s["outcome"],
                     s["final_translation_error_m"],
-                    feature_error,
+                    s["final_feature_error"],
                     s["failure"],
                 )
             )

@@ -51,14 +51,16 @@ def pose_errors(poses: np.ndarray, goal: np.ndarray, dof: int) -> np.ndarray:
 OUTCOMES = ("converged", "wrong pose", "failed")
 
 
-def outcome(converged: bool, failure: str | None, feature_error: float, tolerance: float) -> str:
+def outcome(
+    converged: bool, failure: str | None, feature_error: float, feature_tolerance: float
+) -> str:
     """How a run ended: "converged" (the pose within the tolerance of the goal), "wrong pose"
-    (not stopped, the observed features at their goal — ‖e‖ ≤ the tolerance — but the pose not:
-    another pose with the same features, an assembly mode of the hidden robot, or an estimation
-    bias), "failed" (stopped, or the features not at their goal either)."""
+    (not stopped, the observed features at their goal — ‖e‖ ≤ the feature tolerance — but the
+    pose not: another pose with the same features, an assembly mode of the hidden robot, or an
+    estimation bias), "failed" (stopped, or the features not at their goal either)."""
     if converged:
         return "converged"
-    if failure is None and feature_error <= tolerance:
+    if failure is None and feature_error <= feature_tolerance:
         return "wrong pose"
     return "failed"
 
@@ -219,7 +221,12 @@ def _result(
         "final_translation_error_m": float(final[0]),
         "final_rotation_error_rad": float(final[1]),
         "final_feature_error": feature_error,
-        "outcome": outcome(converged, run.failure, feature_error, tolerance),
+        "outcome": outcome(
+            converged,
+            run.failure,
+            feature_error,
+            tolerance if scenario.feature_tolerance is None else scenario.feature_tolerance,
+        ),
         "time_to_converge_s": (
             time_to_converge(pose_log.times, errors, tolerance) if converged else None
         ),

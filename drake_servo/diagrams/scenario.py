@@ -66,6 +66,8 @@ class Scenario:
         tolerance: convergence tolerance on the final pose error (m and rad); None: 1e-6
             (DEFAULT_TOLERANCE) with the analytic camera, 2e-3 (RENDERED_TOLERANCE) with a
             rendered one (convergence_tolerance).
+        feature_tolerance: the observed features have reached their goal when ‖e‖ is below it
+            (a run's "wrong pose" outcome, analysis.simulation.outcome); None: the tolerance.
         joint_sensors: whether the controller and IK use the joint sensors; without them the pose
             law evaluates D_inv from the measured pose (2.43) and the leg laws from the
             configuration fitted to the limbs (4.26) (translating and 4-DOF nacelles).
@@ -101,6 +103,7 @@ class Scenario:
     legs: list[int] = dc.field(default_factory=list)
     trial: str = ""
     tolerance: float | None = None
+    feature_tolerance: float | None = None
     joint_sensors: bool = True
     limb_noise_deg: float = 0.0
     noise_seed: int = 0
@@ -296,6 +299,8 @@ def make_setup(scenario: Scenario) -> ServoSetup:
         _require_number(scenario.duration, "duration", above=0.0)
     if scenario.tolerance is not None:
         _require_number(scenario.tolerance, "tolerance", above=0.0)
+    if scenario.feature_tolerance is not None:
+        _require_number(scenario.feature_tolerance, "feature_tolerance", above=0.0)
     _require_number(scenario.limb_noise_deg, "limb_noise_deg", at_least=0.0)
     if scenario.max_wall_time_s is not None:
         _require_number(scenario.max_wall_time_s, "max_wall_time_s", above=0.0)
