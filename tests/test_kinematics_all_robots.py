@@ -32,6 +32,7 @@ import zlib
 
 import numpy as np
 import pytest
+from pydrake.math import RigidTransform
 from scipy.spatial.transform import Rotation
 
 from drake_servo.features.limbs import limb_error, limb_servo_matrix
@@ -243,6 +244,19 @@ def test_reduced_twist_of_coordinate_rates_inverts_the_test_map(name):
         for V in np.eye(model.dof):
             xdot = coordinate_rates(x, V, model.dof, None, x[:3])
             np.testing.assert_allclose(W @ xdot, V, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_model_twist_of_coordinate_rates_inverts_the_test_map_at_any_point(name):
+    """ParallelRobotModel.twist_from_coordinate_rates (V at R, in F, = S ẋ) inverts this test's
+    V ↦ ẋ, at E in B and at the camera's origin in C (a lever arm for the 6- and 4-DOF robots)."""
+    _, model, camera = robot(name)
+    for x in configurations(name)[:10]:
+        for _, X_FB, p_FR in frames(camera, x):
+            S = model.twist_from_coordinate_rates(x, X_FB or RigidTransform(), p_FR)
+            for V in np.eye(model.dof):
+                xdot = coordinate_rates(x, V, model.dof, X_FB, p_FR)
+                np.testing.assert_allclose(S @ xdot, V, atol=1e-12)
 
 
 @pytest.mark.parametrize("name", ROBOTS)

@@ -335,7 +335,7 @@ class ParallelRobotModel:
         S[:3] = R_FB @ V_E_B[:3]
         if self.dof == 6:
             S[3:] = R_FB @ V_E_B[3:]
-            S[:3] -= np.cross(r_F, S[3:].T).T  # v_R = v_E − ω × (E − R)
+            S[:3] -= np.cross(S[3:].T, r_F).T  # v_R = v_E − ω × (E − R)
         elif self.dof == 4:
             S[3] = V_E_B[3]
             S[:3] -= np.outer(np.cross(R_FB[:, 2], r_F), S[3])
