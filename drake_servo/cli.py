@@ -520,6 +520,28 @@ def _minimal_leg_sets(setup, args: argparse.Namespace) -> dict:
     }
 
 
+def _assembly_modes(setup, args: argparse.Namespace) -> dict:
+    from drake_servo.analysis.assembly_modes import assembly_modes
+
+    if setup.law == "pose":
+        raise BadInputError("--assembly-modes: the pose law observes the target, not the legs")
+    legs = setup.observed_legs or tuple(range(setup.model.leg_count))
+    try:
+        modes = assembly_modes(setup, setup.goal, legs, starts=args.starts, seed=args.seed)
+    except ValueError as error:
+        raise BadInputError(f"--assembly-modes: {one_line(error)}") from None
+    return {
+        "assembly_modes": {
+            "count": len(modes.poses),
+            "poses": modes.poses.tolist(),
+            "within_joint_ranges": modes.within_ranges.tolist(),
+            "legs_in_image": modes.legs_in_image.tolist(),
+            "hits": modes.hits.tolist(),
+            "starts": modes.starts,
+        }
+    }
+
+
 def _run_observability(args: argparse.Namespace) -> tuple[int, str]:
     from drake_servo.analysis.observability import observability
 
@@ -534,6 +556,7 @@ def _run_observability(args: argparse.Namespace) -> tuple[int, str]:
         "observable": report.observable,
         **report.summary(),
         **(_minimal_leg_sets(setup, args) if args.minimal_leg_sets else {}),
+        **(_assembly_modes(setup, args) if args.assembly_modes else {}),
         "exit_status": status,
         "exit_reason": "full rank" if report.observable else "rank-deficient",
     }
@@ -546,6 +569,19 @@ def _run_observability(args: argparse.Namespace) -> tuple[int, str]:
     ]
     if not report.observable:
         lines.append(f"  unobservable motions (coordinate rates): {report.describe()}")
+    if "assembly_modes" in summary:
+        modes = summary["assembly_modes"]
+        lines.append(
+            f"  {modes['count']} assembly mode(s) with the goal's features "
+            f"({modes['starts']} starts):"
+        )
+        for pose, within, seen in zip(
+            modes["poses"], modes["within_joint_ranges"], modes["legs_in_image"], strict=True
+        ):
+            joints = "joints in range" if within else "a joint out of range"
+            image = "observed legs in the image" if seen else "a leg out of the image"
+            flags = f"{joints}, {image}"
+            lines.append("    [" + ", ".join(f"{v:.6g}" for v in pose) + f"]: {flags}")
     for where, sets in summary.get("minimal_leg_sets", {}).items():
         listed = ", ".join("{" + ",".join(map(str, legs)) + "}" for legs in sets) or "none"
         lines.append(f"  minimal leg sets of full rank {where.replace('_', ' ')}: {listed}")
@@ -912,6 +948,18 @@ def parser() -> argparse.ArgumentParser:
         default=50,
         help="configurations of that sample (±5 cm, ±0.1 rad about the goal; reachable, "
         "regular, every leg seen; seed --seed)",
+    )
+    observe.add_argument(
+        "--assembly-modes",
+        action="store_true",
+        help="also find the assembly modes at the goal: the platform poses whose observed legs "
+        "have the goal's features (multi-start least squares, every one verified)",
+    )
+    observe.add_argument(
+        "--starts",
+        type=number(int, at_least=1, at_most=100_000),
+        default=512,
+        help="starts of the assembly-mode search (a Sobol sample of the workspace box)",
     )
     observe.set_defaults(run=_run_observability)
     return root

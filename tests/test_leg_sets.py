@@ -83,3 +83,41 @@ def test_observability_lists_the_minimal_leg_sets(capsys):
     assert main(["observability", "--robot", "par4", "--legs", "1,2", "--json"]) == 1
     report = json.loads(capsys.readouterr().out)
     assert report["legs"] == [1, 2] and report["rank"] < 4
+
+
+def test_a_run_started_near_another_assembly_mode_ends_there_as_a_wrong_pose():
+    """Three observed Gough-Stewart legs, direction law: the goal's features have a second
+    assembly mode 33 mm away, within the joint ranges and in view; a run started 1 cm from it
+    ends there — features at their goal, the pose not — and is reported as a wrong pose."""
+    from drake_servo.analysis.assembly_modes import assembly_modes, pose_distance
+
+    scenario = Scenario(
+        robot="gough-stewart", law="directions", legs=[1, 2, 3], duration=30.0, tolerance=1e-4
+    )
+    setup = make_setup(scenario)
+    modes = assembly_modes(setup, setup.goal, (0, 1, 2), starts=256)
+    other = next(
+        m
+        for m, within, seen in zip(
+            modes.poses[1:], modes.within_ranges[1:], modes.legs_in_image[1:], strict=True
+        )
+        if within and seen
+    )
+    start = other + np.r_[0.006, -0.005, 0.005, 0.01, -0.01, 0.01]
+    result = simulate(scenario, dc.replace(setup, start=start))
+    assert result.summary["outcome"] == "wrong pose", result.summary
+    assert pose_distance(setup.model, result.logs["pose_log"].values[-1], other) < 1e-4
+
+
+def test_observability_reports_the_assembly_modes(capsys):
+    import json
+
+    argv = ["observability", "--assembly-modes", "--starts", "128", "--json"]
+    assert main([*argv, "--legs", "1,3,5"]) == 0
+    modes = json.loads(capsys.readouterr().out)["assembly_modes"]
+    assert modes["count"] == len(modes["poses"]) >= 2
+    assert modes["poses"][0] == pytest.approx([0.0, 0.0, 0.45, 0.0, 0.0, 0.0], abs=1e-9)
+    assert main(argv) == 0
+    assert json.loads(capsys.readouterr().out)["assembly_modes"]["count"] == 1
+    assert main([*argv, "--legs", "1,2"]) == 2
+    assert "continuum" in capsys.readouterr().err

@@ -244,7 +244,8 @@ def assembly_modes(
     rank = int(np.sum(singular_values > RANK_TOLERANCE * singular_values[0]))
     if rank < model.dof:
         raise ValueError(
-            f"the {setup.law} of legs {list(legs)} fix {rank} of the {model.dof} DOF at "
+            f"the {setup.law} of legs {[i + 1 for i in legs]} (numbered from 1) fix {rank} of "
+            f"the {model.dof} DOF at "
             f"{np.round(x, 6).tolist()}: the poses with these features form a continuum"
         )
 

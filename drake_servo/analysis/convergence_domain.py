@@ -19,7 +19,8 @@ from drake_servo.diagrams.scenario import Scenario, ServoSetup, check_pose
 
 @dc.dataclass
 class StartOutcome:
-    """One start: its offset from the goal (coordinates), the shell's radius, and the outcome."""
+    """One start: its offset from the goal (coordinates), the shell's radius, the outcome and
+    the final pose (coordinates)."""
 
     offset: np.ndarray
     radius: float
@@ -27,6 +28,7 @@ class StartOutcome:
     final_translation_error_m: float
     final_feature_error: float
     failure: str | None
+    final_pose: np.ndarray
 
 
 def shell_starts(setup: ServoSetup, radius: float, count: int, rng, angle_per_metre: float):
@@ -71,7 +73,8 @@ def convergence_domain(
                 tolerance=tolerance,
                 feature_tolerance=feature_tolerance,
             )
-            s = simulate(scenario, dc.replace(setup, start=setup.goal + offset)).summary
+            result = simulate(scenario, dc.replace(setup, start=setup.goal + offset))
+            s = result.summary
             results.append(
                 StartOutcome(
                     offset,
@@ -80,6 +83,7 @@ def convergence_domain(
                     s["final_translation_error_m"],
                     s["final_feature_error"],
                     s["failure"],
+                    result.logs["pose_log"].values[-1],
                 )
             )
     return results
