@@ -35,7 +35,7 @@ from drake_servo.analysis.montecarlo import (
 )
 from drake_servo.analysis.observability import observability
 from drake_servo.analysis.simulation import simulate
-from drake_servo.analysis.trials import run_trial
+from drake_servo.analysis.trials import TrialReport, TrialRun, run_trial
 from drake_servo.diagrams.scenario import LAWS, Scenario, make_setup
 from drake_servo.diagrams.servo import build_servo_diagram
 from drake_servo.math.pose import COORDINATE_NAMES
@@ -125,7 +125,7 @@ Run it: `drake-servo simulate --robot {name} --law limbs --out out/{name}`.
 TRIAL_OTHER_LAWS = ("limbs", "directions")
 
 
-def _reported(report, kind: str) -> str:
+def _reported(report: TrialReport, kind: str) -> str:
     """A trial's errors as its source reports them ("–" if it reports none)."""
     if not report.reported:
         return "–"
@@ -133,23 +133,34 @@ def _reported(report, kind: str) -> str:
     return f"{translation:g} mm, {report.reported[f'{kind}_rotation_deg']:g}°"
 
 
-def _outcome(run) -> str:
+def _outcome(run: TrialRun) -> str:
+    law = f"{run.law}, λ = {run.gain:g}: "
     if run.converged:
-        return f"converged ({_millimetres(run.final_translation_m)})"
+        return law + f"converged ({_millimetres(run.final_translation_m)})"
     if run.failure:
-        return f"stopped: {run.failure}"
-    return f"stuck {run.final_translation_m * 1e3:.0f} mm from the goal"
+        return law + f"stopped: {run.failure}"
+    return law + f"{run.outcome}, {run.final_translation_m * 1e3:.0f} mm from the goal"
 
 
-def _resting_note(trial: str, run) -> str:
-    """Why a run that was not stopped did not converge: the law came to rest short of the goal."""
-    return (
-        f"On {trial} the {run.law} law (λ = {run.gain:g}) comes to rest "
+# The twist below which a run that did not converge has come to rest (m/s, rad/s).
+AT_REST = 1e-6
+
+
+def _resting_note(trial: str, run: TrialRun) -> str:
+    """Why a run that was not stopped did not converge."""
+    where = (
+        f"On {trial} the {run.law} law (λ = {run.gain:g}) ends "
         f"{run.final_translation_m * 1e3:.0f} mm and {np.degrees(run.final_rotation_rad):.2f}° "
-        f"from the goal: its feature error stays at ‖e‖ = {run.final_feature_error:.3g} while the "
-        f"twist −λL⁺e is {run.final_twist:.1e} — a local minimum of a law with more features "
-        "than DOF, where e lies in the null space of Lᵀ."
+        f"from the goal with its feature error at ‖e‖ = {run.final_feature_error:.3g}"
     )
+    if run.outcome == "wrong pose":
+        return where + ": another pose with the goal's features."
+    if run.final_twist < AT_REST:
+        return (
+            where + f" and the twist −λL⁺e at {run.final_twist:.1e}: a local minimum of a law "
+            "with more features than DOF, where e lies in the null space of Lᵀ."
+        )
+    return where + f", still moving (twist {run.final_twist:.1e}) when the run ends."
 
 
 def trials_section(name: str) -> str:
@@ -168,24 +179,24 @@ def trials_section(name: str) -> str:
             _reported(report, "initial"),
             f"{report.initial_translation_m * 1e3:.1f} mm, {theta_z:.2f}°",
             _reported(report, "final"),
-            *(_outcome(run) for run in report.runs[:1]),
             f"{report.image_margin_px:.0f} px",
-            *(_outcome(run) for run in report.runs[1:]),
+            *(_outcome(run) for run in report.runs),
         ]
         rows.append("| " + " | ".join(cells) + " |")
         notes += [
-            _resting_note(trial, run) for run in report.runs if not (run.converged or run.failure)
+            _resting_note(trial, run)
+            for run in report.runs
+            if not run.converged and not run.failure
         ]
-    own = report.runs[0]
     header = [
         "trial",
         "start → goal (m, rad)",
         "initial error, reported",
         "initial error, here",
         "final error, reported",
-        f"{own.law}, λ = {own.gain:g}, here",
         "image margin",
-        *(f"{law}, λ = 1" for law in TRIAL_OTHER_LAWS),
+        "the trial's own law, here",
+        *(f"{law} law, here" for law in TRIAL_OTHER_LAWS),
     ]
     sources = "; ".join(f"{n}: {t.source}" for n, t in description.trials.items())
     return f"""

@@ -29,6 +29,7 @@ from drake_servo.diagrams.scenario import (
     MAX_SUPERSAMPLING,
     RENDERED_TOLERANCE,
     Scenario,
+    ServoSetup,
     make_setup,
 )
 from drake_servo.robots.description import RobotFileError, available_robots
@@ -411,7 +412,9 @@ def _run_simulate(args: argparse.Namespace) -> tuple[int, str]:
         return status, json_text(summary)
     s = summary
     lines = [
-        f"{s['robot']} / {s['law']} servo, λ = {s['gain']} 1/s, {s['camera']} camera, "
+        f"{s['robot']} / {s['law']} servo"
+        + (f" observing legs {','.join(map(str, s['legs']))}" if s["legs"] else "")
+        + f", λ = {s['gain']} 1/s, {s['camera']} camera, "
         f"{s['simulated_time_s']:.3g} s simulated in {s['wall_time_s']:.3g} s "
         f"({s['integrator_steps']} steps)",
         f"  initial error: {s['initial_translation_error_m'] * 1e3:.3f} mm, "
@@ -502,16 +505,12 @@ def _run_linearize(args: argparse.Namespace) -> tuple[int, str]:
     return status, "\n".join(lines)
 
 
-def _minimal_leg_sets(setup, args: argparse.Namespace) -> dict:
-    import numpy as np
-
-    from drake_servo.analysis.identification import design_configurations
-    from drake_servo.analysis.observability import minimal_leg_sets
+def _minimal_leg_sets(setup: ServoSetup, args: argparse.Namespace) -> dict:
+    from drake_servo.analysis.observability import minimal_leg_sets, workspace_sample
 
     if setup.law == "pose":
         raise BadInputError("--minimal-leg-sets: the pose law observes the target, not the legs")
-    sample = design_configurations(setup, args.workspace_samples, 0.05, 0.1, args.seed)
-    workspace = np.vstack([setup.goal, sample])
+    workspace = workspace_sample(setup, args.workspace_samples, args.seed)
     return {
         "minimal_leg_sets": {
             "at_the_goal": minimal_leg_sets(setup, setup.goal),
@@ -520,7 +519,7 @@ def _minimal_leg_sets(setup, args: argparse.Namespace) -> dict:
     }
 
 
-def _assembly_modes(setup, args: argparse.Namespace) -> dict:
+def _assembly_modes(setup: ServoSetup, args: argparse.Namespace) -> dict:
     from drake_servo.analysis.assembly_modes import assembly_modes
 
     if setup.law == "pose":
@@ -563,8 +562,9 @@ def _run_observability(args: argparse.Namespace) -> tuple[int, str]:
     if args.json:
         return status, json_text(summary)
     lines = [
-        f"{setup.robot} / {setup.law} law at the goal {summary['goal']}: rank "
-        f"{report.rank} of {report.dof}",
+        f"{setup.robot} / {setup.law} law"
+        + (f" observing legs {','.join(map(str, report.legs))}" if report.legs else "")
+        + f" at the goal {summary['goal']}: rank {report.rank} of {report.dof}",
         "  singular values: " + ", ".join(f"{v:.4g}" for v in report.singular_values),
     ]
     if not report.observable:

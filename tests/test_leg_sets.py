@@ -23,7 +23,7 @@ from drake_servo.diagrams.scenario import Scenario, ScenarioError, make_setup
 @pytest.mark.parametrize("law", ["limbs", "directions"])
 @pytest.mark.parametrize("robot", ROBOTS)
 def test_minimal_leg_sets_are_those_of_brute_force(robot, law):
-    """Every subset's rank from its own set-up (the controller's observed rows), at the goal and
+    """Every subset's rank from its own set-up (observability of its observed rows), at the goal and
     at four workspace configurations; the minimal full-rank sets are those with no full-rank
     proper subset."""
     setup = make_setup(Scenario(robot=robot, law=law))
@@ -59,7 +59,7 @@ def test_three_gough_stewart_legs_servo_the_platform():
     errors = result.logs["feature_error_log"].values
     unobserved = np.repeat(~setup.observed, 6)
     assert np.all(errors[:, unobserved] == 0.0)  # e holds the observed legs' rows only
-    with pytest.raises(ScenarioError, match="observing legs 1, 2 cannot servo"):
+    with pytest.raises(ScenarioError, match="observing legs 1, 2 cannot servo .* does not see"):
         simulate(dc.replace(scenario, legs=[1, 2]))
 
 
@@ -121,3 +121,47 @@ def test_observability_reports_the_assembly_modes(capsys):
     assert json.loads(capsys.readouterr().out)["assembly_modes"]["count"] == 1
     assert main([*argv, "--legs", "1,2"]) == 2
     assert "continuum" in capsys.readouterr().err
+
+
+def test_the_controller_reads_the_observed_legs_only():
+    """The twist the controller commands for legs {1,3,5} is unchanged when the other legs'
+    measured features change, and changes with an observed leg's; the error output holds zeros
+    in the unobserved legs' rows."""
+    from drake_servo.diagrams.servo import build_servo_diagram
+
+    setup = make_setup(Scenario(robot="gough-stewart", law="limbs", legs=[1, 3, 5]))
+    diagram = build_servo_diagram(setup, with_loggers=False)
+    controller = diagram.GetSubsystemByName("controller")
+    context = diagram.CreateDefaultContext()
+    own = controller.GetMyContextFromRoot(context)
+    ports = ("limbs", "leg_directions_C", "target_pose_C", "estimated_kinematics")
+    values = {
+        "limbs": controller.GetInputPort("limbs").Eval(own).copy(),
+        "leg_directions_C": controller.GetInputPort("leg_directions_C").Eval(own).copy(),
+        "target_pose_C": controller.GetInputPort("target_pose_C").Eval(own).copy(),
+    }
+    kinematics = controller.GetInputPort("estimated_kinematics").Eval(own)
+    validity = controller.GetInputPort("leg_validity").Eval(own).copy()
+
+    def twist(limbs):
+        alone = controller.CreateDefaultContext()
+        for port in ports[:3]:
+            controller.GetInputPort(port).FixValue(
+                alone, limbs if port == "limbs" else values[port]
+            )
+        controller.GetInputPort("estimated_kinematics").FixValue(alone, kinematics)
+        controller.GetInputPort("leg_validity").FixValue(alone, validity)
+        V = controller.GetOutputPort("platform_twist_at_Co_in_C").Eval(alone).copy()
+        e = controller.GetOutputPort("feature_error").Eval(alone).copy()
+        return V, e
+
+    V, e = twist(values["limbs"])
+    assert np.linalg.norm(V) > 1e-6
+    assert np.all(e.reshape(6, 6)[[1, 3, 5]] == 0.0) and np.any(e.reshape(6, 6)[[0, 2, 4]])
+    limbs = values["limbs"].reshape(6, 2, 3)
+    unobserved = limbs.copy()
+    unobserved[[1, 3, 5]] = -limbs[[3, 5, 1]]
+    np.testing.assert_array_equal(twist(unobserved.reshape(-1))[0], V)
+    observed = limbs.copy()
+    observed[0] = limbs[2]
+    assert np.linalg.norm(twist(observed.reshape(-1))[0] - V) > 1e-6

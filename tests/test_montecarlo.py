@@ -114,6 +114,37 @@ def test_a_finished_study_is_not_run_twice_by_accident(tmp_path):
     assert run_study(small, tmp_path / "s.db", resume=True, progress=None)["completed"] == 1
 
 
+def test_a_database_of_an_older_version_resumes_its_study(tmp_path):
+    """A study stored before the `legs` field and the outcome columns: its description, read
+    with today's defaults, is the same study; the table gains the columns; converged samples
+    get their outcome, the others are counted unknown."""
+    import sqlite3
+
+    small = MonteCarloStudy(samples=2, seed=1, duration=1.0)
+    db = tmp_path / "old.db"
+    run_study(dataclasses.replace(small, samples=1), db, progress=None)
+    with sqlite3.connect(db) as connection:  # as an older version left it
+        old = json.loads(small.to_json())
+        del old["legs"]
+        old["samples"] = 1
+        connection.execute("UPDATE studies SET description = ?", (json.dumps(old, sort_keys=True),))
+        connection.execute("UPDATE samples SET converged = 0")
+        connection.execute("ALTER TABLE samples DROP COLUMN outcome")
+        connection.execute("ALTER TABLE samples DROP COLUMN final_feature_error")
+    with pytest.raises(ScenarioError, match="--resume"):
+        run_study(dataclasses.replace(small, samples=1), db, progress=None)
+    summary = run_study(dataclasses.replace(small, samples=1), db, resume=True, progress=None)
+    assert summary["completed"] == 1 and summary["outcomes"]["unknown"] == 1
+
+
+def test_a_study_observes_its_leg_set():
+    study = MonteCarloStudy(samples=2, seed=1, duration=1.0, legs=[1, 3, 5])
+    setup = montecarlo._sample_setup(study, sample_inputs(study, 0))
+    assert setup.observed_legs == (0, 2, 4)
+    (row,) = run_batch(study.to_json(), [0])
+    assert row["outcome"] in ("converged", "failed") and row["final_feature_error"] >= 0.0
+
+
 def test_killed_study_resumes_with_every_sample_exactly_once(tmp_path):
     db = tmp_path / "killed.db"
     argv = [

@@ -38,6 +38,7 @@ from scipy.optimize import brentq, least_squares, minimize_scalar
 from scipy.spatial.transform import Rotation
 from scipy.stats import qmc
 
+from drake_servo.analysis.observability import RANK_TOLERANCE
 from drake_servo.diagrams.scenario import ServoSetup
 from drake_servo.math.pose import rotation_from_rpy, rpy_from_rotation_matrix
 from drake_servo.math.rotation import skew
@@ -48,7 +49,6 @@ LAWS = ("limbs", "directions")
 CONVERGED_RMS = 1e-10  # a start has converged when the rms of its residual is below this
 SAME_POSE = 1e-6  # m and rad: two solutions closer than this are one pose
 FEATURE_TOLERANCE = 1e-9  # a mode's features, reprojected, equal x's to this
-RANK_TOLERANCE = 1e-8  # singular values of the feature Jacobian below this fraction are zero
 INVALID_RESIDUAL = 10.0  # residual components where the legs cannot be assembled
 MAX_EVALUATIONS = 100  # residual evaluations per start
 MAX_START_BLOCKS = 64  # Sobol blocks drawn to find the assemblable starts

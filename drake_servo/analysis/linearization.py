@@ -13,7 +13,7 @@ from pydrake.systems.primitives import Linearize
 from drake_servo.diagrams.scenario import ScenarioError, ServoSetup
 from drake_servo.diagrams.servo import build_servo_diagram, servo_task
 from drake_servo.features.limbs import leg_direction_from_image_limbs
-from drake_servo.features.tasks import Measurements
+from drake_servo.features.tasks import Measurements, leg_rows
 from drake_servo.math.scalar import left_pseudo_inverse
 from drake_servo.systems.camera import analytic_image_limbs, analytic_target_pose
 from drake_servo.systems.estimation import TWIST_ORIGIN_C
@@ -103,11 +103,10 @@ def true_interaction_matrix(setup: ServoSetup, x=None) -> np.ndarray:
 
 
 def observed_rows(setup: ServoSetup, L: np.ndarray) -> np.ndarray:
-    """The rows of a leg law's L (or e) that come from the legs the set-up observes."""
-    per_leg = L.shape[-2] // setup.model.leg_count if setup.law != "pose" else 0
-    if not setup.observed_legs or per_leg == 0:
+    """The rows of a leg law's L that come from the legs the set-up observes."""
+    if not setup.observed_legs or setup.law == "pose":
         return L
-    return L[..., np.repeat(setup.observed, per_leg), :]
+    return L[..., leg_rows(setup.law, setup.observed_legs), :]
 
 
 def predicted_closed_loop_matrix(setup: ServoSetup) -> np.ndarray:

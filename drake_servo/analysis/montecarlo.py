@@ -152,25 +152,15 @@ def _description(robot: str) -> RobotDescription:
 
 
 def _reference_setup(study: MonteCarloStudy) -> ServoSetup:
-    """The study's set-up with the true estimates and the robot file's start, built once per
-    worker; each sample replaces the start, the noise seed and the estimates."""
-    return _cached_setup(
-        study.robot, study.law, study.gain, study.joint_sensors, study.limb_noise_deg
-    )
+    """The study's set-up (its scenario: robot, law, gain, sensors, legs, noise) with the true
+    estimates and the robot file's start, built once per worker; each sample replaces the start,
+    the noise seed and the estimates."""
+    return _setup_of_study(study.to_json())
 
 
 @functools.lru_cache(maxsize=8)
-def _cached_setup(
-    robot: str, law: str, gain: float, joint_sensors: bool, limb_noise_deg: float
-) -> ServoSetup:
-    scenario = Scenario(
-        robot=robot,
-        law=law,
-        gain=gain,
-        joint_sensors=joint_sensors,
-        limb_noise_deg=limb_noise_deg,
-    )
-    return make_setup(scenario)
+def _setup_of_study(study_json: str) -> ServoSetup:
+    return make_setup(_study_from_json(study_json).scenario())
 
 
 def sample_inputs(study: MonteCarloStudy, index: int) -> dict:
@@ -316,12 +306,25 @@ class StudyStore:
             for name, kind in ADDED_COLUMNS.items():
                 if name not in present:
                     self.connection.execute(f"ALTER TABLE samples ADD COLUMN {name} {kind}")
+            if "outcome" not in present:  # a converged sample's outcome is known
+                self.connection.execute(
+                    "UPDATE samples SET outcome = 'converged' WHERE converged = 1"
+                )
 
     def study_id(self, study: MonteCarloStudy, resume: bool) -> int:
         description = study.to_json()
-        found = self.connection.execute(
-            "SELECT id FROM studies WHERE description = ?", (description,)
-        ).fetchone()
+        # A study stored by an older version lacks the fields added since: read with today's
+        # defaults, it is the same study.
+        found = next(
+            (
+                (identifier,)
+                for identifier, stored in self.connection.execute(
+                    "SELECT id, description FROM studies"
+                )
+                if _study_from_json(stored).to_json() == description
+            ),
+            None,
+        )
         if found and not resume:
             raise ScenarioError(
                 f"{self.path} already holds this study (id {found[0]}): pass --resume to finish "
@@ -509,6 +512,14 @@ def _percentiles(values: Iterable[float]) -> dict:
     }
 
 
+def _outcome_counts(rows: list[dict]) -> dict[str, int]:
+    """Samples per outcome; "unknown" for the samples of an older database that did not
+    converge (stored before outcomes were)."""
+    counts = {name: sum(r["outcome"] == name for r in rows) for name in OUTCOMES}
+    unknown = sum(r["outcome"] is None for r in rows)
+    return {**counts, "unknown": unknown} if unknown else counts
+
+
 def summarize(rows: list[dict], study: MonteCarloStudy, wall_time: float, ran: int) -> dict:
     """The ``drake-servo montecarlo --json`` summary."""
     return {
@@ -517,7 +528,7 @@ def summarize(rows: list[dict], study: MonteCarloStudy, wall_time: float, ran: i
         "samples": study.samples,
         "completed": len(rows),
         "converged_fraction": float(np.mean([r["converged"] for r in rows])) if rows else 0.0,
-        "outcomes": {name: sum(r["outcome"] == name for r in rows) for name in OUTCOMES},
+        "outcomes": _outcome_counts(rows),
         "final_translation_error_m": _percentiles(r["final_translation_error_m"] for r in rows),
         "final_rotation_error_rad": _percentiles(r["final_rotation_error_rad"] for r in rows),
         "linearized_stable_fraction": float(np.mean([r["linearized_margin"] < 0 for r in rows]))

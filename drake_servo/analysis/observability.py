@@ -17,11 +17,14 @@ import numpy as np
 
 from drake_servo.analysis.linearization import true_interaction_matrix
 from drake_servo.diagrams.scenario import ScenarioError, ServoSetup
+from drake_servo.features.tasks import leg_rows
 from drake_servo.math.pose import COORDINATE_NAMES
 from drake_servo.systems.estimation import TWIST_ORIGIN_C
 
 # Singular values below this fraction of the largest count as zero.
 RANK_TOLERANCE = 1e-8
+# The workspace sample about the goal where leg sets are judged (as the identification design).
+WORKSPACE_SPREAD_M, WORKSPACE_SPREAD_RAD = 0.05, 0.1
 
 
 @dc.dataclass
@@ -90,9 +93,28 @@ def _rank(singular_values: np.ndarray) -> int:
 def full_rank_leg_set(setup: ServoSetup, L_rates: list[np.ndarray], legs: tuple[int, ...]) -> bool:
     """Whether observing ``legs`` (0-based) gives full rank at every configuration, from each
     configuration's L for coordinate rates with every leg observed."""
-    per_leg = L_rates[0].shape[0] // setup.model.leg_count
-    rows = np.concatenate([np.arange(i * per_leg, (i + 1) * per_leg) for i in legs])
+    rows = leg_rows(setup.law, legs)
     return all(_rank(np.linalg.svd(L[rows], compute_uv=False)) == setup.model.dof for L in L_rates)
+
+
+def coordinate_rate_matrices(setup: ServoSetup, configurations) -> list[np.ndarray]:
+    """L S (ė = L S ẋ) at each configuration (k, dof) with every leg observed: the rows of leg i
+    (0-based) are leg_rows(law, [i])."""
+    every_leg = dc.replace(setup, observed_legs=())
+    return [
+        true_interaction_matrix(every_leg, x)
+        @ setup.model.twist_from_coordinate_rates(x, setup.camera.X_CB, TWIST_ORIGIN_C)
+        for x in np.atleast_2d(configurations)
+    ]
+
+
+def workspace_sample(setup: ServoSetup, count: int, seed: int) -> np.ndarray:
+    """The goal and ``count`` configurations about it (±WORKSPACE_SPREAD_M, ±WORKSPACE_SPREAD_RAD;
+    reachable, regular, every leg and the target seen): where leg sets are judged."""
+    from drake_servo.analysis.identification import design_configurations  # (rendering too)
+
+    sample = design_configurations(setup, count, WORKSPACE_SPREAD_M, WORKSPACE_SPREAD_RAD, seed)
+    return np.vstack([setup.goal, sample])
 
 
 def minimal_leg_sets(setup: ServoSetup, configurations) -> list[tuple[int, ...]]:
@@ -101,12 +123,7 @@ def minimal_leg_sets(setup: ServoSetup, configurations) -> list[tuple[int, ...]]
     sets are searched by increasing size, skipping supersets of the sets already found."""
     if setup.law == "pose":
         raise ScenarioError("the pose law observes the target, not the legs")
-    every_leg = dc.replace(setup, observed_legs=())
-    L_rates = [
-        true_interaction_matrix(every_leg, x)
-        @ setup.model.twist_from_coordinate_rates(x, setup.camera.X_CB, TWIST_ORIGIN_C)
-        for x in np.atleast_2d(configurations)
-    ]
+    L_rates = coordinate_rate_matrices(setup, configurations)
     found: list[tuple[int, ...]] = []
     for size in range(1, setup.model.leg_count + 1):
         for legs in itertools.combinations(range(setup.model.leg_count), size):

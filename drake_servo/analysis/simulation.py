@@ -210,6 +210,8 @@ def _result(
         "gain": setup.gain,
         "adaptive_gain": list(setup.adaptive_gain) or None,
         "joint_sensors": setup.joint_sensors,
+        "legs": [i + 1 for i in setup.observed_legs] or None,
+        "trial": scenario.trial or None,
         "limb_noise_deg": setup.limb_noise_deg,
         "noise_seed": setup.noise_seed,
         "start": setup.start.tolist(),

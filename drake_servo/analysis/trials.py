@@ -55,6 +55,7 @@ class TrialRun:
     law: str
     gain: float
     converged: bool
+    outcome: str
     final_translation_m: float
     final_rotation_rad: float
     final_feature_error: float
@@ -84,19 +85,19 @@ def run_trial(robot: str, name: str, laws: tuple[str, ...] = ()) -> TrialReport:
     trial = load_robot_description(robot).trials[name]
     translation, theta_u = target_error(setup, setup.start)
     runs = []
-    for law, gain in [(trial.law, trial.gain)] + [(law, 1.0) for law in laws if law != trial.law]:
+    for law, gain in [(trial.law, trial.gain), *((law, 1.0) for law in laws)]:
         result = simulate(Scenario(robot=robot, law=law, gain=gain, trial=name))
         summary = result.summary
-        features = result.logs["feature_error_log"].values[-1]
         twist = result.logs["twist_log"].values[-1]
         runs.append(
             TrialRun(
                 law=law,
                 gain=gain,
                 converged=summary["converged"],
+                outcome=summary["outcome"],
                 final_translation_m=summary["final_translation_error_m"],
                 final_rotation_rad=summary["final_rotation_error_rad"],
-                final_feature_error=float(np.linalg.norm(features)),
+                final_feature_error=summary["final_feature_error"],
                 final_twist=float(np.linalg.norm(twist)),
                 failure=summary["failure"],
             )

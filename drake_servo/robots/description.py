@@ -7,6 +7,7 @@ and the field (:class:`RobotFileError`).
 
 # No `from __future__ import annotations`: yaml_load_typed reads the field types at run time.
 import dataclasses as dc
+import math
 import re
 from importlib import resources
 from pathlib import Path
@@ -173,12 +174,12 @@ class TargetDescription:
 @dc.dataclass
 class ReportedErrors:
     """Pose errors a publication reports for a trial: translation (mm) and rotation (degrees,
-    signed as printed), at the start and at the end."""
+    signed as printed), at the start and at the end; all four required (NaN: not given)."""
 
-    initial_translation_mm: float = 0.0
-    initial_rotation_deg: float = 0.0
-    final_translation_mm: float = 0.0
-    final_rotation_deg: float = 0.0
+    initial_translation_mm: float = math.nan
+    initial_rotation_deg: float = math.nan
+    final_translation_mm: float = math.nan
+    final_rotation_deg: float = math.nan
 
 
 @dc.dataclass
