@@ -59,7 +59,7 @@ def test_three_gough_stewart_legs_servo_the_platform():
     errors = result.logs["feature_error_log"].values
     unobserved = np.repeat(~setup.observed, 6)
     assert np.all(errors[:, unobserved] == 0.0)  # e holds the observed legs' rows only
-    with pytest.raises(ScenarioError, match="observing legs 1, 2 cannot servo .* does not see"):
+    with pytest.raises(ScenarioError, match=r"observing legs 1, 2 cannot servo .* does not see"):
         simulate(dc.replace(scenario, legs=[1, 2]))
 
 
