@@ -34,6 +34,7 @@ nav:
       - Robustness: robustness.md
       - Stability maps: stability.md
       - Domain of convergence: convergence.md
+      - Which legs to watch: leg_sets.md
       - Monte Carlo studies: montecarlo.md
       - Identification:
           - identification.md

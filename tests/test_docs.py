@@ -186,3 +186,20 @@ def test_the_readme_figures_that_are_not_timings_are_the_codes():
     batch = MonteCarloStudy.__dataclass_fields__["batch_size"].default
     assert f"batches of {batch}:" in readme and f"evaluates {batch} loops at once" in readme
     assert f"replaced every {SAMPLES_PER_WORKER} samples" in readme
+
+
+def test_the_leg_sets_page_lists_the_minimal_sets_the_code_finds_at_the_goal():
+    """docs/leg_sets.md's minimal leg sets at the goal, every robot and leg law, recomputed (the
+    workspace column and the studies are python analysis/leg_sets_study.py's)."""
+    from drake_servo.analysis.observability import minimal_leg_sets
+    from drake_servo.diagrams.scenario import Scenario, make_setup
+
+    page = (DOCS / "leg_sets.md").read_text()
+    for robot in available_robots():
+        for law in ("limbs", "directions"):
+            setup = make_setup(Scenario(robot=robot, law=law))
+            sets = minimal_leg_sets(setup, setup.goal)
+            listed = ", ".join("{" + ",".join(map(str, s)) + "}" for s in sets) or "none"
+            assert f"| {robot} | {law} | {listed} |" in page, (
+                f"docs/leg_sets.md is stale for {robot} / {law} (python analysis/leg_sets_study.py)"
+            )
