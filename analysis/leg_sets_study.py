@@ -326,10 +326,13 @@ Rosenzveig, "The hidden robot: an efficient concept contributing to the analysis
 controllability of parallel robots in advanced visual servoing techniques", IEEE T-RO 31(6),
 2015): a leg seen by the camera is a line through its base point, and the features fix its
 direction — two of the platform's constraints per leg for the Gough-Stewart's legs through fixed
-base points. Only the control law is restricted: the IK block still computes every actuator's
-rate from the joint sensors and every leg's measured direction ((4.23)), so every leg stays in
-view, and a partial set needs the joint sensors (vision alone fits the configuration to every
-leg's limbs, (4.26)). An IK that does without the unobserved legs' directions is not built yet.
+base points. The controller and the estimation block read the observed legs only: the other legs'
+directions, which the IK block needs for their actuators' rates ((4.23)), come from the nacelle
+pose that the observed legs' points A2i = A1i + L u_i give with the joint sensors (the solid
+through three of them for a rigid nacelle; a linear least-squares fit for the 3- and 4-DOF
+nacelles, whose points are linear in their unknowns), so the unobserved legs may leave the
+image. A partial set needs the joint sensors (vision alone fits the configuration to every leg's
+limbs, (4.26)).
 
 ## Minimal leg sets
 

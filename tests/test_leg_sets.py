@@ -165,3 +165,37 @@ def test_the_controller_reads_the_observed_legs_only():
     observed = limbs.copy()
     observed[0] = limbs[2]
     assert np.linalg.norm(twist(observed.reshape(-1))[0] - V) > 1e-6
+
+
+@pytest.mark.parametrize(
+    ("robot", "legs"), [("gough-stewart", (0, 2, 4)), ("par4", (0, 2)), ("orthoglide", (0, 1))]
+)
+def test_the_estimation_reads_the_observed_legs_directions_only(robot, legs):
+    """With joint sensors and a partial set, the other legs' directions come from the nacelle pose
+    the observed ones give: exact where the measurements are (every D̂_inv and M equal the full
+    set's to 1e-12), blind to the other legs' measured directions, and the same for a stacked
+    batch as for its samples one by one."""
+    setup = make_setup(Scenario(robot=robot, law="limbs"))
+    model, X_CB = setup.model, setup.camera.X_CB
+    x = design_configurations(setup, 2, 0.05, 0.1, seed=5)
+    q = np.array([model.joint_positions(xi) for xi in x])
+    u = np.array([model.legs(xi, X_FB=X_CB).u_F for xi in x])
+    origin = np.zeros(3)
+    for k in range(2):
+        full = model.kinematics_from_measurements(q[k], u[k], X_CB, origin)
+        part = model.kinematics_from_measurements(q[k], u[k], X_CB, origin, legs)
+        for a, b in zip(full[1:], part[1:], strict=True):
+            np.testing.assert_allclose(b, a, atol=1e-12)
+        others = [i for i in range(model.leg_count) if i not in legs]
+        scrambled = u[k].copy()
+        scrambled[others] = np.roll(scrambled[others], 1, axis=-1)
+        blind = model.kinematics_from_measurements(q[k], scrambled, X_CB, origin, legs)
+        np.testing.assert_array_equal(blind[3], part[3])
+        moved = u[k].copy()
+        moved[legs[0]] = moved[legs[-1]]
+        seeing = model.kinematics_from_measurements(q[k], moved, X_CB, origin, legs)
+        assert np.abs(seeing[3] - part[3]).max() > 1e-6
+    stacked = model.kinematics_from_measurements(q, u, X_CB, origin, legs)[3]
+    for k in range(2):
+        alone = model.kinematics_from_measurements(q[k], u[k], X_CB, origin, legs)[3]
+        np.testing.assert_allclose(stacked[k], alone, atol=1e-12)

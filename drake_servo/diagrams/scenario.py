@@ -60,8 +60,9 @@ class Scenario:
         goal: goal pose, same form; empty: the robot file's.
         legs: the legs the leg laws observe, numbered from 1 as in the robot file (the hidden
             robot's "actuators": Briot, Martinet, Rosenzveig, IEEE T-RO 31(6), 2015); empty:
-            every leg. Only the control law is restricted: the IK block still computes every
-            actuator's rate from the joint sensors and every leg's measured direction (4.23).
+            every leg. The controller and the estimation read the observed legs only: the other
+            legs' directions come from the nacelle pose the observed ones give with the joint
+            sensors (ParallelRobotModel.legs_from_joints).
         trial: a trial of the robot file (its ``trials``): its start and goal replace the file's
             defaults (an explicit start or goal still wins); empty: none.
         tolerance: convergence tolerance on the final pose error (m and rad); None: 1e-6
@@ -233,8 +234,9 @@ def check_pose(setup: ServoSetup, x: np.ndarray, what: str) -> None:
         raise ScenarioError(f"{what} {x.tolist()}: {error}") from None
     if setup.law == "pose" and not analytic_target_visibility(setup.model, setup.camera, x):
         raise ScenarioError(f"{what} {x.tolist()}: the target's dots leave the camera image")
-    # Every leg, observed or not: the IK block reads every leg's measured direction (4.23).
-    seen = analytic_leg_visibility(setup.model, setup.camera, x)
+    # The observed legs: the others are not read (their directions come from the pose the
+    # observed ones give, ParallelRobotModel.legs_from_joints).
+    seen = analytic_leg_visibility(setup.model, setup.camera, x) | ~setup.observed
     if not np.all(seen):
         legs = ", ".join(str(i + 1) for i in np.flatnonzero(~seen))
         raise ScenarioError(f"{what} {x.tolist()}: leg(s) {legs} leave the camera image")

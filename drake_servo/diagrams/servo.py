@@ -168,6 +168,7 @@ def build_servo_diagram(
             from_target_pose=setup.law == "pose",
             joint_sensors=setup.joint_sensors,
             samples=samples,
+            observed=setup.observed_legs,
         ),
     )
     controller = builder.AddNamedSystem(

@@ -28,6 +28,7 @@ from drake_servo.math.scalar import (
     least_squares_solution,
     matvec,
     norm,
+    normalized,
     row_times,
     transposed,
     values_of,
@@ -233,12 +234,26 @@ class ParallelRobotModel:
             p_BA1, p_BA2 = _in_frame(p_BA1, R_FB, p_FB), _in_frame(p_BA2, R_FB, p_FB)
         return LegGeometry.between(p_BA1, p_BA2), q
 
-    def legs_from_joints(self, q, u_F: np.ndarray, X_FB: RigidTransform) -> LegGeometry:
+    def legs_from_joints(
+        self, q, u_F: np.ndarray, X_FB: RigidTransform, observed: tuple[int, ...] = ()
+    ) -> LegGeometry:
         """Legs rebuilt from measurements (the controller's view): A1i from the joint sensors
-        and this model's geometry, u_i from vision, A2i = A1i + L u_i ((4.23))."""
+        and this model's geometry, u_i from vision, A2i = A1i + L u_i ((4.23)). With only the
+        legs ``observed`` (0-based) seen, the others' A2i are those of the nacelle pose that the
+        observed A2i fit (Nacelle.attachment_points_fitted) and u_i points from A1i to them."""
         q0 = self.main_joints(np.asarray(q))
-        p_FA1 = _in_frame(self.arm_ends_B(q0), *frame_arrays(X_FB))
+        R_FB, p_FB = frame_arrays(X_FB)
+        p_FA1 = _in_frame(self.arm_ends_B(q0), R_FB, p_FB)
         length = q0 if self.actuator_kind == "leg_length" else self.lengths + 0.0 * q0
+        if observed and len(observed) < self.leg_count:
+            seen = list(observed)
+            p_FA2 = p_FA1[..., seen, :] + length[..., seen, None] * u_F[..., seen, :]
+            p_BA2 = (p_FA2 - p_FB[..., None, :]) @ R_FB - self.bar_offsets_B[..., seen, :]
+            fitted = self.nacelle.attachment_points_fitted(p_BA2, observed) + self.bar_offsets_B
+            from_pose = normalized(_in_frame(fitted, R_FB, p_FB) - p_FA1)
+            mask = np.zeros(self.leg_count, dtype=bool)
+            mask[seen] = True
+            u_F = np.where(mask[:, None], u_F, from_pose)
         return LegGeometry.from_measured_directions(p_FA1, u_F, length)
 
     def tool_pose(self, x) -> tuple[np.ndarray, np.ndarray]:
@@ -341,10 +356,13 @@ class ParallelRobotModel:
             S[:3] -= np.outer(np.cross(R_FB[:, 2], r_F), S[3])
         return S
 
-    def kinematics_from_measurements(self, q, u_F, X_FB: RigidTransform, p_FR):
+    def kinematics_from_measurements(
+        self, q, u_F, X_FB: RigidTransform, p_FR, observed: tuple[int, ...] = ()
+    ):
         """(legs, G_1, G^1_2, D_inv, M) from joint sensors q and measured directions u_F, with
-        this model's (estimated) geometry: what the controller and IK blocks evaluate."""
-        legs = self.legs_from_joints(q, u_F, X_FB)
+        this model's (estimated) geometry: what the controller and IK blocks evaluate; only the
+        ``observed`` legs' directions are read when given (legs_from_joints)."""
+        legs = self.legs_from_joints(q, u_F, X_FB, observed)
         G1 = self.actuated_joint_columns(legs, q, X_FB)
         G12 = self.point_velocity_matrices(legs, p_FR, X_FB)
         D = self.inverse_kinematic_matrix(legs, G1, G12, X_FB)

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from drake_servo.math.pose import rotation_from_rpy
-from drake_servo.math.scalar import cross, left_pseudo_inverse, transposed
+from drake_servo.math.scalar import cross, left_pseudo_inverse, matvec, normalized, transposed
 from drake_servo.robots.legs import rigid_nacelle_point_velocity_matrix
 
 Z_AXIS = np.array([0.0, 0.0, 1.0])
@@ -48,6 +48,17 @@ class Nacelle:
         unknowns = b @ transposed(left_pseudo_inverse(A))
         return self.coordinates_from_linear_unknowns(unknowns[..., :3], unknowns[..., 3:])
 
+    def restricted(self, legs) -> Nacelle:
+        """The same nacelle with the legs ``legs`` (0-based) only."""
+        legs = list(legs)
+        return type(self)(self.platform_points[legs], self.levers[legs])
+
+    def attachment_points_fitted(self, p_BA2: np.ndarray, legs) -> np.ndarray:
+        """Every leg's A2i (S..., legs, 3) at the pose that the measured points ``p_BA2`` of the
+        legs ``legs`` (0-based; (S..., len(legs), 3)) fit: least squares on the linear model
+        (:meth:`fit_coordinates` of the nacelle of those legs)."""
+        return self.attachment_points(self.restricted(legs).fit_coordinates(p_BA2))
+
     def limb_constraint_rows(self, m_B: np.ndarray) -> np.ndarray:
         """Rows of the linear model mᵀ A2i(y) = mᵀ (p + a_i) + (rows) · y for a plane normal m_B
         (legs, k, 3) through A2i, where y are the nacelle's linear unknowns beyond p (see
@@ -70,6 +81,22 @@ class RigidNacelle(Nacelle):
 
     def point_velocity_matrices(self, p_FA2, p_FE, x, R_FB, p_FR):
         return rigid_nacelle_point_velocity_matrix(p_FA2, p_FR)
+
+    def attachment_points_fitted(self, p_BA2, legs):
+        """Every A2i = p + R a_i for the solid through the first three of the measured points
+        (a triangle: the frame of its first side and its normal, in E and in B)."""
+        if len(legs) < 3:
+            raise ValueError(f"a rigid nacelle's pose needs three legs' points, got legs {legs}")
+
+        def frame(points):
+            e1 = normalized(points[..., 1, :] - points[..., 0, :])
+            e3 = normalized(cross(e1, points[..., 2, :] - points[..., 0, :]))
+            return np.stack([e1, cross(e3, e1), e3], axis=-1)
+
+        a = self.platform_points[list(legs[:3])]
+        R = frame(p_BA2[..., :3, :]) @ transposed(frame(a))
+        p = p_BA2[..., 0, :] - matvec(R, a[0])
+        return self.platform_points @ transposed(R) + p[..., None, :]
 
 
 class TranslatingNacelle(Nacelle):

@@ -54,9 +54,16 @@ def measurements_from_ports(
 
 
 def estimated_kinematics(
-    model, camera, measured: Measurements, q, from_target_pose: bool, joint_sensors: bool
+    model,
+    camera,
+    measured: Measurements,
+    q,
+    from_target_pose: bool,
+    joint_sensors: bool,
+    observed: tuple[int, ...] = (),
 ):
-    """(legs, G_1, G^1_2, D_inv, M) in the estimated camera frame, twist at its origin."""
+    """(legs, G_1, G^1_2, D_inv, M) in the estimated camera frame, twist at its origin; with
+    joint sensors, from the directions of the ``observed`` legs only (0-based; (): every leg)."""
     X_CB = camera.X_CB
     if from_target_pose:
         R_BC, p_BC = frame_arrays(camera.X_BC)
@@ -65,7 +72,9 @@ def estimated_kinematics(
         )
         return model.kinematics_from_pose(x_hat, X_CB, TWIST_ORIGIN_C, q if joint_sensors else None)
     if joint_sensors:
-        return model.kinematics_from_measurements(q, measured.directions, X_CB, TWIST_ORIGIN_C)
+        return model.kinematics_from_measurements(
+            q, measured.directions, X_CB, TWIST_ORIGIN_C, observed
+        )
     n_C = camera_line_from_image_line(measured.limbs, camera.K)
     x_hat = model.coordinates_from_limbs(n_C, X_CB)
     return model.kinematics_from_pose(x_hat, X_CB, TWIST_ORIGIN_C)
@@ -90,6 +99,7 @@ def KinematicsEstimation_(T):
             samples: for a batch of independent loops (float only, stacked_setup), their
                 number: ``model`` and ``camera`` are then stacked estimates
                 (ParallelRobotModel.stacked, CameraStack) and every port holds all samples.
+            observed: the legs (0-based) whose directions it reads; (): every leg.
         """
 
         def _construct(
@@ -99,6 +109,7 @@ def KinematicsEstimation_(T):
             from_target_pose=False,
             joint_sensors=True,
             samples=None,
+            observed=(),
             converter=None,
         ):
             LeafSystem_[T].__init__(self, converter)
@@ -108,6 +119,7 @@ def KinematicsEstimation_(T):
             self.joint_sensors = joint_sensors
             self.batch_size = samples
             self.samples = sample_axes(samples)
+            self.observed = tuple(observed)
             self._limbs, self._u, self._target = declare_measurement_ports(
                 self, model.leg_count, samples
             )
@@ -131,6 +143,7 @@ def KinematicsEstimation_(T):
                 other.from_target_pose,
                 other.joint_sensors,
                 other.batch_size,
+                other.observed,
                 converter=converter,
             )
 
@@ -150,6 +163,7 @@ def KinematicsEstimation_(T):
                     self._q.Eval(context).reshape(*self.samples, -1),
                     self.from_target_pose,
                     self.joint_sensors,
+                    self.observed,
                 )
             )
 
