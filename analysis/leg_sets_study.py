@@ -40,7 +40,6 @@ from drake_servo.robots.model import UnreachablePoseError
 LEG_LAWS = ("limbs", "directions")
 # The maps' slices: x–y about the goal, ±this, m.
 MAP_HALF_WIDTH_M = 0.15
-MAP_SETS = {"gough-stewart": ((), (1, 3, 5), (1, 2, 3)), "par4": ((), (1, 3), (1, 4))}
 # The wrong-pose study: (robot, law, legs from 1; (): every leg), starts on shells about the goal.
 WRONG_POSE_CASES = (
     ("gough-stewart", "limbs", ()),
@@ -110,6 +109,10 @@ def smallest_singular_value(setup: ServoSetup, L: np.ndarray, legs: tuple[int, .
     return float(np.linalg.svd(L[leg_rows(setup.law, chosen)], compute_uv=False)[-1])
 
 
+def _legs_text(legs: tuple[int, ...]) -> str:
+    return "all" if not legs else "{" + ",".join(map(str, legs)) + "}"
+
+
 def _sets_text(sets) -> str:
     return ", ".join("{" + ",".join(map(str, s)) + "}" for s in sets) or "none"
 
@@ -132,6 +135,17 @@ def minimal_sets_table(samples: int, seed: int) -> tuple[list[str], dict]:
     return lines, found
 
 
+def ranked_minimal_sets(setup: ServoSetup, L_rates, minimal) -> list[tuple[int, ...]]:
+    """Every leg (()), then the best and the worst minimal sets by their smallest σ_min over the
+    sample (one of them when they coincide)."""
+    if not minimal:
+        return [()]
+    ranked = sorted(
+        minimal, key=lambda legs: min(smallest_singular_value(setup, L, legs) for L in L_rates)
+    )
+    return list(dict.fromkeys([(), ranked[-1], ranked[0]]))
+
+
 def conditioning_table(found: dict) -> list[str]:
     """σ_min of L S over the workspace sample: every leg, and the best and worst minimal sets
     (by their smallest σ_min), beside the robot's own cond(D_inv)."""
@@ -143,29 +157,22 @@ def conditioning_table(found: dict) -> list[str]:
     for (robot, law), (setup, workspace, minimal) in found.items():
         L_rates = coordinate_rate_matrices(setup, workspace)
         cond = [condition_number(setup.model.kinematics(x)[4]) for x in workspace]
-        sets = {(): None}
-        if minimal:
-            ranked = sorted(
-                minimal,
-                key=lambda legs: min(smallest_singular_value(setup, L, legs) for L in L_rates),
-            )
-            sets.update({ranked[-1]: None, ranked[0]: None})
-        for legs in sets:
+        for legs in ranked_minimal_sets(setup, L_rates, minimal):
             sigma = [smallest_singular_value(setup, L, legs) for L in L_rates]
-            name = "all" if not legs else "{" + ",".join(map(str, legs)) + "}"
             lines.append(
-                f"| {robot} | {law} | {name} | {np.median(sigma):.3g} | {np.min(sigma):.3g} | "
-                f"{np.median(cond):.3g} | {np.max(cond):.3g} |"
+                f"| {robot} | {law} | {_legs_text(legs)} | {np.median(sigma):.3g} | "
+                f"{np.min(sigma):.3g} | {np.median(cond):.3g} | {np.max(cond):.3g} |"
             )
     return lines
 
 
-def conditioning_maps(robot: str, law: str, grid: int, folder: Path) -> str:
-    """log10 σ_min of L S for each leg set of MAP_SETS and log10 cond(D_inv) on the x–y slice
-    through the goal (other coordinates at the goal's); white where unreachable or singular."""
-    setup = make_setup(Scenario(robot=robot, law=law))
+def conditioning_maps(found: dict, robot: str, law: str, grid: int, folder: Path) -> str:
+    """log10 σ_min of L S for every leg and the best and worst minimal sets, and log10
+    cond(D_inv), on the x–y slice through the goal (other coordinates at the goal's); blank
+    where a joint leaves its range."""
+    setup, workspace, minimal = found[robot, law]
+    sets = ranked_minimal_sets(setup, coordinate_rate_matrices(setup, workspace), minimal)
     offsets = np.linspace(-MAP_HALF_WIDTH_M, MAP_HALF_WIDTH_M, grid)
-    sets = MAP_SETS[robot]
     maps = np.full((len(sets) + 1, grid, grid), np.nan)
     for i, j in np.ndindex(grid, grid):
         x = setup.goal.copy()
@@ -195,10 +202,6 @@ def conditioning_maps(robot: str, law: str, grid: int, folder: Path) -> str:
     name = f"{robot}_{law}"
     save_figure(figure, folder, name, dpi=90)
     return f"![{robot} {law}](figures/leg_sets/{name}.png)"
-
-
-def _legs_text(legs: tuple[int, ...]) -> str:
-    return "all" if not legs else "{" + ",".join(map(str, legs)) + "}"
 
 
 def wrong_pose_table(starts: int, mode_starts: int) -> tuple[list[str], list[str]]:
@@ -284,7 +287,9 @@ def main() -> None:
     folder = out.parent / "figures" / "leg_sets"
     minimal, found = minimal_sets_table(args.workspace_samples, args.seed)
     conditioning = conditioning_table(found)
-    maps = [conditioning_maps(robot, "limbs", args.grid, folder) for robot in MAP_SETS]
+    maps = [
+        conditioning_maps(found, robot, "limbs", args.grid, folder) for robot in available_robots()
+    ]
     wrong, notes = wrong_pose_table(args.starts, args.mode_starts)
     minutes = (time.perf_counter() - started) / 60
     command = (
@@ -356,7 +361,8 @@ not the robot's.
 {conditioning}
 
 Maps on the x–y slice through the goal (±{half_width_mm:g} mm, the other coordinates at the
-goal's; blank where a joint leaves its range), limb law:
+goal's; blank where a joint leaves its range), limb law, every robot: every leg, then the best
+and the worst minimal sets of the table above, and the robot's cond(D_inv):
 
 {maps}
 
