@@ -135,6 +135,21 @@ def minimal_sets_table(samples: int, seed: int) -> tuple[list[str], dict]:
     return lines, found
 
 
+def singularity_measures(model, x) -> tuple[float, float]:
+    """The robot's own distance to its singularities at x, from (3.30), q̇0i = −(u_iᵀ G^1_2i V) /
+    (u_iᵀ G_1i): Type 1 (serial), an actuator whose motion no longer moves its leg along u_i —
+    the smallest |u_iᵀ G_1i| / ‖G_1i‖; Type 2 (parallel), the rows u_iᵀ G^1_2i losing rank —
+    their σ_min/σ_max (twist at E, m and rad). NaN for Type 2 where a leg has two actuators
+    (the Space: its D_inv has other rows)."""
+    legs, _, G1, G12, _, _ = model.kinematics(x)
+    u = legs.u_F
+    serial = float(np.min(np.abs(np.sum(u * G1, axis=-1)) / np.linalg.norm(G1, axis=-1)))
+    if model.has_second_actuator:
+        return serial, float("nan")
+    singular = np.linalg.svd((u[:, None, :] @ G12)[:, 0, :], compute_uv=False)
+    return serial, float(singular[-1] / singular[0])
+
+
 def ranked_minimal_sets(setup: ServoSetup, L_rates, minimal) -> list[tuple[int, ...]]:
     """Every leg (()), then the best and the worst minimal sets by their smallest σ_min over the
     sample (one of them when they coincide)."""
@@ -151,17 +166,21 @@ def conditioning_table(found: dict) -> list[str]:
     (by their smallest σ_min), beside the robot's own cond(D_inv)."""
     lines = [
         "| robot | law | legs | σ_min of L over the sample: median | smallest | "
-        "cond(D_inv) of the robot: median | largest |",
-        "| --- | --- | --- | --- | --- | --- | --- |",
+        "the robot's cond(D_inv): largest | Type 1 measure: smallest | Type 2: smallest |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for (robot, law), (setup, workspace, minimal) in found.items():
         L_rates = coordinate_rate_matrices(setup, workspace)
-        cond = [condition_number(setup.model.kinematics(x)[4]) for x in workspace]
+        cond = max(condition_number(setup.model.kinematics(x)[4]) for x in workspace)
+        serial, parallel = np.min([singularity_measures(setup.model, x) for x in workspace], 0)
+        robot_cells = f"{cond:.3g} | {serial:.3g} | " + (
+            "–" if np.isnan(parallel) else f"{parallel:.3g}"
+        )
         for legs in ranked_minimal_sets(setup, L_rates, minimal):
             sigma = [smallest_singular_value(setup, L, legs) for L in L_rates]
             lines.append(
                 f"| {robot} | {law} | {_legs_text(legs)} | {np.median(sigma):.3g} | "
-                f"{np.min(sigma):.3g} | {np.median(cond):.3g} | {np.max(cond):.3g} |"
+                f"{np.min(sigma):.3g} | {robot_cells} |"
             )
     return lines
 
@@ -354,9 +373,12 @@ force over every subset.
 
 The smallest singular value of L (the observed rows, for coordinate rates: ė = L S ẋ) over the
 same sample, for every leg and for the best and the worst minimal sets (ranked by their smallest
-σ_min), beside the robot's own conditioning, cond(D_inv) with q̇ = D_inv V (large near its Type 1
-and Type 2 singularities). The hidden robot's singularities are where σ_min vanishes: they are
-not the robot's.
+σ_min), beside the robot's own singularities from its kinematic model (3.30),
+q̇0i = −(u_iᵀ G¹₂ᵢ V)/(u_iᵀ G₁ᵢ): cond(D_inv), which grows near both kinds; the Type 1 (serial)
+measure, the smallest |u_iᵀ G₁ᵢ|/‖G₁ᵢ‖ (0 where an actuator no longer moves its leg along it);
+the Type 2 (parallel) measure, σ_min/σ_max of the rows u_iᵀ G¹₂ᵢ (0 where the platform moves with
+the actuators locked; twist at E; not given for the Space, whose legs have two actuators). The
+hidden robot's singularities are where σ_min of L vanishes: they are not the robot's.
 
 {conditioning}
 
