@@ -516,17 +516,15 @@ def _rendered_runs(stored: dict) -> list[dict]:
     return [{"command": stored["command"], "cases": cases, "wall_time_s": stored["wall_time_s"]}]
 
 
-class _MeasuredDistances(dict):
-    """robot → distance (m) from the camera to what the page's sentence says it measures at the
-    goal: the target (pose-and-joint robots) or the tool point (nacelle robots)."""
-
-    def __missing__(self, robot: str) -> float:
-        setup = make_setup(Scenario(robot=robot, law="pose"))
-        if robot in ROBOTS["pose-joint"]:
-            point_B = setup.model.target_pose(setup.goal)[1]
-        else:
-            point_B = setup.model.tool_pose(setup.goal)[1]
-        return float(np.linalg.norm(setup.camera.X_CB.multiply(point_B)))
+def _camera_distance(robot: str) -> float:
+    """Distance (m) from the camera to what the rendered page's sentence says it measures at
+    the goal: the target (pose-and-joint robots) or the tool point (nacelle robots)."""
+    setup = make_setup(Scenario(robot=robot, law="pose"))
+    if robot in ROBOTS["pose-joint"]:
+        point_B = setup.model.target_pose(setup.goal)[1]
+    else:
+        point_B = setup.model.tool_pose(setup.goal)[1]
+    return float(np.linalg.norm(setup.camera.X_CB.multiply(point_B)))
 
 
 def write_rendered_page(docs: Path, seeds: int, loop_seeds: int) -> str:
@@ -549,7 +547,7 @@ def write_rendered_page(docs: Path, seeds: int, loop_seeds: int) -> str:
             seeds=seeds,
             commands=commands,
             table=table,
-            distance=_MeasuredDistances(),
+            distance={r: _camera_distance(r) for r in ("gough-stewart", "space", "par4")},
         )
     )
     return table

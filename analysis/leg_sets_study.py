@@ -130,7 +130,7 @@ def minimal_sets_table(samples: int, seed: int) -> tuple[list[str], dict]:
             workspace = workspace_sample(setup, samples, seed)
             at_goal = minimal_leg_sets(setup, setup.goal)
             over = minimal_leg_sets(setup, workspace)
-            found[robot, law] = (setup, workspace, over)
+            found[robot, law] = (setup, workspace, coordinate_rate_matrices(setup, workspace), over)
             lines.append(f"| {robot} | {law} | {_sets_text(at_goal)} | {_sets_text(over)} |")
     return lines, found
 
@@ -169,8 +169,7 @@ def conditioning_table(found: dict) -> list[str]:
         "the robot's cond(D_inv): largest | Type 1 measure: smallest | Type 2: smallest |",
         "| --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
-    for (robot, law), (setup, workspace, minimal) in found.items():
-        L_rates = coordinate_rate_matrices(setup, workspace)
+    for (robot, law), (setup, workspace, L_rates, minimal) in found.items():
         cond = max(condition_number(setup.model.kinematics(x)[4]) for x in workspace)
         serial, parallel = np.min([singularity_measures(setup.model, x) for x in workspace], 0)
         robot_cells = f"{cond:.3g} | {serial:.3g} | " + (
@@ -189,8 +188,8 @@ def conditioning_maps(found: dict, robot: str, law: str, grid: int, folder: Path
     """log10 σ_min of L S for every leg and the best and worst minimal sets, and log10
     cond(D_inv), on the x–y slice through the goal (other coordinates at the goal's); blank
     where a joint leaves its range."""
-    setup, workspace, minimal = found[robot, law]
-    sets = ranked_minimal_sets(setup, coordinate_rate_matrices(setup, workspace), minimal)
+    setup, _, L_rates, minimal = found[robot, law]
+    sets = ranked_minimal_sets(setup, L_rates, minimal)
     offsets = np.linspace(-MAP_HALF_WIDTH_M, MAP_HALF_WIDTH_M, grid)
     maps = np.full((len(sets) + 1, grid, grid), np.nan)
     for i, j in np.ndindex(grid, grid):

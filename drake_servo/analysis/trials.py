@@ -13,6 +13,7 @@ from drake_servo.features.pose import target_pose_error
 from drake_servo.robots.camera import PinholeCamera
 from drake_servo.robots.description import load_robot_description
 from drake_servo.robots.model import ParallelRobotModel
+from drake_servo.systems.camera import analytic_target_pose
 
 PATH_POINTS = 6
 
@@ -38,13 +39,11 @@ def path_image_margin(
 def target_error(setup: ServoSetup, x) -> tuple[float, np.ndarray]:
     """The pose law's error s (2.6) at coordinates x against the goal: ‖ᶜp_P* − ᶜp_P‖ (m, the
     norm of the thesis's ᵐt_m*) and θu of ᴾR_P* (rad, in the target frame)."""
-
-    def in_camera(coordinates):
-        R_BP, p_BP = setup.model.target_pose(np.asarray(coordinates, dtype=float))
-        X_CB = setup.camera.X_CB
-        return X_CB.rotation().matrix() @ R_BP, X_CB.multiply(p_BP)
-
-    s = target_pose_error(*in_camera(x), *in_camera(setup.goal))
+    model, camera = setup.model, setup.camera
+    s = target_pose_error(
+        *analytic_target_pose(model, camera, np.asarray(x, dtype=float)),
+        *analytic_target_pose(model, camera, setup.goal),
+    )
     return float(np.linalg.norm(s[:3])), s[3:]
 
 
