@@ -19,6 +19,7 @@ import functools
 
 import numpy as np
 import pytest
+from test_kinematics_all_robots import ROBOTS, configurations, directional_derivative
 
 from drake_servo.analysis.assembly_modes import assembly_modes, pose_distance, three_leg_modes
 from drake_servo.diagrams.scenario import Scenario, make_setup
@@ -166,3 +167,21 @@ def test_bad_requests_are_refused():
         assembly_modes(setup_of("gough-stewart", "limbs"), x, (0, 6))
     with pytest.raises(ValueError, match="leg_length"):
         three_leg_modes(setup_of("par4", "limbs").model, configuration("par4", 0), (0, 1, 2))
+
+
+@pytest.mark.parametrize("law", ["limbs", "directions"])
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_the_searched_features_jacobian_matches_finite_differences(robot, law):
+    """∂f/∂x of the features the search matches (oriented axes or directions of every leg),
+    composed from the library's M, G^1_2 and S, against finite differences of f at random
+    configurations, column by column."""
+    from drake_servo.analysis.assembly_modes import _ObservedFeatures
+
+    setup = setup_of(robot, law)
+    features = _ObservedFeatures(setup, tuple(range(setup.model.leg_count)))
+    for x in configurations(robot)[:10]:
+        J = features.jacobian(x)
+        scale = np.abs(J).max()
+        for k, xdot in enumerate(np.eye(setup.model.dof)):
+            fd = directional_derivative(features, x, xdot)
+            np.testing.assert_allclose(J[:, k], fd, atol=1e-7 * scale, rtol=1e-6)
