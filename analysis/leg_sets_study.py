@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses as dc
+import itertools
 import time
 from pathlib import Path
 
@@ -38,7 +39,8 @@ from drake_servo.robots.description import available_robots
 from drake_servo.robots.model import UnreachablePoseError
 
 LEG_LAWS = ("limbs", "directions")
-# The maps' slices: x–y about the goal, ±this, m.
+# The maps' slices through the goal (coordinate indices), ±this, m.
+MAP_SLICES = ((0, 1), (0, 2))
 MAP_HALF_WIDTH_M = 0.15
 # The wrong-pose study: (robot, law, legs from 1; (): every leg), starts on shells about the goal.
 WRONG_POSE_CASES = (
@@ -55,6 +57,8 @@ RUN_DURATION_S = 30.0
 AT_MODE = 1e-4
 # Starts about each other mode that keeps its joints in range and its legs seen: this far.
 NEAR_MODE_M = 0.01
+# The assembly-mode search is rerun with this many times the starts: a complete set gains nothing.
+COMPLETENESS_FACTOR = 4
 TOLERANCE, FEATURE_TOLERANCE = 1e-4, 1e-7  # as the domain of convergence
 
 
@@ -136,18 +140,14 @@ def minimal_sets_table(samples: int, seed: int) -> tuple[list[str], dict]:
 
 
 def singularity_measures(model, x) -> tuple[float, float]:
-    """The robot's own distance to its singularities at x, from (3.30), q̇0i = −(u_iᵀ G^1_2i V) /
-    (u_iᵀ G_1i): Type 1 (serial), an actuator whose motion no longer moves its leg along u_i —
-    the smallest |u_iᵀ G_1i| / ‖G_1i‖; Type 2 (parallel), the rows u_iᵀ G^1_2i losing rank —
-    their σ_min/σ_max (twist at E, m and rad). NaN for Type 2 where a leg has two actuators
-    (the Space: its D_inv has other rows)."""
+    """The robot's own distance to its singularities at x, from the factors of D_inv
+    (ParallelRobotModel.singularity_factors, (3.30), (4.44)–(4.46)): Type 1 (serial), the
+    smallest factor by which an actuator moves its leg; Type 2 (parallel), σ_min/σ_max of the
+    locked-actuator rows (twist at E, m and rad)."""
     legs, _, G1, G12, _, _ = model.kinematics(x)
-    u = legs.u_F
-    serial = float(np.min(np.abs(np.sum(u * G1, axis=-1)) / np.linalg.norm(G1, axis=-1)))
-    if model.has_second_actuator:
-        return serial, float("nan")
-    singular = np.linalg.svd((u[:, None, :] @ G12)[:, 0, :], compute_uv=False)
-    return serial, float(singular[-1] / singular[0])
+    moves, rows = model.singularity_factors(legs, G1, G12)
+    singular = np.linalg.svd(rows, compute_uv=False)
+    return float(np.min(moves)), float(singular[-1] / singular[0])
 
 
 def ranked_minimal_sets(setup: ServoSetup, L_rates, minimal) -> list[tuple[int, ...]]:
@@ -172,9 +172,7 @@ def conditioning_table(found: dict) -> list[str]:
     for (robot, law), (setup, workspace, L_rates, minimal) in found.items():
         cond = max(condition_number(setup.model.kinematics(x)[4]) for x in workspace)
         serial, parallel = np.min([singularity_measures(setup.model, x) for x in workspace], 0)
-        robot_cells = f"{cond:.3g} | {serial:.3g} | " + (
-            "–" if np.isnan(parallel) else f"{parallel:.3g}"
-        )
+        robot_cells = f"{cond:.3g} | {serial:.3g} | {parallel:.3g}"
         for legs in ranked_minimal_sets(setup, L_rates, minimal):
             sigma = [smallest_singular_value(setup, L, legs) for L in L_rates]
             lines.append(
@@ -186,15 +184,15 @@ def conditioning_table(found: dict) -> list[str]:
 
 def conditioning_maps(found: dict, robot: str, law: str, grid: int, folder: Path) -> str:
     """log10 σ_min of L S for every leg and the best and worst minimal sets, and log10
-    cond(D_inv), on the x–y slice through the goal (other coordinates at the goal's); blank
-    where a joint leaves its range."""
+    cond(D_inv), on the x–y and x–z slices through the goal (other coordinates at the goal's);
+    blank where a joint leaves its range."""
     setup, _, L_rates, minimal = found[robot, law]
     sets = ranked_minimal_sets(setup, L_rates, minimal)
     offsets = np.linspace(-MAP_HALF_WIDTH_M, MAP_HALF_WIDTH_M, grid)
-    maps = np.full((len(sets) + 1, grid, grid), np.nan)
-    for i, j in np.ndindex(grid, grid):
+    maps = np.full((len(MAP_SLICES), len(sets) + 1, grid, grid), np.nan)
+    for s, (i, j) in itertools.product(range(len(MAP_SLICES)), np.ndindex(grid, grid)):
         x = setup.goal.copy()
-        x[:2] += (offsets[j], offsets[i])
+        x[list(MAP_SLICES[s])] += (offsets[j], offsets[i])
         try:
             setup.model.check_reachable(x)
             D = setup.model.kinematics(x)[4]
@@ -202,23 +200,27 @@ def conditioning_maps(found: dict, robot: str, law: str, grid: int, folder: Path
         except (UnreachablePoseError, ValueError, np.linalg.LinAlgError):
             continue
         for k, legs in enumerate(sets):
-            maps[k, i, j] = np.log10(smallest_singular_value(setup, L, legs))
-        maps[-1, i, j] = np.log10(condition_number(D))
-    figure, axes = plt.subplots(1, len(sets) + 1, figsize=(3.2 * (len(sets) + 1), 3.2))
+            maps[s, k, i, j] = np.log10(smallest_singular_value(setup, L, legs))
+        maps[s, -1, i, j] = np.log10(condition_number(D))
+    columns = len(sets) + 1
+    figure, axes = plt.subplots(
+        len(MAP_SLICES), columns, figsize=(3.2 * columns, 3.0 * len(MAP_SLICES)), squeeze=False
+    )
     extent = 1e3 * np.array([-1, 1, -1, 1]) * MAP_HALF_WIDTH_M
     titles = [
         f"legs {'all' if not legs else ','.join(map(str, legs))}: log10 σ_min(L)" for legs in sets
     ] + ["the robot: log10 cond(D_inv)"]
-    for axis, values, title in zip(axes, maps, titles, strict=True):
-        image = axis.imshow(values, origin="lower", extent=extent, cmap="viridis")
-        figure.colorbar(image, ax=axis, shrink=0.8)
-        axis.set_title(title, fontsize="small")
-        axis.set_xlabel("Δx (mm)")
-        axis.set_ylabel("Δy (mm)")
-    figure.suptitle(f"{robot}, {law} law: x–y slice through the goal")
+    for s, (first, second) in enumerate(MAP_SLICES):
+        for axis, values, title in zip(axes[s], maps[s], titles, strict=True):
+            image = axis.imshow(values, origin="lower", extent=extent, cmap="viridis")
+            figure.colorbar(image, ax=axis, shrink=0.8)
+            axis.set_title(title, fontsize="small")
+            axis.set_xlabel(f"Δ{'xyz'[first]} (mm)")
+            axis.set_ylabel(f"Δ{'xyz'[second]} (mm)")
+    figure.suptitle(f"{robot}, {law} law: x–y and x–z slices through the goal")
     figure.tight_layout()
     name = f"{robot}_{law}"
-    save_figure(figure, folder, name, dpi=90)
+    save_figure(figure, folder, name, dpi=80)
     return f"![{robot} {law}](figures/leg_sets/{name}.png)"
 
 
@@ -230,8 +232,9 @@ def wrong_pose_table(starts: int, mode_starts: int) -> tuple[list[str], list[str
         "| robot | law | legs | assembly modes at the goal: all | joints in range | legs seen | "
         "nearest other mode, mm | "
         + " | ".join(f"{100 * r:g} cm: converged / wrong pose / failed" for r in RADII_M)
-        + " | wrong-pose runs at a mode | runs from 1 cm about the other modes |",
-        "| --- | --- | --- | --- | --- | --- | --- | "
+        + " | wrong-pose runs at a mode | runs from 1 cm about the other modes | "
+        f"new modes with {COMPLETENESS_FACTOR}× the starts |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | "
         + " | ".join("---" for _ in RADII_M)
         + " | --- | --- |",
     ]
@@ -241,6 +244,11 @@ def wrong_pose_table(starts: int, mode_starts: int) -> tuple[list[str], list[str
         observed = tuple(i - 1 for i in legs) or tuple(range(setup.model.leg_count))
         modes = assembly_modes(setup, setup.goal, observed, starts=mode_starts)
         others = modes.poses[1:]
+        more = assembly_modes(setup, setup.goal, observed, starts=COMPLETENESS_FACTOR * mode_starts)
+        new_modes = sum(
+            min(pose_distance(setup.model, pose, m) for m in modes.poses) >= AT_MODE
+            for pose in more.poses
+        )
         nearest = (
             f"{1e3 * min(np.linalg.norm(m[:3] - setup.goal[:3]) for m in others):.0f}"
             if len(others)
@@ -275,10 +283,11 @@ def wrong_pose_table(starts: int, mode_starts: int) -> tuple[list[str], list[str
             + " | ".join(cells)
             + f" | {sum(at_mode)} of {len(wrong)} | "
             + (
-                f"{near_at_mode} of {near_runs} at a mode, {near_converged} to the goal |"
+                f"{near_at_mode} of {near_runs} at a mode, {near_converged} to the goal"
                 if near_runs
-                else "– |"
+                else "–"
             )
+            + f" | {new_modes} |"
         )
         failures: dict[str, int] = {}
         for r in results:
@@ -306,7 +315,10 @@ def main() -> None:
     minimal, found = minimal_sets_table(args.workspace_samples, args.seed)
     conditioning = conditioning_table(found)
     maps = [
-        conditioning_maps(found, robot, "limbs", args.grid, folder) for robot in available_robots()
+        conditioning_maps(found, robot, law, args.grid, folder)
+        for law in LEG_LAWS
+        for robot in available_robots()
+        if found[robot, law][3]
     ]
     wrong, notes = wrong_pose_table(args.starts, args.mode_starts)
     minutes = (time.perf_counter() - started) / 60
@@ -333,6 +345,7 @@ def main() -> None:
             spread_cm=100 * WORKSPACE_SPREAD_M,
             spread_rad=WORKSPACE_SPREAD_RAD,
             half_width_mm=1e3 * MAP_HALF_WIDTH_M,
+            completeness=COMPLETENESS_FACTOR,
         )
     )
     print("\n".join([*minimal, "", *conditioning, "", *wrong, *notes]))
@@ -374,33 +387,38 @@ The smallest singular value of L (the observed rows, for coordinate rates: ė = 
 same sample, for every leg and for the best and the worst minimal sets (ranked by their smallest
 σ_min), beside the robot's own singularities from its kinematic model (3.30),
 q̇0i = −(u_iᵀ G¹₂ᵢ V)/(u_iᵀ G₁ᵢ): cond(D_inv), which grows near both kinds; the Type 1 (serial)
-measure, the smallest |u_iᵀ G₁ᵢ|/‖G₁ᵢ‖ (0 where an actuator no longer moves its leg along it);
-the Type 2 (parallel) measure, σ_min/σ_max of the rows u_iᵀ G¹₂ᵢ (0 where the platform moves with
-the actuators locked; twist at E; not given for the Space, whose legs have two actuators). The
+measure, the smallest |u_iᵀ G₁ᵢ|/‖G₁ᵢ‖ (0 where an actuator no longer moves its leg along it;
+for the Space's second actuator, about the axis a_i, ‖a_i × u_i‖); the Type 2 (parallel) measure,
+σ_min/σ_max of the rows u_iᵀ G¹₂ᵢ, and (a_i × u_i)ᵀ G¹₂ᵢ/‖a_i × u_i‖ for the Space (0 where the
+platform moves with the actuators locked; twist at E). D_inv is these rows times one regular
+block per leg (`tests/test_kinematics_all_robots.py`). The
 hidden robot's singularities are where σ_min of L vanishes: they are not the robot's.
 
 {conditioning}
 
-Maps on the x–y slice through the goal (±{half_width_mm:g} mm, the other coordinates at the
-goal's; blank where a joint leaves its range), limb law, every robot: every leg, then the best
-and the worst minimal sets of the table above, and the robot's cond(D_inv):
+Maps on the x–y (top row) and x–z (bottom row) slices through the goal (±{half_width_mm:g} mm,
+the other coordinates at the goal's; blank where a joint leaves its range), for each law and
+robot with a minimal set: every leg, then the best and the worst minimal sets of the table above,
+and the robot's cond(D_inv):
 
 {maps}
 
 ## Assembly modes and wrong poses
 
-The assembly modes at the goal are the platform poses whose observed legs have the goal's
-features (`drake-servo observability --legs ... --assembly-modes`: multi-start least squares from
-{mode_starts} Sobol starts over the workspace box, every pose verified by reprojecting its
-features to 1e-9; for three legs of the Gough-Stewart an algebraic solution — each platform point
-on its leg's line, the platform triangle's sides fixed — finds the same set,
-`tests/test_assembly_modes.py`). A servo started in another mode's basin would end there with its
-features at the goal: the "wrong pose" outcome. Runs: {starts} starts per shell at {radii} cm from
-the goal (random directions, each angle within ±2 rad per metre of that distance), {duration:g} s
-at λ = 1, exact geometry, outcomes as in [the domain of convergence](convergence.md); a
-wrong-pose run is at a mode when its final pose is within {at_mode:g} (m and rad) of one. The last
-column starts {starts} runs within 1 cm (and ±0.02 rad) of each other mode whose joints are in
-range and whose observed legs are seen: the modes a robot can reach.
+The assembly modes at the goal are the platform poses whose observed legs have the goal's features
+(`drake-servo observability --legs ... --assembly-modes`: multi-start least squares from
+{mode_starts} Sobol starts over the workspace box, every pose verified by reprojecting its features
+to 1e-9; for three legs of the Gough-Stewart an algebraic solution — each platform point on its
+leg's line, the platform triangle's sides fixed — finds the same set,
+`tests/test_assembly_modes.py`), and every case's search is rerun with {completeness}× the starts
+(last column: the modes it finds that the first did not; the other robots and leg sets have no
+algebraic check). A servo started in another mode's basin would end there with its features at the
+goal: the "wrong pose" outcome. Runs: {starts} starts per shell at {radii} cm from the goal (random
+directions, each angle within ±2 rad per metre of that distance), {duration:g} s at λ = 1, exact
+geometry, outcomes as in [the domain of convergence](convergence.md); a wrong-pose run is at a mode
+when its final pose is within {at_mode:g} (m and rad) of one. The runs column starts {starts} runs
+within 1 cm (and ±0.02 rad) of each other mode whose joints are in range and whose observed legs
+are seen: the modes a robot can reach.
 
 {wrong}
 

@@ -1,7 +1,8 @@
 """Monte Carlo throughput (not a test): samples per second of ten-second Gough-Stewart limb-loop
 samples (analytic camera, 1 cm base-point errors), serial and with a local process pool, as a
 ratio in the same run; in batches of 32 samples by default (``--batch-size 1``: every sample
-alone, the baseline of the batches).
+alone, the baseline of the batches). Then the margins of one batch, both ways: the batched
+state matrices (goal_state_matrices) against Drake's Linearize of every sample's loop.
 
     python benchmarks/montecarlo_speed.py [--samples 1000] [--workers 2] [--batch-size 32]
         [--robot gough-stewart] [--law limbs] [--no-joint-sensors]
@@ -11,9 +12,32 @@ from __future__ import annotations
 
 import argparse
 import tempfile
+import time
 from pathlib import Path
 
-from drake_servo.analysis.montecarlo import MonteCarloStudy, ParameterErrors, run_study
+from drake_servo.analysis.linearization import goal_state_matrices, linearize_at_goal
+from drake_servo.analysis.montecarlo import (
+    MonteCarloStudy,
+    ParameterErrors,
+    run_study,
+    sample_inputs,
+    sample_setup,
+)
+
+
+def margin_costs(study: MonteCarloStudy) -> tuple[float, float]:
+    """ms per sample of one batch's margins: batched state matrices, and Linearize per loop."""
+    count = study.batch_size
+    setups = [sample_setup(study, sample_inputs(study, i)) for i in range(count)]
+    goal_state_matrices(setups)  # warm-up
+    start = time.perf_counter()
+    goal_state_matrices(setups)
+    batched = time.perf_counter() - start
+    start = time.perf_counter()
+    for setup in setups:
+        linearize_at_goal(setup)
+    alone = time.perf_counter() - start
+    return 1e3 * batched / count, 1e3 * alone / count
 
 
 def main() -> None:
@@ -44,6 +68,11 @@ def main() -> None:
             f"({60 * s['samples_per_second']:.0f}/min, {s['wall_time_s']:.1f} s)"
         )
     print(f"speed-up {pool['samples_per_second'] / serial['samples_per_second']:.2f}×")
+    batched, alone = margin_costs(study)
+    print(
+        f"margins of a batch of {study.batch_size}: state matrices {batched:.2f} ms per sample, "
+        f"Linearize {alone:.2f} ms per sample ({alone / batched:.1f}×)"
+    )
 
 
 if __name__ == "__main__":

@@ -291,6 +291,29 @@ def test_attachment_point_velocity_matches_finite_differences(name, label):
     check_blocks(name, f"G12, {label}", differential_errors(name)[f"G12, {label}"])
 
 
+@pytest.mark.parametrize("name", ROBOTS)
+def test_singularity_factors_factor_the_joint_rates_leg_by_leg(name):
+    """D_inv (checked against FD above) = W · rows with W block-diagonal, one regular block per
+    leg: the locked-actuator rows have D_inv's null space (Type 2), and each block's size is set
+    by the actuators' factors (Type 1): |W_i| = ∏ 1/(‖G_1i‖·factor) up to the leg's length."""
+    _, model, camera = robot(name)
+    per_leg = model.actuator_count // model.leg_count
+    for x in configurations(name):
+        for _, X_FB, p_FR in frames(camera, x):
+            legs, _, G1, G12, D, _ = model.kinematics(x, X_FB, p_FR)
+            moves, rows = model.singularity_factors(legs, G1, G12, X_FB)
+            assert moves.shape == (model.actuator_count,) and rows.shape == D.shape
+            assert np.linalg.matrix_rank(rows) == model.dof
+            for leg in range(model.leg_count):
+                block = slice(per_leg * leg, per_leg * (leg + 1))
+                W = D[block] @ np.linalg.pinv(rows[block])
+                np.testing.assert_allclose(W @ rows[block], D[block], atol=1e-9 * abs(D).max())
+                scale = np.prod(np.linalg.norm(G1[leg]) * moves[block])
+                if per_leg == 2:  # α̇1 carries 1/(L ‖a × u‖) (4.44)–(4.46)
+                    scale *= legs.length[leg] / np.linalg.norm(G1[leg])
+                assert abs(np.linalg.det(W)) * scale == pytest.approx(1.0, rel=1e-9)
+
+
 # 4. Limb interaction ---------------------------------------------------------------------------
 @pytest.mark.parametrize("name", ROBOTS)
 def test_limb_servo_matrix_matches_finite_differences(name):

@@ -14,10 +14,12 @@ import time
 import warnings
 
 import dask.distributed as distributed
+import numpy as np
 import pandas as pd
 import pytest
 
 from drake_servo.analysis import montecarlo
+from drake_servo.analysis.linearization import goal_state_matrices, linearize_at_goal, margin_of
 from drake_servo.analysis.montecarlo import (
     MonteCarloStudy,
     ParameterErrors,
@@ -27,6 +29,7 @@ from drake_servo.analysis.montecarlo import (
     run_sample,
     run_study,
     sample_inputs,
+    sample_setup,
 )
 from drake_servo.cli import main
 from drake_servo.diagrams.scenario import ScenarioError
@@ -139,7 +142,7 @@ def test_a_database_of_an_older_version_resumes_its_study(tmp_path):
 
 def test_a_study_observes_its_leg_set():
     study = MonteCarloStudy(samples=2, seed=1, duration=1.0, legs=[1, 3, 5])
-    setup = montecarlo._sample_setup(study, sample_inputs(study, 0))
+    setup = montecarlo.sample_setup(study, sample_inputs(study, 0))
     assert setup.observed_legs == (0, 2, 4)
     (row,) = run_batch(study.to_json(), [0])
     assert row["outcome"] in ("converged", "failed") and row["final_feature_error"] >= 0.0
@@ -295,8 +298,9 @@ def test_a_sample_over_its_wall_time_limit_is_recorded_failed_not_stalled():
     [("gough-stewart", "limbs", True), ("gough-stewart", "pose", True), ("par4", "limbs", False)],
 )
 def test_a_batch_of_samples_agrees_with_the_samples_run_alone(robot, law, joint_sensors):
-    """Batches (the default) against samples run alone: same verdicts and margins (each sample's
-    own Linearize), final errors within 2 %, times to converge within 0.05 s."""
+    """Batches (the default) against samples run alone: same verdicts and margins (each
+    sample's state matrix, in a batch or alone), final errors within 2 %, times to converge
+    within 0.05 s."""
     study = MonteCarloStudy(
         robot=robot,
         law=law,
@@ -311,8 +315,52 @@ def test_a_batch_of_samples_agrees_with_the_samples_run_alone(robot, law, joint_
         alone = run_sample(text, row["sample"])
         assert row["inputs"] == alone["inputs"]
         assert row["converged"] == alone["converged"] and row["failure"] == alone["failure"]
-        assert row["linearized_margin"] == alone["linearized_margin"]
+        assert row["linearized_margin"] == pytest.approx(alone["linearized_margin"], rel=1e-9)
         for key in ("final_translation_error_m", "final_rotation_error_rad"):
             assert row[key] == pytest.approx(alone[key], rel=0.02)
         if alone["converged"]:
             assert abs(row["time_to_converge_s"] - alone["time_to_converge_s"]) < 0.05
+
+
+@pytest.mark.parametrize(
+    "robot, law, joint_sensors",
+    [
+        ("gough-stewart", "limbs", True),
+        ("gough-stewart", "directions", True),
+        ("gough-stewart", "pose", False),
+        ("par4", "limbs", True),
+        ("orthoglide", "directions", True),
+        ("space", "pose", True),
+    ],
+)
+def test_batched_state_matrices_agree_with_drakes_linearize(robot, law, joint_sensors):
+    """The Monte Carlo margins (central differences of the batched float loop at the goal)
+    against Drake's Linearize (AutoDiffXd) of each sample's own loop, with base-point, focal and
+    camera-pose errors: A to 1e-7 of its largest entry, margins to 1e-6 (MARGIN_AGREEMENT)."""
+    study = MonteCarloStudy(
+        robot=robot,
+        law=law,
+        joint_sensors=joint_sensors,
+        samples=4,
+        seed=1,
+        errors=ParameterErrors(0.01, focal_relative=0.01, camera_position_m=0.01),
+    )
+    setups = [sample_setup(study, sample_inputs(study, i)) for i in range(study.samples)]
+    for A, setup in zip(goal_state_matrices(setups), setups, strict=True):
+        drake = linearize_at_goal(setup)
+        assert np.abs(A - drake.A).max() < 1e-7 * np.abs(drake.A).max()
+        assert abs(margin_of(A) - drake.margin) < montecarlo.MARGIN_AGREEMENT
+
+
+def test_a_study_checks_its_margins_against_linearize_on_a_random_subsample(tmp_path):
+    """Every study stores Drake's Linearize beside the batched margin for sample 0 and a random
+    ~5 % of the others, and its summary says they agree."""
+    study = dataclasses.replace(STUDY, samples=40, limb_noise_deg=0.0, duration=1.0)
+    summary = run_study(study, tmp_path / "check.db", progress=None)
+    checked = [i for i in range(study.samples) if montecarlo.checked_by_linearize(study, i)]
+    assert 0 in checked and len(checked) < study.samples / 4
+    store = StudyStore(tmp_path / "check.db")
+    rows = store.rows(1)
+    stored = [r["sample"] for r in rows if r["drake_linearize_margin"] is not None]
+    assert stored == checked and summary["margin_check"]["checked"] == len(checked)
+    assert summary["margin_check"]["agree"], summary["margin_check"]

@@ -10,7 +10,7 @@ import numpy as np
 from pydrake.systems.framework import InputPortSelection, OutputPortSelection
 from pydrake.systems.primitives import Linearize
 
-from drake_servo.diagrams.scenario import ScenarioError, ServoSetup
+from drake_servo.diagrams.scenario import ScenarioError, ServoSetup, stacked_setup
 from drake_servo.diagrams.servo import build_servo_diagram, servo_task
 from drake_servo.features.limbs import leg_direction_from_image_limbs
 from drake_servo.features.tasks import Measurements, leg_rows
@@ -86,6 +86,41 @@ def linearize_at_goal(setup: ServoSetup) -> LinearizationResult:
     wall_time = time.perf_counter() - start
     eigenvalues = sorted_eigenvalues(linear.A())
     return LinearizationResult(linear.A(), eigenvalues, float(eigenvalues[0].real), wall_time)
+
+
+# Central-difference step of goal_state_matrices (m and rad); its error: tests/test_montecarlo.py.
+STATE_MATRIX_STEP = 1e-5
+
+
+def goal_state_matrices(setups: list[ServoSetup], step: float = STATE_MATRIX_STEP) -> np.ndarray:
+    """A (samples, dof, dof) of a batch of loops at their goal, without noise: central
+    differences of the batched float loop (diagrams.scenario.stacked_setup), 2·dof evaluations
+    for every loop at once, instead of one AutoDiffXd ``Linearize`` per loop. They agree with
+    :func:`linearize_at_goal` (tests/test_montecarlo.py, and on a random subsample of every
+    Monte Carlo study). Only for continuous loops: a sampled or delayed camera has discrete
+    state (ScenarioError)."""
+    batch = stacked_setup([dc.replace(setup, limb_noise_deg=0.0) for setup in setups])
+    diagram = build_servo_diagram(batch, with_loggers=False)
+    context = diagram.CreateDefaultContext()
+    count, dof = len(setups), batch.model.dof
+    if context.num_discrete_state_groups() or context.num_continuous_states() != count * dof:
+        raise ScenarioError("a loop with a sampled or delayed camera has discrete state")
+    goals = np.broadcast_to(batch.goal, (count, dof))
+    A = np.empty((count, dof, dof))
+    for k in range(dof):
+        rates = []
+        for sign in (1.0, -1.0):
+            x = goals.copy()
+            x[:, k] += sign * step
+            context.SetContinuousState(x.reshape(-1))
+            rates.append(diagram.EvalTimeDerivatives(context).CopyToVector().reshape(count, dof))
+        A[:, :, k] = (rates[0] - rates[1]) / (2.0 * step)
+    return A
+
+
+def margin_of(A: np.ndarray) -> float:
+    """The largest real part of A's eigenvalues (< 0: locally asymptotically stable)."""
+    return float(sorted_eigenvalues(A)[0].real)
 
 
 def true_interaction_matrix(setup: ServoSetup, x=None) -> np.ndarray:

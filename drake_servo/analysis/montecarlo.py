@@ -27,7 +27,7 @@ import numpy as np
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.systems.analysis import SimulatorConfig
 
-from drake_servo.analysis.linearization import linearize_at_goal
+from drake_servo.analysis.linearization import goal_state_matrices, linearize_at_goal, margin_of
 from drake_servo.analysis.pools import process_pool, stop_pool
 from drake_servo.analysis.simulation import OUTCOMES, SimulationResult, simulate, simulate_batch
 from drake_servo.diagrams.scenario import (
@@ -190,6 +190,38 @@ def sample_inputs(study: MonteCarloStudy, index: int) -> dict:
     }
 
 
+# The fraction of samples whose margin Drake's Linearize also computes in a batch (and every
+# study's sample 0), chosen from (seed, index); where both exist they agree to this (relative to
+# the margin, at least 1/s).
+LINEARIZE_CHECK_FRACTION = 0.05
+MARGIN_AGREEMENT = 1e-6
+
+
+def checked_by_linearize(study: MonteCarloStudy, index: int) -> bool:
+    """Whether sample ``index`` is in the study's random subsample checked by Linearize."""
+    draw = np.random.default_rng([study.seed, index, 1]).random()
+    return index == 0 or draw < LINEARIZE_CHECK_FRACTION
+
+
+def _drake_margin(setup: ServoSetup, row: dict) -> float:
+    """Drake's Linearize of the sample's own loop (noise off); NaN, with the reason in
+    ``row["margin_failure"]``, when it fails."""
+    try:
+        return linearize_at_goal(dc.replace(setup, limb_noise_deg=0.0)).margin
+    except (Exception, SystemExit) as error:  # docs/conventions.md §Linearize failures
+        row["margin_failure"] = str(error)
+        return float("nan")
+
+
+def _batch_margins(setups: list[ServoSetup]) -> list[float] | None:
+    """Every loop's margin from goal_state_matrices (one batched diagram); None when the batch
+    cannot be differentiated so (a sampled camera, or a block that raises at a goal)."""
+    try:
+        return [margin_of(A) for A in goal_state_matrices(setups)]
+    except (Exception, SystemExit):
+        return None
+
+
 def run_sample(study_json: str, index: int) -> dict:
     """Run one sample alone (in a worker): its inputs, outcome and linearized margin."""
     return run_batch(study_json, [index], batch=False)[0]
@@ -197,21 +229,22 @@ def run_sample(study_json: str, index: int) -> dict:
 
 def run_batch(study_json: str, indices: list[int], batch: bool = True) -> list[dict]:
     """Run samples (in a worker), together as one batch (alone without ``batch``): per sample
-    its inputs, outcome and linearized margin at the goal (Drake's Linearize of its own loop)."""
+    its inputs, outcome and linearized margin at the goal. The margins come from the state
+    matrices of the samples' loops (goal_state_matrices, one batched diagram however the samples
+    are run) and, for the random subsample of :func:`checked_by_linearize`, also from Drake's
+    Linearize of the sample's own loop (``drake_linearize_margin``); when the loops cannot be
+    differentiated so, from Drake's Linearize."""
     study = _study_from_json(study_json)
     scenario = study.scenario()
     inputs = [sample_inputs(study, index) for index in indices]
-    setups = [_sample_setup(study, sample) for sample in inputs]
+    setups = [sample_setup(study, sample) for sample in inputs]
+    margins = _batch_margins(setups)
     rows = []
-    for index, sample, setup in zip(indices, inputs, setups, strict=True):
-        row = {"sample": index, "inputs": sample}
-        try:
-            row["linearized_margin"] = linearize_at_goal(
-                dc.replace(setup, limb_noise_deg=0.0)
-            ).margin
-        except (Exception, SystemExit) as error:  # docs/conventions.md §Linearize failures
-            row["linearized_margin"] = float("nan")
-            row["margin_failure"] = str(error)
+    for k, (index, sample, setup) in enumerate(zip(indices, inputs, setups, strict=True)):
+        row = {"sample": index, "inputs": sample, "drake_linearize_margin": None}
+        if margins is None or checked_by_linearize(study, index):
+            row["drake_linearize_margin"] = _drake_margin(setup, row)
+        row["linearized_margin"] = row["drake_linearize_margin"] if margins is None else margins[k]
         rows.append(row)
     if batch:
         results = simulate_batch(scenario, setups)
@@ -232,7 +265,7 @@ def run_batch(study_json: str, indices: list[int], batch: bool = True) -> list[d
     return rows
 
 
-def _sample_setup(study: MonteCarloStudy, inputs: dict) -> ServoSetup:
+def sample_setup(study: MonteCarloStudy, inputs: dict) -> ServoSetup:
     """The set-up of a sample: the study's, with the sample's start, noise seed and estimates.
     (The start was checked, reachable, regular and seen, by sample_inputs on the same set-up.)"""
     setup = dc.replace(
@@ -287,10 +320,14 @@ CREATE TABLE IF NOT EXISTS samples (
     inputs TEXT NOT NULL, converged INTEGER NOT NULL, final_translation_error_m REAL,
     final_rotation_error_rad REAL, time_to_converge_s REAL, linearized_margin REAL,
     failure TEXT, wall_time_s REAL, outcome TEXT, final_feature_error REAL,
-    PRIMARY KEY (study, sample));
+    drake_linearize_margin REAL, PRIMARY KEY (study, sample));
 """
 # Columns added since the first schema, with their types: added to older files on opening.
-ADDED_COLUMNS = {"outcome": "TEXT", "final_feature_error": "REAL"}
+ADDED_COLUMNS = {
+    "outcome": "TEXT",
+    "final_feature_error": "REAL",
+    "drake_linearize_margin": "REAL",
+}
 
 
 class StudyStore:
@@ -349,8 +386,8 @@ class StudyStore:
             self.connection.executemany(
                 "INSERT OR REPLACE INTO samples (study, sample, inputs, converged, "
                 "final_translation_error_m, final_rotation_error_rad, time_to_converge_s, "
-                "linearized_margin, failure, wall_time_s, outcome, final_feature_error) "
-                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                "linearized_margin, failure, wall_time_s, outcome, final_feature_error, "
+                "drake_linearize_margin) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                 [
                     (
                         study_id,
@@ -365,6 +402,7 @@ class StudyStore:
                         row["wall_time_s"],
                         row["outcome"],
                         row["final_feature_error"],
+                        row["drake_linearize_margin"],
                     )
                     for row in rows
                 ],
@@ -520,6 +558,22 @@ def _outcome_counts(rows: list[dict]) -> dict[str, int]:
     return {**counts, "unknown": unknown} if unknown else counts
 
 
+def _margin_check(rows: list[dict]) -> dict:
+    """How many samples' margins Drake's Linearize also computed, and the largest difference."""
+    pairs = [
+        (r["linearized_margin"], r["drake_linearize_margin"])
+        for r in rows
+        if r.get("drake_linearize_margin") is not None
+    ]
+    finite = [(a, b) for a, b in pairs if np.isfinite(a) and np.isfinite(b)]
+    differences = [abs(a - b) for a, b in finite]
+    return {
+        "checked": len(pairs),
+        "largest_difference": max(differences) if differences else None,
+        "agree": all(abs(a - b) <= MARGIN_AGREEMENT * max(1.0, abs(b)) for a, b in finite),
+    }
+
+
 def summarize(rows: list[dict], study: MonteCarloStudy, wall_time: float, ran: int) -> dict:
     """The ``drake-servo montecarlo --json`` summary."""
     return {
@@ -534,6 +588,7 @@ def summarize(rows: list[dict], study: MonteCarloStudy, wall_time: float, ran: i
         "linearized_stable_fraction": float(np.mean([r["linearized_margin"] < 0 for r in rows]))
         if rows
         else 0.0,
+        "margin_check": _margin_check(rows),
         "failures": sum(r["failure"] is not None for r in rows),
         "wall_time_s": wall_time,
         "samples_per_second": ran / wall_time if wall_time > 0 else 0.0,

@@ -15,6 +15,7 @@ import functools
 import numpy as np
 
 from drake_servo.math.lines import (
+    camera_line_and_scale,
     camera_line_from_image_line,
     cylinder_limbs,
     direction_from_limbs,
@@ -97,7 +98,7 @@ def limb_servo_matrix(
         G12: G^1_2i per leg, (legs, 3, dof).
         M: direction interaction M_i per leg (3.41), (legs, 3, dof).
     """
-    n_C = camera_line_from_image_line(n_im, K)
+    n_C, scale = camera_line_and_scale(n_im, K)
     L_C = limb_velocity_matrix(
         n_C,
         u_C[..., None, :],
@@ -105,6 +106,6 @@ def limb_servo_matrix(
         G12[..., None, :, :],
         M[..., None, :, :],
     )
-    L_im = image_line_jacobian(n_im, K) @ L_C
+    L_im = image_line_jacobian(n_im, K, scale) @ L_C
     N = -skew(n_im_desired) @ L_im
     return N.reshape(*N.shape[:-4], -1, N.shape[-1])

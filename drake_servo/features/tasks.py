@@ -30,12 +30,13 @@ from drake_servo.math.scalar import cross, dot, matvec, value_of
 @dc.dataclass(frozen=True)
 class Measurements:
     """What the extraction block measured: image limbs (legs, 2, 3), leg directions (legs, 3)
-    and the target pose (R_CP, p_CP)."""
+    and the target pose (R_CP, p_CP); None for what the reader does not use (a task's
+    ``reads``)."""
 
-    limbs: np.ndarray
-    directions: np.ndarray
-    R_CP: np.ndarray
-    p_CP: np.ndarray
+    limbs: np.ndarray | None
+    directions: np.ndarray | None
+    R_CP: np.ndarray | None
+    p_CP: np.ndarray | None
 
 
 @dc.dataclass(frozen=True)
@@ -46,6 +47,7 @@ class LimbTask:
     K: np.ndarray  # the intrinsics the controller believes in
 
     name = "limbs"
+    reads = ("limbs",)
     rows_per_leg = 3 * LIMBS_PER_LEG
 
     @property
@@ -69,6 +71,7 @@ class DirectionTask:
     desired_directions: np.ndarray  # (legs, 3), or (samples, legs, 3) for a batch
 
     name = "directions"
+    reads = ("directions",)
     rows_per_leg = 3
 
     @classmethod
@@ -112,6 +115,7 @@ class PoseTask:
     tool_rotation_ratio: float
 
     name = "pose"
+    reads = ("target_pose",)
     error_size = 6
     rows_per_leg = 0  # the target's error does not come from the legs
 

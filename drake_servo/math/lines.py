@@ -8,9 +8,12 @@ matrix K is (3, 3), or one per sample (S..., 3, 3) for stacks (S..., ..., 3) of 
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from drake_servo.math.scalar import (
+    IDENTITY_3,
     aligned,
     cross,
     matrix_from_entries,
@@ -74,8 +77,21 @@ def direction_from_limbs(n1_C: np.ndarray, n2_C: np.ndarray) -> np.ndarray:
 
 def intrinsic_matrix_inverse(K: np.ndarray) -> np.ndarray:
     """Closed-form inverse of the upper-triangular intrinsic matrix K (2.4) (of each, for one
-    per sample)."""
+    per sample); of one float K, computed once (a loop's K is constant) and read-only."""
     K = np.asarray(K)
+    if K.dtype == np.float64 and K.ndim == 2:
+        return _float_intrinsic_matrix_inverse(K.tobytes())
+    return _intrinsic_matrix_inverse(K)
+
+
+@functools.lru_cache(maxsize=16)
+def _float_intrinsic_matrix_inverse(K_bytes: bytes) -> np.ndarray:
+    inverse = _intrinsic_matrix_inverse(np.frombuffer(K_bytes).reshape(3, 3))
+    inverse.flags.writeable = False
+    return inverse
+
+
+def _intrinsic_matrix_inverse(K: np.ndarray) -> np.ndarray:
     au, auv, u0 = K[..., 0, 0], K[..., 0, 1], K[..., 0, 2]
     av, v0 = K[..., 1, 1], K[..., 1, 2]
     zero = 0.0 * au
@@ -96,12 +112,21 @@ def image_line_from_camera_line(n_C: np.ndarray, K: np.ndarray) -> np.ndarray:
 
 def camera_line_from_image_line(n_im: np.ndarray, K: np.ndarray) -> np.ndarray:
     """ᶜn = Kᵀ ⁱᵐn / ‖Kᵀ ⁱᵐn‖ (3.7)."""
+    return camera_line_and_scale(n_im, K)[0]
+
+
+def camera_line_and_scale(n_im: np.ndarray, K: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(ᶜn, ‖Kᵀ ⁱᵐn‖) of (3.7): the camera line and the scale of :func:`image_line_jacobian`."""
     m = row_times(n_im, K)  # row form of Kᵀ n
-    return m / norm(m)[..., None]
+    scale = norm(m)
+    return m / scale[..., None], scale
 
 
-def image_line_jacobian(n_im: np.ndarray, K: np.ndarray) -> np.ndarray:
-    """ⁱᵐJ_c = ‖Kᵀ ⁱᵐn‖ (I − ⁱᵐn ⁱᵐnᵀ) K⁻ᵀ (3.69): ⁱᵐṅ = ⁱᵐJ_c ᶜṅ for unit ᶜn."""
-    scale = norm(row_times(n_im, K))[..., None, None]
+def image_line_jacobian(n_im: np.ndarray, K: np.ndarray, scale=None) -> np.ndarray:
+    """ⁱᵐJ_c = ‖Kᵀ ⁱᵐn‖ (I − ⁱᵐn ⁱᵐnᵀ) K⁻ᵀ (3.69): ⁱᵐṅ = ⁱᵐJ_c ᶜṅ for unit ᶜn (``scale``:
+    ‖Kᵀ ⁱᵐn‖ when the caller has it, :func:`camera_line_and_scale`)."""
+    if scale is None:
+        scale = camera_line_and_scale(n_im, K)[1]
+    scale = scale[..., None, None]
     K_inverse_T = aligned(transposed(intrinsic_matrix_inverse(K)), n_im, 2)
-    return scale * (np.eye(3) - outer(n_im, n_im)) @ K_inverse_T
+    return scale * (IDENTITY_3 - outer(n_im, n_im)) @ K_inverse_T

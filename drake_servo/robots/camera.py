@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses as dc
+import functools
 
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
@@ -56,7 +57,7 @@ class PinholeCamera:
             height=round(self.height * factor) if height is None else height,
         )
 
-    @property
+    @functools.cached_property
     def X_CB(self) -> RigidTransform:
         return self.X_BC.inverse()
 
@@ -64,23 +65,20 @@ class PinholeCamera:
         """Pixel coordinates of points (N×3, or any stack (..., 3), camera frame); NaN for
         points behind the camera."""
         p = np.atleast_2d(np.asarray(p_CP, dtype=float))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            uvw = p @ self.K.T
-            uv = uvw[..., :2] / uvw[..., 2:3]
-        uv[p[..., 2] <= 0.0] = np.nan
-        return uv
+        uvw = p @ self.K.T
+        uv = np.full((*uvw.shape[:-1], 2), np.nan)
+        return np.divide(uvw[..., :2], uvw[..., 2:3], out=uv, where=p[..., 2:3] > 0.0)
 
     def sees(self, p_CP: np.ndarray, margin_px: float = 0.0) -> np.ndarray:
         """For each point (N×3, or any stack (..., 3), camera frame): in front of the camera
         and inside the image."""
-        uv = self.pixels(p_CP)
-        with np.errstate(invalid="ignore"):
-            return (
-                (uv[..., 0] >= margin_px)
-                & (uv[..., 0] <= self.width - margin_px)
-                & (uv[..., 1] >= margin_px)
-                & (uv[..., 1] <= self.height - margin_px)
-            )
+        uv = self.pixels(p_CP)  # NaN (behind) compares False, without a warning
+        return (
+            (uv[..., 0] >= margin_px)
+            & (uv[..., 0] <= self.width - margin_px)
+            & (uv[..., 1] >= margin_px)
+            & (uv[..., 1] <= self.height - margin_px)
+        )
 
 
 @dc.dataclass(frozen=True)

@@ -14,7 +14,7 @@ import dataclasses as dc
 import numpy as np
 
 from drake_servo.math.rotation import skew
-from drake_servo.math.scalar import dot, norm, outer
+from drake_servo.math.scalar import IDENTITY_3, dot, norm, outer
 
 
 @dc.dataclass(frozen=True)
@@ -48,8 +48,10 @@ def rigid_nacelle_point_velocity_matrix(p_FA2: np.ndarray, p_FR: np.ndarray) -> 
     (docs/conventions.md §Print corrections).
     """
     S = -skew(p_FA2 - p_FR)
-    identity = np.broadcast_to(np.eye(3), S.shape).astype(S.dtype)
-    return np.concatenate([identity, S], axis=-1)
+    G12 = np.empty((*S.shape[:-1], 6), dtype=S.dtype)
+    G12[..., :3] = IDENTITY_3
+    G12[..., 3:] = S
+    return G12
 
 
 def actuated_joint_rate_row(u: np.ndarray, G1: np.ndarray, G12: np.ndarray) -> np.ndarray:
@@ -59,5 +61,5 @@ def actuated_joint_rate_row(u: np.ndarray, G1: np.ndarray, G12: np.ndarray) -> n
 
 def direction_interaction(u: np.ndarray, length, G1: np.ndarray, G12: np.ndarray) -> np.ndarray:
     """M_i of (3.41): u̇_i = M_i τ, M_i = (1/L)(I − G_1i u_iᵀ/(u_iᵀ G_1i)) G^1_2i."""
-    projector = np.eye(3) - outer(G1, u) / dot(u, G1)[..., None, None]
+    projector = IDENTITY_3 - outer(G1, u) / dot(u, G1)[..., None, None]
     return projector @ G12 / np.asarray(length)[..., None, None]

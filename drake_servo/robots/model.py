@@ -22,6 +22,7 @@ from drake_servo.math.pose import (
     twist_from_coordinate_rates_matrix,
 )
 from drake_servo.math.scalar import (
+    IDENTITY_3,
     condition_number,
     cross,
     dot,
@@ -36,6 +37,9 @@ from drake_servo.math.scalar import (
 from drake_servo.robots.description import NACELLE_KINDS, RobotDescription
 from drake_servo.robots.legs import LegGeometry, actuated_joint_rate_row, direction_interaction
 from drake_servo.robots.nacelles import NACELLES
+
+_ORIGIN = np.zeros(3)
+_ORIGIN.flags.writeable = False
 
 # Above this condition number of D_inv a configuration is treated as singular.
 SINGULAR_CONDITION_NUMBER = 1e6
@@ -53,7 +57,7 @@ def frame_arrays(X_FB) -> tuple[np.ndarray, np.ndarray]:
     """(R_FB, p_FB) of a RigidTransform, of None (the identity), or of a pair of arrays (one
     frame per sample of a batch: (S..., 3, 3) and (S..., 3))."""
     if X_FB is None:
-        return np.eye(3), np.zeros(3)
+        return IDENTITY_3, _ORIGIN
     if isinstance(X_FB, tuple):
         return X_FB
     return X_FB.rotation().matrix(), X_FB.translation()
@@ -323,6 +327,26 @@ class ParallelRobotModel:
         M = self.direction_interaction_matrices(legs, G1, G12)
         second = (a_cross_u[..., None, :] @ M)[..., 0, :] / dot(a_cross_u, a_cross_u)[..., None]
         return np.stack([rows, second], axis=-2).reshape(*rows.shape[:-2], -1, self.dof)
+
+    def singularity_factors(self, legs: LegGeometry, G1, G12, X_FB=None):
+        """The two factors of D_inv (3.27)–(3.30) whose degeneracies are the robot's own
+        singularities: per actuator, how much it moves its leg — |u_iᵀ G_1i|/‖G_1i‖, and
+        ‖a_i × u_i‖ for a second actuator (Type 1, serial, at 0) — and the rows whose null space
+        is the platform's motion with every actuator locked, u_iᵀ G^1_2i, and
+        (a_i × u_i)ᵀ G^1_2i/‖a_i × u_i‖ for a second actuator (Type 2, parallel, where they lose
+        rank). D_inv is these rows times a block-diagonal matrix, one block per leg."""
+        u = legs.u_F
+        moves = np.abs(dot(u, G1)) / norm(G1)
+        rows = (u[..., None, :] @ G12)[..., 0, :]
+        if not self.has_second_actuator:
+            return moves, rows
+        R_FB = frame_arrays(X_FB)[0]
+        a_cross_u = cross(self.second_axes_B @ transposed(R_FB), u)
+        second_moves = norm(a_cross_u)
+        second_rows = (a_cross_u[..., None, :] @ G12)[..., 0, :] / second_moves[..., None]
+        moves = np.stack([moves, second_moves], axis=-1).reshape(*moves.shape[:-1], -1)
+        rows = np.stack([rows, second_rows], axis=-2).reshape(*rows.shape[:-2], -1, self.dof)
+        return moves, rows
 
     def kinematics(self, x, X_FB: RigidTransform | None = None, p_FR=None):
         """(legs, q, G_1, G^1_2, D_inv, M) at the coordinates x, in F, twist at R (default E)."""

@@ -119,9 +119,9 @@ def ServoController_(T):
 
         def _measurements(self, context) -> Measurements:
             return measurements_from_ports(
-                self._limbs.Eval(context),
-                self._u.Eval(context),
-                self._target.Eval(context),
+                context,
+                (self._limbs, self._u, self._target),
+                self.task.reads,
                 self.model.leg_count,
                 self.samples,
             )
@@ -160,6 +160,8 @@ def ServoController_(T):
                 return weights, L, [reason] * int(np.prod(self.samples))
             too_few = weights.sum(axis=-1) < self.model.dof
             cond = condition_numbers(L)
+            if not too_few.any() and (cond <= SINGULAR_CONDITION_NUMBER).all():
+                return weights, L, [""] * int(np.prod(self.samples))
             reasons = np.full(self.samples, "", dtype=object)
             for sample in np.ndindex(self.samples):
                 if not too_few[sample] and cond[sample] <= SINGULAR_CONDITION_NUMBER:

@@ -41,16 +41,29 @@ def declare_measurement_ports(system, leg_count: int, samples: int | None):
 
 
 def measurements_from_ports(
-    limbs, directions, target_pose, leg_count: int, samples: tuple = ()
+    context, ports, reads: tuple[str, ...], leg_count: int, samples: tuple = ()
 ) -> Measurements:
-    """Measurements from the extraction block's flattened outputs (sample-major for a batch)."""
-    target_pose = target_pose.reshape(*samples, 12)
-    return Measurements(
-        limbs.reshape(*samples, leg_count, LIMBS_PER_LEG, 3),
-        directions.reshape(*samples, leg_count, 3),
-        target_pose[..., 3:].reshape(*samples, 3, 3),
-        target_pose[..., :3],
-    )
+    """The measurements named in ``reads`` ("limbs", "directions", "target_pose") from the
+    extraction block's flattened outputs (sample-major for a batch) on ``ports`` (those of
+    :func:`declare_measurement_ports`); the others are None and not evaluated, so that the
+    blocks upstream compute only what a law uses."""
+    limbs_port, directions_port, target_port = ports
+    limbs = directions = R_CP = p_CP = None
+    if "limbs" in reads:
+        limbs = limbs_port.Eval(context).reshape(*samples, leg_count, LIMBS_PER_LEG, 3)
+    if "directions" in reads:
+        directions = directions_port.Eval(context).reshape(*samples, leg_count, 3)
+    if "target_pose" in reads:
+        target_pose = target_port.Eval(context).reshape(*samples, 12)
+        R_CP, p_CP = target_pose[..., 3:].reshape(*samples, 3, 3), target_pose[..., :3]
+    return Measurements(limbs, directions, R_CP, p_CP)
+
+
+def estimation_reads(from_target_pose: bool, joint_sensors: bool) -> tuple[str, ...]:
+    """The measurements :func:`estimated_kinematics` reads."""
+    if from_target_pose:
+        return ("target_pose",)
+    return ("directions",) if joint_sensors else ("limbs",)
 
 
 def estimated_kinematics(
@@ -149,9 +162,9 @@ def KinematicsEstimation_(T):
 
         def _calc_kinematics(self, context, value):
             measured = measurements_from_ports(
-                self._limbs.Eval(context),
-                self._u.Eval(context),
-                self._target.Eval(context),
+                context,
+                (self._limbs, self._u, self._target),
+                estimation_reads(self.from_target_pose, self.joint_sensors),
                 self.model.leg_count,
                 self.samples,
             )
