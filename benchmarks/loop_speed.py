@@ -1,5 +1,7 @@
 """Benchmark of the Gough-Stewart limb-servo loop (not a test): simulation speed, the cost of
-each block per evaluation, and the time of one Drake ``Linearize`` at the goal.
+each block per evaluation, the time of one Drake ``Linearize`` at the goal, and the framework's
+floor: one evaluation of the same diagram (blocks, ports, connections) whose blocks compute
+nothing.
 
     python benchmarks/loop_speed.py [--repeats 5] [--json]
 """
@@ -13,6 +15,8 @@ import statistics
 import time
 
 import numpy as np
+from pydrake.common.value import AbstractValue, Value
+from pydrake.systems.framework import DiagramBuilder, LeafSystem, PortDataType
 
 from drake_servo.analysis.linearization import linearize_at_goal
 from drake_servo.analysis.simulation import simulate
@@ -53,6 +57,78 @@ def block_costs(setup, evaluations: int = 2000) -> dict[str, float]:
     return {name: 1e6 * total / evaluations for name, total in totals.items()}
 
 
+class _StandIn(LeafSystem):
+    """A block with ``system``'s ports and continuous state that computes nothing: each output
+    (and its derivatives) is zeros, after evaluating every input; a block with state (the
+    plant) reads its state only for its outputs, as the plant does."""
+
+    def __init__(self, system) -> None:
+        super().__init__()
+        states = system.CreateDefaultContext().num_continuous_states()
+        if states:
+            self.DeclareContinuousState(states)
+        self._inputs = [
+            self.DeclareVectorInputPort(port.get_name(), port.size())
+            if port.get_data_type() == PortDataType.kVectorValued
+            else self.DeclareAbstractInputPort(port.get_name(), Value[object]())
+            for port in (system.get_input_port(i) for i in range(system.num_input_ports()))
+        ]
+        self._reads_inputs = not states
+        depends = {self.xc_ticket()} if states else {self.all_sources_ticket()}
+        for i in range(system.num_output_ports()):
+            port = system.get_output_port(i)
+            if port.get_data_type() == PortDataType.kVectorValued:
+                self.DeclareVectorOutputPort(
+                    port.get_name(), port.size(), self._zeros, prerequisites_of_calc=depends
+                )
+            else:
+                self.DeclareAbstractOutputPort(
+                    port.get_name(), Value[object], self._nothing, prerequisites_of_calc=depends
+                )
+
+    def _read_inputs(self, context) -> None:
+        for port in self._inputs if self._reads_inputs else ():
+            if port.HasValue(context):
+                port.Eval(context)
+
+    def _zeros(self, context, output) -> None:
+        self._read_inputs(context)
+        output.SetFromVector(np.zeros(output.size()))
+
+    def _nothing(self, context, value: AbstractValue) -> None:
+        self._read_inputs(context)
+        value.set_value(())
+
+    def DoCalcTimeDerivatives(self, context, derivatives) -> None:
+        if self._reads_inputs:  # no state, nothing to integrate
+            return
+        for port in self._inputs:
+            if port.HasValue(context):
+                port.Eval(context)
+        derivatives.get_mutable_vector().SetFromVector(np.zeros(derivatives.size()))
+
+
+def framework_floor_us(setup, evaluations: int = 5000) -> float:
+    """µs per evaluation of the loop's diagram rebuilt with :class:`_StandIn` blocks."""
+    real = build_servo_diagram(setup, with_loggers=False)
+    builder = DiagramBuilder()
+    stand_ins = {system: builder.AddSystem(_StandIn(system)) for system in real.GetSystems()}
+    for (to_system, to_port), (from_system, from_port) in real.connection_map().items():
+        builder.Connect(
+            stand_ins[from_system].get_output_port(from_port),
+            stand_ins[to_system].get_input_port(to_port),
+        )
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    rng = np.random.default_rng(0)
+    states = [rng.normal(size=context.num_continuous_states()) for _ in range(evaluations)]
+    start = time.perf_counter()
+    for x in states:
+        context.SetContinuousState(x)
+        diagram.EvalTimeDerivatives(context)
+    return 1e6 * (time.perf_counter() - start) / evaluations
+
+
 def main() -> None:
     arguments = argparse.ArgumentParser(description=__doc__)
     arguments.add_argument("--repeats", type=int, default=5)
@@ -78,6 +154,7 @@ def main() -> None:
         "linearize_ms": linearize_ms,
         "microseconds_per_block_evaluation": costs,
         "microseconds_per_loop_evaluation": sum(costs.values()),
+        "microseconds_per_framework_evaluation": framework_floor_us(setup),
     }
     if args.json:
         print(json.dumps(report, indent=2))
@@ -92,6 +169,8 @@ def main() -> None:
     for name, cost in costs.items():
         print(f"    {name:20s} {cost:7.1f}")
     print(f"    {'whole loop':20s} {report['microseconds_per_loop_evaluation']:7.1f}")
+    floor = report["microseconds_per_framework_evaluation"]
+    print(f"  the same diagram with blocks that compute nothing: {floor:.1f} µs per evaluation")
 
 
 if __name__ == "__main__":

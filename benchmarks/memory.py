@@ -8,7 +8,7 @@ the command's processes (itself, the fork server, the workers).
         [--workers 2] [--skip-study]
 
 Linux only: it reads /proc. The study is the Monte Carlo benchmark's (ten-second Gough-Stewart
-limb-law samples, 1 cm base-point errors, batches of 32).
+limb-law samples, 1 cm base-point errors, batches of 64).
 """
 
 from __future__ import annotations

@@ -1,10 +1,10 @@
 """Monte Carlo throughput (not a test): samples per second of ten-second Gough-Stewart limb-loop
 samples (analytic camera, 1 cm base-point errors), serial and with a local process pool, as a
-ratio in the same run; in batches of 32 samples by default (``--batch-size 1``: every sample
+ratio in the same run; in batches of 64 samples by default (``--batch-size 1``: every sample
 alone, the baseline of the batches). Then the margins of one batch, both ways: the batched
 state matrices (goal_state_matrices) against Drake's Linearize of every sample's loop.
 
-    python benchmarks/montecarlo_speed.py [--samples 1000] [--workers 2] [--batch-size 32]
+    python benchmarks/montecarlo_speed.py [--samples 1000] [--workers 2] [--batch-size 64]
         [--robot gough-stewart] [--law limbs] [--no-joint-sensors]
 """
 
@@ -23,21 +23,33 @@ from drake_servo.analysis.montecarlo import (
     sample_inputs,
     sample_setup,
 )
+from drake_servo.analysis.simulation import simulate_batch
 
 
-def margin_costs(study: MonteCarloStudy) -> tuple[float, float]:
-    """ms per sample of one batch's margins: batched state matrices, and Linearize per loop."""
+def batch_costs(study: MonteCarloStudy) -> dict[str, float]:
+    """ms per sample of one batch (its second, the first warms up), serial, in this process:
+    inputs and set-ups, the batched simulation, the margins by batched state matrices, and
+    Drake's Linearize of every loop (which a study runs on a 5 % subsample only)."""
+    costs = dict.fromkeys(("inputs and set-ups", "simulation", "state matrices", "Linearize"), 0.0)
     count = study.batch_size
-    setups = [sample_setup(study, sample_inputs(study, i)) for i in range(count)]
-    goal_state_matrices(setups)  # warm-up
-    start = time.perf_counter()
-    goal_state_matrices(setups)
-    batched = time.perf_counter() - start
-    start = time.perf_counter()
-    for setup in setups:
-        linearize_at_goal(setup)
-    alone = time.perf_counter() - start
-    return 1e3 * batched / count, 1e3 * alone / count
+    for batch in range(2):
+        indices = range(batch * count, (batch + 1) * count)
+        start = time.perf_counter()
+        setups = [sample_setup(study, sample_inputs(study, i)) for i in indices]
+        setup_time = time.perf_counter() - start
+        start = time.perf_counter()
+        simulate_batch(study.scenario(), setups)
+        simulation = time.perf_counter() - start
+        start = time.perf_counter()
+        goal_state_matrices(setups)
+        matrices = time.perf_counter() - start
+        start = time.perf_counter()
+        for setup in setups:
+            linearize_at_goal(setup)
+        linearize = time.perf_counter() - start
+    for name, seconds in zip(costs, (setup_time, simulation, matrices, linearize), strict=True):
+        costs[name] = 1e3 * seconds / count
+    return costs
 
 
 def main() -> None:
@@ -68,11 +80,12 @@ def main() -> None:
             f"({60 * s['samples_per_second']:.0f}/min, {s['wall_time_s']:.1f} s)"
         )
     print(f"speed-up {pool['samples_per_second'] / serial['samples_per_second']:.2f}×")
-    batched, alone = margin_costs(study)
-    print(
-        f"margins of a batch of {study.batch_size}: state matrices {batched:.2f} ms per sample, "
-        f"Linearize {alone:.2f} ms per sample ({alone / batched:.1f}×)"
-    )
+    costs = batch_costs(study)
+    print(f"one batch of {study.batch_size}, serial, ms per sample:")
+    for name, ms in costs.items():
+        print(f"  {name:20s} {ms:6.2f}")
+    ratio = costs["Linearize"] / costs["state matrices"]
+    print(f"margins: Linearize of every loop / batched state matrices = {ratio:.1f}×")
 
 
 if __name__ == "__main__":

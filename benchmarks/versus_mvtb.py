@@ -6,7 +6,8 @@ default run, against one step of the toolbox's IBVS (4 points), IBVS_l (3 lines)
 points and a pose estimate), graphics off. Rounds alternate: ours in this process, then the
 toolbox's in its own virtual environment (``benchmarks/mvtb_steps.py``; its opencv-python and
 opencv-contrib-python clash with our opencv-python-headless), made on first use with the version
-pinned in pyproject.toml's ``mvtb-benchmark`` extra and reused after. Prints each round's ratios
+pinned in pyproject.toml's ``mvtb-benchmark`` extra (with this interpreter's Python version) and
+reused after. Prints each round's ratios
 and their medians.
 
     python benchmarks/versus_mvtb.py [--rounds 5] [--venv DIR] [--json]
@@ -16,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import statistics
 import subprocess
@@ -32,7 +34,13 @@ from drake_servo.diagrams.scenario import Scenario, make_setup
 from drake_servo.diagrams.servo import build_servo_diagram
 
 HERE = Path(__file__).resolve().parent
-DEFAULT_VENV = Path.home() / ".cache" / "drake_servo" / "mvtb-venv"
+# One per Python version: the toolbox runs on the same interpreter version as our loop.
+DEFAULT_VENV = (
+    Path.home()
+    / ".cache"
+    / "drake_servo"
+    / f"mvtb-venv-py{sys.version_info[0]}.{sys.version_info[1]}"
+)
 EVALUATIONS = 1000  # loop evaluations per round, timed in blocks
 BLOCK = 50
 
@@ -43,22 +51,36 @@ def toolbox_requirement() -> list[str]:
     return project["project"]["optional-dependencies"]["mvtb-benchmark"]
 
 
+def _toolbox_environment() -> dict[str, str]:
+    """This process's environment without PYTHONPATH: the toolbox's side sees nothing of ours."""
+    return {name: value for name, value in os.environ.items() if name != "PYTHONPATH"}
+
+
 def toolbox_python(folder: Path) -> Path:
     """The toolbox venv's interpreter, made (and the toolbox installed) when missing."""
     python = folder / "bin" / "python"
     check = [str(python), "-c", "import machinevisiontoolbox"]
-    if python.exists() and subprocess.run(check, capture_output=True).returncode == 0:
+    environment = _toolbox_environment()
+    if (
+        python.exists()
+        and subprocess.run(check, capture_output=True, env=environment).returncode == 0
+    ):
         return python
     print(f"making the toolbox's virtual environment in {folder} ...", file=sys.stderr)
     venv.create(folder, with_pip=True, clear=True)
-    subprocess.run([str(python), "-m", "pip", "install", "-q", *toolbox_requirement()], check=True)
+    install = [str(python), "-m", "pip", "install", "-q", *toolbox_requirement()]
+    subprocess.run(install, check=True, env=environment)
     return python
 
 
 def toolbox_round(python: Path) -> dict[str, float]:
     """One round of the toolbox's steps, µs per step."""
     out = subprocess.run(
-        [str(python), str(HERE / "mvtb_steps.py")], capture_output=True, text=True, check=True
+        [str(python), str(HERE / "mvtb_steps.py")],
+        capture_output=True,
+        text=True,
+        check=True,
+        env=_toolbox_environment(),
     )
     return json.loads(out.stdout.strip().splitlines()[-1])
 

@@ -828,7 +828,7 @@ def parser() -> argparse.ArgumentParser:
         "--batch-size",
         type=number(int, at_least=1, at_most=MAX_BATCH_SIZE),
         default=None,
-        help="samples integrated together, evaluated at once by the blocks (default 32; 1: "
+        help="samples integrated together, evaluated at once by the blocks (default 64; 1: "
         "one by one)",
     )
     montecarlo.add_argument("--scheduler", default="", help="a Dask scheduler's address")

@@ -203,3 +203,26 @@ def test_the_leg_sets_page_lists_the_minimal_sets_the_code_finds_at_the_goal():
             assert f"| {robot} | {law} | {listed} |" in page, (
                 f"docs/leg_sets.md is stale for {robot} / {law} (python analysis/leg_sets_study.py)"
             )
+
+
+def test_the_readme_integrator_table_counts_are_the_codes():
+    """The README's integrator table: the steps and loop evaluations of the default row and of
+    uncapped RK5 are what benchmarks/integrators.py's run gives (±3 steps between drake builds)."""
+    import importlib.util
+
+    from drake_servo.diagrams.scenario import Scenario, default_duration, make_setup
+
+    path = DOCS.parent / "benchmarks" / "integrators.py"
+    spec = importlib.util.spec_from_file_location("integrators", path)
+    integrators = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(integrators)
+    readme = (DOCS.parent / "README.md").read_text()
+    scenario = Scenario()
+    setup = make_setup(scenario)
+    for row in (r"runge_kutta5 \(the default\) \| 1e-08 \| 0.1", r"runge_kutta5 \| 1e-08 \| 0.5"):
+        quoted = re.search(row + r" \| (\d+) \| (\d+) \|", readme)
+        assert quoted, f"README.md: the integrator table's row {row!r} is gone"
+        scheme, accuracy, step = "runge_kutta5", 1e-8, float(row.rsplit("| ", 1)[1])
+        run = integrators.run(setup, default_duration(scenario), scheme, accuracy, step)
+        assert int(quoted[1]) == pytest.approx(run["steps"], abs=3)
+        assert int(quoted[2]) == pytest.approx(run["evaluations"], abs=21)

@@ -1046,3 +1046,22 @@ def test_autodiff_line_functions_accept_a_single_vector(name):
     x[3:] /= np.linalg.norm(x[3:])
     flat(f(x))  # the float path works
     check_autodiff(f, x)
+
+
+@pytest.mark.parametrize("dof", [6, 4, 3])
+def test_pose_errors_of_a_log_equal_pose_error_of_each_pose(dof):
+    """The vectorized errors of a logged trajectory (analysis.simulation.pose_errors) equal
+    math.pose.pose_error of each pose, near the goal, far from it and near a half turn."""
+    from drake_servo.analysis.simulation import pose_errors
+    from drake_servo.math.pose import pose_error, pose_from_coordinates
+
+    rng = np.random.default_rng(dof)
+    goal = rng.normal(size=dof)
+    poses = goal + 0.3 * rng.normal(size=(60, dof))
+    poses[0] = goal
+    poses[1, 3:] = goal[3:] + 1e-9
+    if dof > 3:
+        poses[2, 3] = goal[3] + 3.1
+    X_goal = pose_from_coordinates(goal, dof)
+    expected = [pose_error(pose_from_coordinates(x, dof), X_goal) for x in poses]
+    np.testing.assert_allclose(pose_errors(poses, goal, dof), expected, rtol=0, atol=1e-12)

@@ -298,9 +298,9 @@ def test_a_sample_over_its_wall_time_limit_is_recorded_failed_not_stalled():
     [("gough-stewart", "limbs", True), ("gough-stewart", "pose", True), ("par4", "limbs", False)],
 )
 def test_a_batch_of_samples_agrees_with_the_samples_run_alone(robot, law, joint_sensors):
-    """Batches (the default) against samples run alone: same verdicts and margins (each
-    sample's state matrix, in a batch or alone), final errors within 2 %, times to converge
-    within 0.05 s."""
+    """Batches (the default) against samples run alone: same verdicts, margins within
+    MARGIN_AGREEMENT (the batch's state matrices against each sample's Linearize), final errors
+    within 2 %, times to converge within 0.05 s."""
     study = MonteCarloStudy(
         robot=robot,
         law=law,
@@ -315,7 +315,9 @@ def test_a_batch_of_samples_agrees_with_the_samples_run_alone(robot, law, joint_
         alone = run_sample(text, row["sample"])
         assert row["inputs"] == alone["inputs"]
         assert row["converged"] == alone["converged"] and row["failure"] == alone["failure"]
-        assert row["linearized_margin"] == pytest.approx(alone["linearized_margin"], rel=1e-9)
+        assert row["linearized_margin"] == pytest.approx(
+            alone["linearized_margin"], abs=montecarlo.MARGIN_AGREEMENT
+        )
         for key in ("final_translation_error_m", "final_rotation_error_rad"):
             assert row[key] == pytest.approx(alone[key], rel=0.02)
         if alone["converged"]:
@@ -364,3 +366,21 @@ def test_a_study_checks_its_margins_against_linearize_on_a_random_subsample(tmp_
     stored = [r["sample"] for r in rows if r["drake_linearize_margin"] is not None]
     assert stored == checked and summary["margin_check"]["checked"] == len(checked)
     assert summary["margin_check"]["agree"], summary["margin_check"]
+
+
+def test_resuming_a_study_stored_with_another_batch_size_says_which(tmp_path, capsys):
+    """A study stored with --batch-size 32 (the default before 64) is not started again by a
+    --resume without it: one line names the batch size to pass; with it, it resumes."""
+    study = dataclasses.replace(STUDY, samples=2, duration=1.0, batch_size=32)
+    run_study(study, tmp_path / "old.db", progress=None)
+    with pytest.raises(ScenarioError, match="--batch-size 32"):
+        run_study(dataclasses.replace(study, batch_size=64), tmp_path / "old.db", resume=True)
+    assert run_study(study, tmp_path / "old.db", resume=True, progress=None)["completed"] == 2
+    assert f"(default {MonteCarloStudy.batch_size};" in " ".join(
+        subprocess.run(
+            [sys.executable, "-m", "drake_servo.cli", "montecarlo", "--help"],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.split()
+    )

@@ -107,7 +107,7 @@ class MonteCarloStudy:
     accuracy: float = 1e-6
     max_step_size: float = 1.0
     max_wall_time_s: float = 60.0
-    batch_size: int = 32
+    batch_size: int = 64
 
     def to_json(self) -> str:
         return json.dumps(dc.asdict(self), sort_keys=True)
@@ -229,16 +229,17 @@ def run_sample(study_json: str, index: int) -> dict:
 
 def run_batch(study_json: str, indices: list[int], batch: bool = True) -> list[dict]:
     """Run samples (in a worker), together as one batch (alone without ``batch``): per sample
-    its inputs, outcome and linearized margin at the goal. The margins come from the state
-    matrices of the samples' loops (goal_state_matrices, one batched diagram however the samples
-    are run) and, for the random subsample of :func:`checked_by_linearize`, also from Drake's
-    Linearize of the sample's own loop (``drake_linearize_margin``); when the loops cannot be
-    differentiated so, from Drake's Linearize."""
+    its inputs, outcome and linearized margin at the goal. For two samples or more the margins
+    come from the state matrices of their loops (goal_state_matrices, one batched diagram) and,
+    for the random subsample of :func:`checked_by_linearize`, also from Drake's Linearize of the
+    sample's own loop (``drake_linearize_margin``); for one sample (``--batch-size 1``, where
+    Linearize costs no more), or when the loops cannot be differentiated so, from Drake's
+    Linearize. The batches are fixed by the indices, so each sample's method is too."""
     study = _study_from_json(study_json)
     scenario = study.scenario()
     inputs = [sample_inputs(study, index) for index in indices]
     setups = [sample_setup(study, sample) for sample in inputs]
-    margins = _batch_margins(setups)
+    margins = _batch_margins(setups) if len(setups) > 1 else None
     rows = []
     for k, (index, sample, setup) in enumerate(zip(indices, inputs, setups, strict=True)):
         row = {"sample": index, "inputs": sample, "drake_linearize_margin": None}
@@ -330,6 +331,20 @@ ADDED_COLUMNS = {
 }
 
 
+def _refuse_other_batch_size(connection, study: MonteCarloStudy) -> None:
+    """On --resume of a study stored with another batch size (the default was 32 before), say
+    so instead of starting it again: the batches are part of a study's results."""
+    for (stored,) in connection.execute("SELECT description FROM studies"):
+        other = _study_from_json(stored)
+        if other.batch_size != study.batch_size and (
+            dc.replace(other, batch_size=study.batch_size) == study
+        ):
+            raise ScenarioError(
+                f"the study to resume was stored with --batch-size {other.batch_size} (this "
+                f"run's is {study.batch_size}): pass --batch-size {other.batch_size} to finish it"
+            )
+
+
 class StudyStore:
     """One SQLite file of studies and their samples (one row per sample, written as its batch
     arrives; each batch is its own transaction, so a killed run leaves only whole batches)."""
@@ -362,6 +377,8 @@ class StudyStore:
             ),
             None,
         )
+        if resume and not found:
+            _refuse_other_batch_size(self.connection, study)
         if found and not resume:
             raise ScenarioError(
                 f"{self.path} already holds this study (id {found[0]}): pass --resume to finish "

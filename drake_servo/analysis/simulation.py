@@ -20,7 +20,8 @@ from drake_servo.diagrams.scenario import (
     stacked_setup,
 )
 from drake_servo.diagrams.servo import LOGGED_SIGNALS, build_servo_diagram
-from drake_servo.math.pose import pose_error, pose_from_coordinates
+from drake_servo.math.pose import pose_error, pose_from_coordinates, rotation_of_coordinates
+from drake_servo.math.rotation import theta_u_from_rotation
 from drake_servo.robots.model import SingularConfigurationError
 from drake_servo.visualization.camera_frames import FrameRecording
 
@@ -43,9 +44,15 @@ class SimulationResult:
 
 
 def pose_errors(poses: np.ndarray, goal: np.ndarray, dof: int) -> np.ndarray:
-    """(k, 2) translation (m) and rotation (rad) errors of logged poses to the goal."""
-    X_goal = pose_from_coordinates(goal, dof)
-    return np.array([pose_error(pose_from_coordinates(x, dof), X_goal) for x in poses])
+    """(k, 2) translation (m) and rotation (rad) errors of logged poses (k, dof) to the goal:
+    :func:`~drake_servo.math.pose.pose_error` of each, for the whole log at once."""
+    poses, goal = np.asarray(poses, dtype=float), np.asarray(goal, dtype=float)
+    translation = np.linalg.norm(poses[..., :3] - goal[:3], axis=-1)
+    if dof == 3:
+        return np.stack([translation, np.zeros_like(translation)], axis=-1)
+    R, R_goal = rotation_of_coordinates(poses, dof), rotation_of_coordinates(goal, dof)
+    rotation = np.linalg.norm(theta_u_from_rotation(R_goal.T @ R), axis=-1)
+    return np.stack([translation, rotation], axis=-1)
 
 
 OUTCOMES = ("converged", "wrong pose", "failed")

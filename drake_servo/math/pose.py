@@ -123,6 +123,16 @@ def pose_from_coordinates(x, dof: int) -> RigidTransform_:
     raise ValueError(f"unsupported number of degrees of freedom: {dof}")
 
 
+def rotation_of_coordinates(x: np.ndarray, dof: int) -> np.ndarray:
+    """The rotation of :func:`pose_from_coordinates` as matrices, for a stack (..., dof) of
+    6- or 4-DOF coordinates: (..., 3, 3)."""
+    x = np.asarray(x)
+    if dof == 6:
+        return rotation_from_rpy(x[..., 3:6])
+    yaw = x[..., 3]
+    return rotation_from_rpy(np.stack([0.0 * yaw, 0.0 * yaw, yaw], axis=-1))
+
+
 def coordinates_from_pose(X, dof: int) -> np.ndarray:
     """Inverse of :func:`pose_from_coordinates` (the pose must be of the robot's kind)."""
     x = xyz_rpy_from_pose(X)
