@@ -356,10 +356,13 @@ def _stored(db: Path) -> list[int]:
 
 def test_ctrl_c_stops_a_study_keeps_its_samples_and_says_how_to_resume(tmp_path):
     db = tmp_path / "interrupted.db"
+    # Enough samples that the study is still running when the first are stored (a batch of 2
+    # takes about 0.1 s).
+    samples = 64
     argv = [
         "montecarlo",
         "--samples",
-        "16",
+        str(samples),
         "--seed",
         "2",
         "--duration",
@@ -379,7 +382,7 @@ def test_ctrl_c_stops_a_study_keeps_its_samples_and_says_how_to_resume(tmp_path)
     )
     deadline = time.monotonic() + 120.0
     while time.monotonic() < deadline and not (db.exists() and len(_stored(db)) >= 2):
-        time.sleep(0.1)
+        time.sleep(0.02)
     process.send_signal(signal.SIGINT)
     start = time.monotonic()
     _, err = process.communicate(timeout=30)
@@ -388,9 +391,9 @@ def test_ctrl_c_stops_a_study_keeps_its_samples_and_says_how_to_resume(tmp_path)
     assert "Traceback" not in err
     assert "--resume" in err and "stored" in err
     kept = _stored(db)
-    assert 2 <= len(kept) < 16 and len(kept) % 2 == 0  # whole batches
+    assert 2 <= len(kept) < samples and len(kept) % 2 == 0  # whole batches
     assert main([*argv, "--resume"]) == 0
-    assert _stored(db) == list(range(16))  # each exactly once (the primary key forbids twins)
+    assert _stored(db) == list(range(samples))  # each exactly once (the primary key forbids twins)
 
 
 def test_simulate_out_writes_the_logged_signals(tmp_path, capsys):

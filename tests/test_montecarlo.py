@@ -150,10 +150,13 @@ def test_a_study_observes_its_leg_set():
 
 def test_killed_study_resumes_with_every_sample_exactly_once(tmp_path):
     db = tmp_path / "killed.db"
+    # Enough samples that the study is still running when the first are stored (a batch of 2
+    # takes about 0.1 s): killed early, it leaves some of them.
+    samples = 40
     argv = [
         "montecarlo",
         "--samples",
-        "8",
+        str(samples),
         "--seed",
         "5",
         "--duration",
@@ -174,7 +177,7 @@ def test_killed_study_resumes_with_every_sample_exactly_once(tmp_path):
     while time.monotonic() < deadline:  # wait until a few samples are stored, then SIGKILL
         if db.exists() and len(_stored(db)) >= 2:
             break
-        time.sleep(0.2)
+        time.sleep(0.02)
     workers = _descendants(process.pid)  # the fork server and its workers
     assert workers, "a study runs in worker processes, serial ones included"
     os.kill(process.pid, signal.SIGKILL)
@@ -184,10 +187,10 @@ def test_killed_study_resumes_with_every_sample_exactly_once(tmp_path):
         time.sleep(0.1)
     assert not [pid for pid in workers if _running(pid)], "orphan workers left running"
     stored = _stored(db)
-    assert 2 <= len(stored) < 8, stored
+    assert 2 <= len(stored) < samples, stored
     assert main([*argv, "--resume", "--json"]) == 0
-    samples = _stored(db)
-    assert samples == list(range(8))  # each exactly once (the primary key forbids duplicates)
+    # each exactly once (the primary key forbids duplicates)
+    assert _stored(db) == list(range(samples))
     reference = tmp_path / "reference.db"
     assert main([*argv[:-4], "--db", str(reference), "--base-point-error", "0.005"]) == 0
     assert outcomes(db) == outcomes(reference)
