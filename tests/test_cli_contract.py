@@ -356,9 +356,9 @@ def _stored(db: Path) -> list[int]:
 
 def test_ctrl_c_stops_a_study_keeps_its_samples_and_says_how_to_resume(tmp_path):
     db = tmp_path / "interrupted.db"
-    # Enough samples that the study is still running when the first are stored (a batch of 2
-    # takes about 0.1 s).
-    samples = 64
+    # Enough samples that the study is still running when the first are stored: 64 finished
+    # before the signal on a quiet machine (about 3 s for these 256 on 2 workers here).
+    samples = 256
     argv = [
         "montecarlo",
         "--samples",

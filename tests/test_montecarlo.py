@@ -150,9 +150,9 @@ def test_a_study_observes_its_leg_set():
 
 def test_killed_study_resumes_with_every_sample_exactly_once(tmp_path):
     db = tmp_path / "killed.db"
-    # Enough samples that the study is still running when the first are stored (a batch of 2
-    # takes about 0.1 s): killed early, it leaves some of them.
-    samples = 40
+    # Enough samples that the study is still running when the first are stored: killed early,
+    # it leaves some of them (8 finished before the kill once batches got faster).
+    samples = 100
     argv = [
         "montecarlo",
         "--samples",
