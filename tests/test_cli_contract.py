@@ -356,8 +356,8 @@ def _stored(db: Path) -> list[int]:
 
 def test_ctrl_c_stops_a_study_keeps_its_samples_and_says_how_to_resume(tmp_path):
     db = tmp_path / "interrupted.db"
-    # Enough samples that the study is still running when the first are stored: 64 finished
-    # before the signal on a quiet machine (about 3 s for these 256 on 2 workers here).
+    # Enough samples that the study is still running when the first are stored (about 3 s for
+    # these 256 on 2 workers here).
     samples = 256
     argv = [
         "montecarlo",
@@ -379,6 +379,9 @@ def test_ctrl_c_stops_a_study_keeps_its_samples_and_says_how_to_resume(tmp_path)
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        # Ctrl-C's default action, also when this test runs as a background job (which ignores
+        # SIGINT, and Python keeps an ignored SIGINT ignored).
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     deadline = time.monotonic() + 120.0
     while time.monotonic() < deadline and not (db.exists() and len(_stored(db)) >= 2):
