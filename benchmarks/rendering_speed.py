@@ -2,10 +2,11 @@
 test): frames per second at 640×480 and 1024×780, with the cost of each block per frame, on one
 core.
 
-    python benchmarks/rendering_speed.py [--frames 90] [--core N] [--json]
+    python benchmarks/rendering_speed.py [--frames 90] [--core N] [--renderer vtk|gl] [--json]
 
 The Gough-Stewart platform moves from the robot file's start pose to its goal; each frame is
-posed, rendered (RgbdSensor, RenderEngineVtk), converted to grey and tracked from the previous
+posed, rendered (RgbdSensor, RenderEngineVtk or, with ``--renderer gl`` and an X display,
+RenderEngineGl), converted to grey and tracked from the previous
 frame (lost legs restarted from the prediction at the previous pose). The 640×480 camera is the
 thesis's camera scaled to 640 px wide (same field of view across, cropped to 480 rows). A second
 figure runs the same motion through the Drake systems (rendered camera → LimbExtractor, 30
@@ -36,6 +37,7 @@ from drake_servo.analysis.simulation import simulate
 from drake_servo.diagrams.scenario import Scenario
 from drake_servo.features.limb_tracking import restart_invalid, track_limbs
 from drake_servo.features.target_detection import estimate_target_pose
+from drake_servo.rendering.engines import RENDER_ENGINES
 from drake_servo.robots.camera import PinholeCamera
 from drake_servo.robots.description import load_robot_description
 from drake_servo.robots.model import ParallelRobotModel
@@ -44,9 +46,9 @@ from drake_servo.systems.limb_extractor import LimbExtractor, grey_image, predic
 from drake_servo.systems.rendered_camera import add_rendered_camera, build_rendered_camera
 
 
-def block_costs(model, camera, poses) -> dict[str, float]:
+def block_costs(model, camera, poses, renderer: str) -> dict[str, float]:
     """Median ms per frame of each block, the blocks evaluated one after the other."""
-    diagram = build_rendered_camera(model, camera)
+    diagram = build_rendered_camera(model, camera, renderer=renderer)
     context = diagram.CreateDefaultContext()
     poser = diagram.GetSubsystemByName("rendered_camera_poses")
     poser_context = poser.GetMyContextFromRoot(context)
@@ -92,14 +94,16 @@ def block_costs(model, camera, poses) -> dict[str, float]:
     return {name: statistics.median(values) for name, values in times.items()}
 
 
-def simulated_frames_per_second(model, camera, start, goal, frames: int) -> float:
+def simulated_frames_per_second(model, camera, start, goal, frames: int, renderer: str) -> float:
     """Frames per wall second of rendered camera → LimbExtractor run by the Simulator."""
     period = 1.0 / 30.0
     duration = (frames - 1) * period
     motion = PiecewisePolynomial.FirstOrderHold([0.0, duration], np.column_stack([start, goal]))
     builder = DiagramBuilder()
     source = builder.AddSystem(TrajectorySource(motion))
-    rendered = add_rendered_camera(builder, model, camera, source.get_output_port())
+    rendered = add_rendered_camera(
+        builder, model, camera, source.get_output_port(), renderer=renderer
+    )
     extractor = builder.AddSystem(
         LimbExtractor(predicted_limb_tracks(model, camera, start), period)
     )
@@ -111,11 +115,12 @@ def simulated_frames_per_second(model, camera, start, goal, frames: int) -> floa
     return frames / (time.perf_counter() - begin)
 
 
-def closed_loop_frames_per_second(frames: int, supersampling: int) -> float:
+def closed_loop_frames_per_second(frames: int, supersampling: int, renderer: str) -> float:
     """Frames per wall second of the rendered Gough-Stewart limb loop (30 frames/s)."""
     scenario = Scenario(
         camera="rendered",
         supersampling=supersampling,
+        renderer=renderer,
         frame_rate_hz=30.0,
         duration=(frames - 1) / 30.0,
     )
@@ -127,6 +132,9 @@ def main() -> None:
     arguments = argparse.ArgumentParser(description=__doc__)
     arguments.add_argument("--frames", type=int, default=90)
     arguments.add_argument("--core", type=int, default=max(os.sched_getaffinity(0)))
+    arguments.add_argument(
+        "--renderer", choices=RENDER_ENGINES, default="vtk", help="gl needs an X display (Xvfb)"
+    )
     arguments.add_argument("--json", action="store_true")
     args = arguments.parse_args()
     os.sched_setaffinity(0, {args.core})
@@ -137,30 +145,33 @@ def main() -> None:
     start, goal = np.asarray(d.start), np.asarray(d.goal)
     poses = [start + (goal - start) * k / (args.frames - 1) for k in range(args.frames)]
     report = {
-        "machine": f"{platform.machine()}, Python {platform.python_version()}, core {args.core}"
+        "machine": f"{platform.machine()}, Python {platform.python_version()}, core {args.core}",
+        "renderer": args.renderer,
     }
     for width, height in ((640, 480), (1024, 780)):
         cam = (
             camera if width == camera.width else camera.scaled(width / camera.width, width, height)
         )
-        costs = block_costs(model, cam, poses)
+        costs = block_costs(model, cam, poses, args.renderer)
         total = sum(costs.values())
         report[f"{width}x{height}"] = {
             "milliseconds_per_block": costs,
             "milliseconds_per_frame": total,
             "frames_per_second": 1e3 / total,
             "frames_per_second_in_simulator": simulated_frames_per_second(
-                model, cam, start, goal, args.frames
+                model, cam, start, goal, args.frames, args.renderer
             ),
         }
     report["closed_loop_1024x780_frames_per_second"] = {
-        f"supersampling {s}": closed_loop_frames_per_second(args.frames, s) for s in (1, 2)
+        f"supersampling {s}": closed_loop_frames_per_second(args.frames, s, args.renderer)
+        for s in (1, 2)
     }
     if args.json:
         print(json.dumps(report, indent=2))
         return
     print(
-        f"rendered camera + limb extraction, {args.frames} frames start → goal, {report['machine']}"
+        f"rendered camera ({args.renderer}) + limb extraction, {args.frames} frames start → goal, "
+        f"{report['machine']}"
     )
     for size in ("640x480", "1024x780"):
         r = report[size]

@@ -32,6 +32,7 @@ from drake_servo.diagrams.scenario import (
     ServoSetup,
     make_setup,
 )
+from drake_servo.rendering.engines import RENDER_ENGINES
 from drake_servo.robots.description import RobotFileError, available_robots
 from drake_servo.robots.model import SingularConfigurationError, UnreachablePoseError
 
@@ -247,6 +248,13 @@ def _add_scenario_options(parser: argparse.ArgumentParser) -> None:
         help="rendered camera: subpixels per pixel side, each pixel their mean (default 2)",
     )
     parser.add_argument(
+        "--renderer",
+        default=None,
+        choices=RENDER_ENGINES,
+        help="rendered camera: Drake's render engine, vtk (default) or gl (faster; needs an X "
+        "display, e.g. Xvfb)",
+    )
+    parser.add_argument(
         "--frame-rate",
         type=number(above=0.0, at_most=1e4),
         default=None,
@@ -266,6 +274,8 @@ def _check_scenario_options(args: argparse.Namespace) -> None:
     rendered = args.camera == "rendered"
     if args.supersampling is not None and not rendered:
         raise BadInputError("--supersampling applies to --camera rendered only")
+    if args.renderer is not None and not rendered:
+        raise BadInputError("--renderer applies to --camera rendered only")
     if args.sampled_camera and rendered:
         raise BadInputError(
             "--sampled-camera is the analytic camera's: a rendered camera is sampled"
@@ -288,6 +298,7 @@ def _scenario(args: argparse.Namespace) -> Scenario:
         sampled_camera=args.sampled_camera,
         camera=args.camera,
         supersampling=args.supersampling or 2,
+        renderer=args.renderer or "vtk",
         frame_rate_hz=args.frame_rate,
         latency_frames=args.latency_frames or 0,
         duration=getattr(args, "duration", None),

@@ -95,6 +95,8 @@ BAD_INVOCATIONS = [
     ([*SIMULATE, "--supersampling", "3"], "--supersampling"),
     ([*SIMULATE, "--camera", "rendered", "--supersampling", "0"], "--supersampling"),
     ([*SIMULATE, "--camera", "rendered", "--supersampling", "100"], "--supersampling"),
+    ([*SIMULATE, "--renderer", "gl"], "--renderer"),
+    ([*SIMULATE, "--camera", "rendered", "--renderer", "opengl"], "--renderer"),
     ([*SIMULATE, "--camera", "rendered", "--sampled-camera"], "--sampled-camera"),
     ([*SIMULATE, "--camera", "rendered", "--noise-deg", "0.2"], "limb_noise_deg"),
     ([*SIMULATE, "--camera", "fisheye"], "--camera"),
@@ -500,3 +502,12 @@ def test_a_replay_alone_does_not_announce_a_meshcat_server(tmp_path):
     assert done.returncode == 0, done.stderr
     assert replay.stat().st_size > 10_000
     assert "listening" not in done.stderr and "Meshcat" not in done.stderr
+
+
+def test_the_gl_renderer_without_a_display_is_refused_in_one_line(monkeypatch, capsys):
+    """--renderer gl needs an X display: without DISPLAY, one line says so, exit 2."""
+    monkeypatch.delenv("DISPLAY", raising=False)
+    argv = [*SIMULATE, "--camera", "rendered", "--renderer", "gl"]
+    assert main(argv) == EXIT_BAD_INPUT
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and "DISPLAY" in lines[0] and "Xvfb" in lines[0], lines

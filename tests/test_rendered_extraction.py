@@ -9,6 +9,7 @@ what is visible (the extractor itself never reads labels).
 from __future__ import annotations
 
 import dataclasses as dc
+import os
 
 import cv2
 import numpy as np
@@ -51,6 +52,8 @@ from drake_servo.systems.rendered_camera import (
     build_rendered_camera,
 )
 
+# The render engine these tests use: VTK, or GL when tests/test_gl_renderer.py runs them under Xvfb.
+RENDERER = os.environ.get("DRAKE_SERVO_TEST_RENDERER", "vtk")
 # Random poses: within ±8 cm and ±12° of the goal (each coordinate), reachable.
 TRANSLATION_RANGE, ROTATION_RANGE = 0.08, np.radians(12.0)
 # The prediction is the pose one frame earlier: up to 5 mm and 0.5° away (0.3 m/s at 60 Hz).
@@ -86,7 +89,7 @@ class Renderer:
     """A rendered camera of the robot, posed at will: (grey image, label image) of a pose."""
 
     def __init__(self, model, camera) -> None:
-        self.diagram = build_rendered_camera(model, camera)
+        self.diagram = build_rendered_camera(model, camera, renderer=RENDERER)
         self.context = self.diagram.CreateDefaultContext()
 
     def __call__(self, x) -> tuple[np.ndarray, np.ndarray]:
@@ -255,7 +258,7 @@ def sphere_offsets(camera: PinholeCamera, rendering_camera: PinholeCamera) -> np
         sphere = GeometryInstance(camera.X_BC @ RigidTransform(p), Sphere(radius), f"s{k}")
         sphere.set_perception_properties(perception_properties((0.0, 0.0, 0.0), k + 1))
         scene_graph.RegisterAnchoredGeometry(source, sphere)
-    sensor = add_camera_sensor(builder, scene_graph, rendering_camera)
+    sensor = add_camera_sensor(builder, scene_graph, rendering_camera, renderer=RENDERER)
     diagram = builder.Build()
     context = sensor.GetMyContextFromRoot(diagram.CreateDefaultContext())
     darkness = 1.0 - grey_image(sensor.color_image_output_port().Eval(context)) / 255.0
@@ -390,7 +393,9 @@ def test_limb_extractor_tracks_a_motion(overlapping):
     )
     builder = DiagramBuilder()
     platform = builder.AddNamedSystem("platform", TrajectorySource(motion))
-    rendered = add_rendered_camera(builder, model, camera, platform.get_output_port())
+    rendered = add_rendered_camera(
+        builder, model, camera, platform.get_output_port(), renderer=RENDERER
+    )
     initial = predicted_limb_tracks(model, camera, start)
     extractor = builder.AddNamedSystem("extractor", LimbExtractor(initial, period))
     predictor = builder.AddNamedSystem("predictor", LimbPredictor(model, camera))

@@ -214,6 +214,7 @@ def _result(
         "robot": setup.robot,
         "law": setup.law,
         "camera": "rendered" if setup.rendered_camera else "analytic",
+        "renderer": setup.renderer if setup.rendered_camera else None,
         "gain": setup.gain,
         "adaptive_gain": list(setup.adaptive_gain) or None,
         "joint_sensors": setup.joint_sensors,

@@ -100,7 +100,9 @@ def rendered_goal_features(setup: ServoSetup) -> TaughtFeatures:
     measured. Raises ScenarioError when no leg (leg laws) or not the target (pose law) is
     measured there: such a law cannot be taught.
     """
-    diagram = build_rendered_camera(setup.model, setup.camera, supersampling=setup.supersampling)
+    diagram = build_rendered_camera(
+        setup.model, setup.camera, supersampling=setup.supersampling, renderer=setup.renderer
+    )
     context = diagram.CreateDefaultContext()
     diagram.GetInputPort("platform_pose").FixValue(context, setup.goal)
     grey = grey_image(diagram.GetOutputPort("color_image").Eval(context))
@@ -140,6 +142,7 @@ def add_rendered_front_end(
         platform_pose,
         name="camera",
         supersampling=setup.supersampling,
+        renderer=setup.renderer,
     )
     x0 = estimated_start(setup)
     extractor = builder.AddNamedSystem(

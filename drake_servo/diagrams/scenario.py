@@ -10,6 +10,7 @@ from pydrake.systems.analysis import SimulatorConfig
 
 from drake_servo.features.tasks import AdaptiveGain
 from drake_servo.math.pose import COORDINATE_NAMES
+from drake_servo.rendering.engines import check_render_engine
 from drake_servo.robots.camera import CameraStack, PinholeCamera
 from drake_servo.robots.description import RobotDescription, load_robot_description
 from drake_servo.robots.model import ParallelRobotModel
@@ -82,6 +83,8 @@ class Scenario:
         supersampling: a rendered camera's subpixels per pixel side: each pixel is the mean of
             s × s rendered samples (area integration, as a real sensor; 1 = point sampling, whose
             staircase edges double the PnP errors; the cost grows as s²).
+        renderer: a rendered camera's render engine: "vtk" (RenderEngineVtk, no display
+            needed) or "gl" (RenderEngineGl, faster; needs an X display, e.g. Xvfb).
         frame_rate_hz: the camera's frame rate: the noise changes once per frame, a sampled or
             rendered camera delivers one frame per period; None: the robot file's.
         sampled_camera: hold the features between frames (a sampled camera) even without noise.
@@ -111,6 +114,7 @@ class Scenario:
     noise_seed: int = 0
     camera: str = "analytic"
     supersampling: int = 2
+    renderer: str = "vtk"
     frame_rate_hz: float | None = None
     sampled_camera: bool = False
     latency_frames: int = 0
@@ -146,6 +150,7 @@ class ServoSetup:
     latency_frames: int = 0
     rendered_camera: bool = False
     supersampling: int = 2
+    renderer: str = "vtk"
     observed_legs: tuple[int, ...] = ()  # 0-based; () = every leg
 
     @property
@@ -337,6 +342,11 @@ def make_setup(scenario: Scenario) -> ServoSetup:
             f"supersampling: expected an integer from 1 to {MAX_SUPERSAMPLING}, got "
             f"{scenario.supersampling!r}"
         )
+    if rendered or scenario.renderer != "vtk":
+        try:
+            check_render_engine(scenario.renderer)
+        except ValueError as error:
+            raise ScenarioError(str(error)) from None
     if not (isinstance(scenario.latency_frames, int) and scenario.latency_frames >= 0):
         raise ScenarioError(
             f"latency_frames: expected an integer ≥ 0, got {scenario.latency_frames!r}"
@@ -388,6 +398,7 @@ def make_setup(scenario: Scenario) -> ServoSetup:
         latency_frames=int(scenario.latency_frames),
         rendered_camera=rendered,
         supersampling=scenario.supersampling,
+        renderer=scenario.renderer,
         observed_legs=observed_legs,
     )
     check_pose(setup, setup.goal, "goal")

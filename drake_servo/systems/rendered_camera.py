@@ -1,4 +1,5 @@
-"""The rendered camera: the robot's scene in a SceneGraph, seen by an RgbdSensor (RenderEngineVtk).
+"""The rendered camera: the robot's scene in a SceneGraph, seen by an RgbdSensor (RenderEngineVtk,
+or RenderEngineGl where an X display is available: ``renderer="gl"``).
 
 The sensor sits at the camera pose X_BC of the robot's PinholeCamera; B is SceneGraph's world.
 Drake's camera frame is x right, y down, z forward, as ours (docs/conventions.md §Frames). Pixel
@@ -7,6 +8,11 @@ centred at (0, 0). CameraInfo's documentation says the same of Drake's, but Rend
 (drake 1.51) draws a point projected at (u, v) by CameraInfo's K centred on pixel (u − ½, v − ½):
 the principal point handed to CameraInfo is therefore (u0 + ½, v0 + ½). The tests measure both
 facts with rendered spheres.
+
+RenderEngineGl needs an X display (on a headless machine, Xvfb from Debian); it renders the same
+images (tests/test_rendered_extraction.py compares them) faster. A process should use one of the
+two: created in the wrong order in one process, VTK's default EGL context and GL's X context
+collide (an X BadAccess error).
 
 The renderer samples each pixel at its centre with little anti-aliasing (FXAA): edges are
 staircases, which bounds how well a nearly horizontal or vertical limb can be located from a short
@@ -27,15 +33,19 @@ from pydrake.geometry import (
     ColorRenderCamera,
     DepthRange,
     DepthRenderCamera,
+    MakeRenderEngineGl,
     MakeRenderEngineVtk,
     RenderCameraCore,
+    RenderEngineGlParams,
     RenderEngineVtkParams,
+    Rgba,
     SceneGraph,
 )
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, OutputPort
 from pydrake.systems.sensors import CameraInfo, ImageRgba8U, RgbdSensor
 
+from drake_servo.rendering.engines import check_render_engine
 from drake_servo.rendering.scene import (
     DEFAULT_APPEARANCE,
     RobotGeometry,
@@ -45,7 +55,7 @@ from drake_servo.rendering.scene import (
 )
 from drake_servo.robots.camera import PinholeCamera
 
-RENDERER = "vtk"
+RENDERER = "renderer"
 # Depth range rendered (m): everything of a desktop robot seen from a metre or two.
 NEAR, FAR = 0.02, 20.0
 # Offset from our pixel coordinates (pixel centres at integers) to Drake's (centres at + ½).
@@ -73,7 +83,7 @@ class RenderedCamera:
 
     Args:
         sensor: the RgbdSensor.
-        scene_graph: the SceneGraph holding the robot's geometry and the VTK renderer.
+        scene_graph: the SceneGraph holding the robot's geometry and the renderer.
         poses: the RobotScenePoses system that poses the geometry.
         geometry: the registered frames.
         color_image: the camera's ImageRgba8U output (what extraction reads): the sensor's, or
@@ -96,11 +106,17 @@ def add_camera_sensor(
     camera: PinholeCamera,
     background=DEFAULT_APPEARANCE.background,
     name: str = "rendered_camera",
+    renderer: str = "vtk",
 ) -> RgbdSensor:
-    """Add a VTK renderer (clear colour ``background``) to ``scene_graph`` and an RgbdSensor at
-    the camera pose X_BC with the camera's intrinsics (:func:`camera_info`), wired to it."""
-    parameters = RenderEngineVtkParams(default_clear_color=list(background))
-    scene_graph.AddRenderer(RENDERER, MakeRenderEngineVtk(parameters))
+    """Add a renderer (``renderer``: "vtk" or "gl"; clear colour ``background``) to
+    ``scene_graph`` and an RgbdSensor at the camera pose X_BC with the camera's intrinsics
+    (:func:`camera_info`), wired to it."""
+    check_render_engine(renderer)
+    if renderer == "gl":
+        engine = MakeRenderEngineGl(RenderEngineGlParams(default_clear_color=Rgba(*background)))
+    else:
+        engine = MakeRenderEngineVtk(RenderEngineVtkParams(default_clear_color=list(background)))
+    scene_graph.AddRenderer(RENDERER, engine)
     core = RenderCameraCore(
         RENDERER, camera_info(camera), ClippingRange(NEAR, FAR), RigidTransform()
     )
@@ -154,8 +170,9 @@ def add_rendered_camera(
     appearance: SceneAppearance = DEFAULT_APPEARANCE,
     name: str = "rendered_camera",
     supersampling: int = 1,
+    renderer: str = "vtk",
 ) -> RenderedCamera:
-    """Add the robot's scene (TRUE geometry), a VTK renderer and the sensor (TRUE camera).
+    """Add the robot's scene (TRUE geometry), a renderer and the sensor (TRUE camera).
 
     Args:
         builder: the diagram builder.
@@ -166,6 +183,7 @@ def add_rendered_camera(
         appearance: colours of the scene.
         name: the sensor's name; the other systems are named after it.
         supersampling: render this many times finer and average (module docstring).
+        renderer: Drake's render engine, "vtk" or "gl" (module docstring).
     """
     scene_graph = builder.AddNamedSystem(f"{name}_scene_graph", SceneGraph())
     geometry = register_robot_geometry(scene_graph, model, appearance, camera.X_BC.translation())
@@ -173,7 +191,7 @@ def add_rendered_camera(
     if not (isinstance(supersampling, int) and supersampling >= 1):
         raise ValueError(f"supersampling must be a positive integer, got {supersampling!r}")
     fine = camera.scaled(supersampling) if supersampling > 1 else camera
-    sensor = add_camera_sensor(builder, scene_graph, fine, appearance.background, name)
+    sensor = add_camera_sensor(builder, scene_graph, fine, appearance.background, name, renderer)
     color_image = sensor.color_image_output_port()
     if supersampling > 1:
         sampler = builder.AddNamedSystem(

@@ -1,0 +1,101 @@
+"""RenderEngineGl (issue 17), the faster of Drake's two render engines, which needs an X display:
+under Xvfb (Debian's xvfb; skipped where it is not installed) the rendered camera's tests of the
+pixel convention, the extraction accuracy over 100 poses and the LimbExtractor's tracking pass
+with it, and its image of the Gough-Stewart at the goal is VTK's (mean difference < 1/255). Each
+engine renders in its own process (drake_servo.systems.rendered_camera: not both in one)."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+HERE = Path(__file__).resolve().parent
+XVFB = shutil.which("Xvfb")
+
+# Renders the Gough-Stewart at its goal with the engine argv[1] into the file argv[2] (.npy).
+RENDER_GOAL = """
+import sys
+import numpy as np
+from drake_servo.diagrams.scenario import Scenario, make_setup
+from drake_servo.systems.limb_extractor import grey_image
+from drake_servo.systems.rendered_camera import build_rendered_camera
+setup = make_setup(Scenario())
+diagram = build_rendered_camera(setup.model, setup.camera, supersampling=2, renderer=sys.argv[1])
+context = diagram.CreateDefaultContext()
+diagram.GetInputPort("platform_pose").FixValue(context, setup.goal)
+np.save(sys.argv[2], grey_image(diagram.GetOutputPort("color_image").Eval(context)))
+"""
+
+
+@pytest.fixture(scope="module")
+def display():
+    """An Xvfb server of its own for the module: its DISPLAY."""
+    number = 90 + os.getpid() % 100
+    server = subprocess.Popen(
+        [XVFB, f":{number}", "-screen", "0", "1280x1024x24", "-nolisten", "tcp"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    socket = Path(f"/tmp/.X11-unix/X{number}")
+    deadline = time.monotonic() + 10.0
+    while not socket.exists() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    try:
+        assert socket.exists(), "Xvfb did not start"
+        yield f":{number}"
+    finally:
+        server.terminate()
+        server.wait(timeout=10)
+
+
+pytestmark = pytest.mark.skipif(XVFB is None, reason="Xvfb is not installed (Debian's xvfb)")
+
+
+def test_the_rendered_camera_tests_pass_with_the_gl_engine(display):
+    environment = {**os.environ, "DISPLAY": display, "DRAKE_SERVO_TEST_RENDERER": "gl"}
+    chosen = "principal_point or accuracy_100 or extractor_tracks"
+    result = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pytest",
+            "-q",
+            "-p",
+            "no:cacheprovider",
+            "-k",
+            chosen,
+            str(HERE / "test_rendered_extraction.py"),
+        ],
+        env=environment,
+        capture_output=True,
+        text=True,
+    )
+    assert result.returncode == 0, result.stdout[-4000:] + result.stderr[-2000:]
+    assert " passed" in result.stdout and "skipped" not in result.stdout.splitlines()[-1]
+
+
+def test_the_gl_image_is_the_vtk_image(display, tmp_path):
+    images = {}
+    for renderer in ("vtk", "gl"):
+        environment = {k: v for k, v in os.environ.items() if k != "DISPLAY"}
+        if renderer == "gl":
+            environment["DISPLAY"] = display
+        path = tmp_path / f"{renderer}.npy"
+        subprocess.run(
+            [sys.executable, "-c", RENDER_GOAL, renderer, str(path)],
+            env=environment,
+            check=True,
+            capture_output=True,
+        )
+        images[renderer] = np.load(path).astype(float)
+    difference = np.abs(images["gl"] - images["vtk"])
+    print(f"GL against VTK: mean {difference.mean():.3f}/255, max {difference.max():.0f}/255")
+    assert difference.mean() < 1.0
+    assert np.mean(difference > 32) < 0.01
