@@ -133,6 +133,7 @@ def KinematicsEstimation_(T):
             self.batch_size = samples
             self.samples = sample_axes(samples)
             self.observed = tuple(observed)
+            self._reads = estimation_reads(from_target_pose, joint_sensors)
             self._limbs, self._u, self._target = declare_measurement_ports(
                 self, model.leg_count, samples
             )
@@ -164,7 +165,7 @@ def KinematicsEstimation_(T):
             measured = measurements_from_ports(
                 context,
                 (self._limbs, self._u, self._target),
-                estimation_reads(self.from_target_pose, self.joint_sensors),
+                self._reads,
                 self.model.leg_count,
                 self.samples,
             )

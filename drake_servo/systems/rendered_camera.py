@@ -10,7 +10,7 @@ the principal point handed to CameraInfo is therefore (u0 + ½, v0 + ½). The te
 facts with rendered spheres.
 
 RenderEngineGl needs an X display (on a headless machine, Xvfb from Debian); it renders the same
-images (tests/test_rendered_extraction.py compares them) faster. A process should use one of the
+images (tests/test_gl_renderer.py compares them) faster. A process should use one of the
 two: created in the wrong order in one process, VTK's default EGL context and GL's X context
 collide (an X BadAccess error).
 
