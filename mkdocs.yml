@@ -42,6 +42,9 @@ nav:
           - Joint-invariant (3.75–3.77): identification_joint_invariant.md
           - Nacelle (4.26–4.31): identification_nacelle.md
           - From rendered images: identification_rendered.md
+  - The dynamic plant:
+      - dynamics.md
+      - Friction and the gain: friction.md
   - Rendered camera: rendering.md
   - Watching a run: visualization.md
   - Command line: cli.md

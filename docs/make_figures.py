@@ -112,7 +112,9 @@ Where the numbers come from:
 
 {sources}
 
-Run it: `drake-servo simulate --robot {name} --law limbs --out out/{name}`.
+Run it: `drake-servo simulate --robot {name} --law limbs --out out/{name}`; on the dynamic
+plant (its MultibodyPlant behind velocity-controlled joints, [dynamics](../dynamics.md)): add
+`--plant dynamic`.
 {trials_section(name)}
 ## The robot file
 

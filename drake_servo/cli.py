@@ -27,6 +27,7 @@ from drake_servo.diagrams.scenario import (
     LAWS,
     MAX_GAIN,
     MAX_SUPERSAMPLING,
+    PLANTS,
     RENDERED_TOLERANCE,
     Scenario,
     ServoSetup,
@@ -255,6 +256,18 @@ def _add_scenario_options(parser: argparse.ArgumentParser) -> None:
         "display, e.g. Xvfb)",
     )
     parser.add_argument(
+        "--plant",
+        default="kinematic",
+        choices=PLANTS,
+        help="kinematic: the joints follow their set-points exactly (default); dynamic: the "
+        "robot file's MultibodyPlant behind velocity-controlled joints",
+    )
+    parser.add_argument(
+        "--no-friction",
+        action="store_true",
+        help="dynamic plant: leave out the robot file's joint friction",
+    )
+    parser.add_argument(
         "--frame-rate",
         type=number(above=0.0, at_most=1e4),
         default=None,
@@ -276,6 +289,8 @@ def _check_scenario_options(args: argparse.Namespace) -> None:
         raise BadInputError("--supersampling applies to --camera rendered only")
     if args.renderer is not None and not rendered:
         raise BadInputError("--renderer applies to --camera rendered only")
+    if args.no_friction and args.plant != "dynamic":
+        raise BadInputError("--no-friction applies to --plant dynamic only")
     if args.sampled_camera and rendered:
         raise BadInputError(
             "--sampled-camera is the analytic camera's: a rendered camera is sampled"
@@ -299,6 +314,8 @@ def _scenario(args: argparse.Namespace) -> Scenario:
         camera=args.camera,
         supersampling=args.supersampling or 2,
         renderer=args.renderer or "vtk",
+        plant=args.plant,
+        friction=not args.no_friction,
         frame_rate_hz=args.frame_rate,
         latency_frames=args.latency_frames or 0,
         duration=getattr(args, "duration", None),

@@ -58,7 +58,21 @@ camera:
 goal: [0.05, -0.05, -0.95, 0.0]
 start: [0.0, -0.01, -0.99, 0.3]
 
+# Dynamic model (drake_servo.dynamics, docs/dynamics.md; --plant dynamic): proposed, the thesis
+# gives no masses, inertias or drive gains; linear-motor carriages, carbon parallelogram bars. Each
+# actuated joint tracks its commanded velocity with a PI loop τ = Kp (q̇* − q̇) + Ki ∫(q̇* − q̇) dt
+# limited to ±effort_limit (N·s/m, N/m, N).
+dynamics:
+  time_step: 0.001
+  platform: {mass: 1.0}
+  actuated_body: {mass: 2.0}
+  observed_element: {mass: 0.4}
+  joint_loop: {proportional_gain: 400.0, integral_gain: 80000.0, effort_limit: 500.0}
+  # Friction in the actuated joints (N·s/m, N, N, m/s): viscous, Coulomb, breakaway, Stribeck velocity.
+  friction: {viscous: 10.0, coulomb: 5.0, static: 7.0, stribeck_velocity: 0.01}
+
 sources:
+  dynamics: proposed (masses, inertias, drive gains; the thesis gives none)
   rails: proposed, at y = ±0.35 m, z = 0, x_p = (+x_b, −x_b, −x_b, +x_b); L = 1.20 m, H = 0.10 m
     (bar offset −(H/2) z_pi with z_pi as the Par4's), tube radius 0.01 m
   nacelle: thesis (A.11)-(A.13), ε = (1, 1, −1, −1); h0 and c_i proposed

@@ -57,7 +57,21 @@ camera:
 goal: [0.05, -0.05, -0.95, 0.0]
 start: [0.0, -0.01, -0.99, 0.3]
 
+# Dynamic model (drake_servo.dynamics, docs/dynamics.md; --plant dynamic): proposed, the thesis
+# gives no masses, inertias or drive gains; geared motors, aluminium arms, carbon parallelogram
+# bars (of the Quattro's kind). Each actuated joint tracks its commanded velocity with a PI loop τ
+# = Kp (q̇* − q̇) + Ki ∫(q̇* − q̇) dt limited to ±effort_limit (N·m·s/rad, N·m/rad, N·m).
+dynamics:
+  time_step: 0.001
+  platform: {mass: 1.0}
+  actuated_body: {mass: 1.0}
+  observed_element: {mass: 0.4}
+  joint_loop: {proportional_gain: 30.0, integral_gain: 7200.0, effort_limit: 150.0}
+  # Friction in the actuated joints (N·m·s/rad, N·m, N·m, rad/s): viscous, Coulomb, breakaway, Stribeck velocity.
+  friction: {viscous: 0.5, coulomb: 1.0, static: 1.5, stribeck_velocity: 0.01}
+
 sources:
+  dynamics: proposed (masses, inertias, drive gains; the thesis gives none)
   alpha_i: "the Par4's (thesis §2.3.1: α_i = α + (i−1)π/2 with α ≃ π/4, taken = π/4), kept here"
   dimensions: proposed (the thesis gives none), Quattro-like, base radius 0.275 m, arm l = 0.375 m,
     forearm L = 0.825 m, ball spacing H = 0.10 m (bar offset −(H/2) z_pi, (4.23)), tube radius 0.01 m

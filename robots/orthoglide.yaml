@@ -47,7 +47,21 @@ target: {position_E: [0.0, 0.0, 0.07]}
 goal: [0.0, 0.0, 0.0]
 start: [0.1, 0.1, 0.0]
 
+# Dynamic model (drake_servo.dynamics, docs/dynamics.md; --plant dynamic): proposed, the thesis
+# gives no masses, inertias or drive gains; linear-motor carriages, light parallelogram bars. Each
+# actuated joint tracks its commanded velocity with a PI loop τ = Kp (q̇* − q̇) + Ki ∫(q̇* − q̇) dt
+# limited to ±effort_limit (N·s/m, N/m, N).
+dynamics:
+  time_step: 0.001
+  platform: {mass: 0.8}
+  actuated_body: {mass: 1.5}
+  observed_element: {mass: 0.3}
+  joint_loop: {proportional_gain: 300.0, integral_gain: 60000.0, effort_limit: 300.0}
+  # Friction in the actuated joints (N·s/m, N, N, m/s): viscous, Coulomb, breakaway, Stribeck velocity.
+  friction: {viscous: 10.0, coulomb: 5.0, static: 7.0, stribeck_velocity: 0.01}
+
 sources:
+  dynamics: proposed (masses, inertias, drive gains; the thesis gives none)
   architecture: thesis Annexe B, Tab. B.1
   dimensions: proposed (the thesis gives none); L = 0.31 m, slider origins, bar offsets 0.04 m
   camera.pose: proposed (limbs at least 200 px from the pixel origin around the goal)

@@ -226,3 +226,21 @@ def test_the_readme_integrator_table_counts_are_the_codes():
         run = integrators.run(setup, default_duration(scenario), scheme, accuracy, step)
         assert int(quoted[1]) == pytest.approx(run["steps"], abs=3)
         assert int(quoted[2]) == pytest.approx(run["evaluations"], abs=21)
+
+
+def test_the_dynamic_plant_page_has_the_code_s_trees():
+    """docs/dynamics.md's table of MultibodyPlant sizes and masses (analysis/dynamics_study.py,
+    docs/dynamics.json) is what the robot files build today."""
+    import json
+
+    spec = importlib.util.spec_from_file_location(
+        "dynamics_study", DOCS.parent / "analysis" / "dynamics_study.py"
+    )
+    study = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(study)
+    stored = json.loads((DOCS / "dynamics.json").read_text())["trees"]
+    assert sorted(stored) == available_robots()
+    for robot, tree in stored.items():
+        assert study.tree_summary(robot) == tree, (
+            f"docs/dynamics.md is stale for the {robot}: run python analysis/dynamics_study.py"
+        )

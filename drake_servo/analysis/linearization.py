@@ -74,6 +74,11 @@ def linearize_at_goal(setup: ServoSetup) -> LinearizationResult:
             "a rendered camera's loop cannot be linearized (images, float only): linearize "
             "with the analytic camera, which the rendered loop follows within millimetres"
         )
+    if setup.plant == "dynamic":
+        raise ScenarioError(
+            "the dynamic plant's loop is not linearized by Drake (its MultibodyPlant's SAP "
+            "constraints are float only): linearize the kinematic loop"
+        )
     diagram = build_servo_diagram(setup, with_loggers=False)
     context = _goal_context(diagram, setup)
     start = time.perf_counter()

@@ -23,6 +23,7 @@ from drake_servo.systems.camera import (
 LAWS = ("limbs", "directions", "pose")
 
 CAMERAS = ("analytic", "rendered")
+PLANTS = ("kinematic", "dynamic")
 
 # Gains above this (1/s) are refused: the loop's time constant would be below a millisecond,
 # thirty times shorter than a camera frame, and its linearization at the goal ill-posed.
@@ -85,6 +86,11 @@ class Scenario:
             staircase edges double the PnP errors; the cost grows as s²).
         renderer: a rendered camera's render engine: "vtk" (RenderEngineVtk, no display
             needed) or "gl" (RenderEngineGl, faster; needs an X display, e.g. Xvfb).
+        plant: "kinematic", joints that follow their velocity set-points exactly
+            (systems.plant.KinematicPlant); "dynamic", the robot file's MultibodyPlant behind
+            the joints' velocity loops (dynamics.plant.DynamicPlant; its ``dynamics`` section).
+        friction: the dynamic plant's joint friction, the robot file's (``dynamics.friction``);
+            False: none.
         frame_rate_hz: the camera's frame rate: the noise changes once per frame, a sampled or
             rendered camera delivers one frame per period; None: the robot file's.
         sampled_camera: hold the features between frames (a sampled camera) even without noise.
@@ -115,6 +121,8 @@ class Scenario:
     camera: str = "analytic"
     supersampling: int = 2
     renderer: str = "vtk"
+    plant: str = "kinematic"
+    friction: bool = True
     frame_rate_hz: float | None = None
     sampled_camera: bool = False
     latency_frames: int = 0
@@ -151,6 +159,8 @@ class ServoSetup:
     rendered_camera: bool = False
     supersampling: int = 2
     renderer: str = "vtk"
+    plant: str = "kinematic"
+    friction: bool = True
     observed_legs: tuple[int, ...] = ()  # 0-based; () = every leg
 
     @property
@@ -195,6 +205,8 @@ def stacked_setup(setups: list[ServoSetup]) -> ServoSetup:
     reference = setups[0]
     if reference.rendered_camera:
         raise ScenarioError("a rendered camera does not run in batches (images, one per loop)")
+    if reference.plant == "dynamic":
+        raise ScenarioError("the dynamic plant does not run in batches (one MultibodyPlant each)")
     shared = ("robot", "law", "goal", "gain", "joint_sensors", "adaptive_gain", "limb_noise_deg")
     shared += ("frame_rate_hz", "sampled_camera", "latency_frames", "observed_legs")
     for setup in setups[1:]:
@@ -347,6 +359,8 @@ def make_setup(scenario: Scenario) -> ServoSetup:
             check_render_engine(scenario.renderer)
         except ValueError as error:
             raise ScenarioError(str(error)) from None
+    if scenario.plant not in PLANTS:
+        raise ScenarioError(f"unknown plant {scenario.plant!r}; available: {', '.join(PLANTS)}")
     if not (isinstance(scenario.latency_frames, int) and scenario.latency_frames >= 0):
         raise ScenarioError(
             f"latency_frames: expected an integer ≥ 0, got {scenario.latency_frames!r}"
@@ -370,6 +384,11 @@ def make_setup(scenario: Scenario) -> ServoSetup:
         estimated = load_robot_description(scenario.estimated_robot)
         check_estimates(description, estimated, scenario.estimated_robot)
     dof = ParallelRobotModel(description).dof
+    if scenario.plant == "dynamic" and description.dynamics is None:
+        raise ScenarioError(
+            f"the {description.name} robot file has no 'dynamics' section: it runs with the "
+            "kinematic plant only"
+        )
     default_start, default_goal = description.start, description.goal
     if scenario.trial:
         if scenario.trial not in description.trials:
@@ -399,6 +418,8 @@ def make_setup(scenario: Scenario) -> ServoSetup:
         rendered_camera=rendered,
         supersampling=scenario.supersampling,
         renderer=scenario.renderer,
+        plant=scenario.plant,
+        friction=bool(scenario.friction),
         observed_legs=observed_legs,
     )
     check_pose(setup, setup.goal, "goal")

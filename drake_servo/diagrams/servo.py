@@ -12,6 +12,7 @@ from drake_servo.diagrams.rendered import (
     rendered_goal_features,
 )
 from drake_servo.diagrams.scenario import ScenarioError, ServoSetup
+from drake_servo.dynamics.plant import DynamicPlant
 from drake_servo.features.tasks import DirectionTask, LimbTask, PoseTask
 from drake_servo.robots.model import frame_arrays
 from drake_servo.systems.camera import (
@@ -141,7 +142,12 @@ def build_servo_diagram(
     if samples is not None and meshcat is not None:
         raise ScenarioError("a batch of loops cannot be drawn in Meshcat: draw one of them")
     taught = taught_features(setup)
-    plant = builder.AddNamedSystem("plant", KinematicPlant(setup.model, setup.start))
+    if setup.plant == "dynamic":
+        plant = builder.AddNamedSystem(
+            "plant", DynamicPlant(setup.model, setup.start, setup.friction)
+        )
+    else:
+        plant = builder.AddNamedSystem("plant", KinematicPlant(setup.model, setup.start))
     if setup.rendered_camera:
         # The extractors hold each frame's features; a latency of d frames is the extraction
         # block sampling them at the same instants (one frame late) with d − 1 more.

@@ -9,6 +9,7 @@ and the field (:class:`RobotFileError`).
 import dataclasses as dc
 import math
 import re
+import typing
 from importlib import resources
 from pathlib import Path
 
@@ -172,6 +173,88 @@ class TargetDescription:
 
 
 @dc.dataclass
+class BodyDescription:
+    """A rigid body of the dynamic model (drake_servo.dynamics).
+
+    Args:
+        mass: kg.
+        inertia: principal moments of inertia about the centre of mass, kg·m²: of the
+            platform about E in E's axes (rigid nacelles), or of the rotating element (link or
+            pinion) about its centre in the base axes (4-DOF nacelles); empty: the body's shape
+            gives them (a uniform solid cylinder of the leg radius for legs and arms).
+    """
+
+    mass: float = 0.0
+    inertia: list[float] = dc.field(default_factory=list)
+
+
+@dc.dataclass
+class JointLoopDescription:
+    """The velocity loop of an actuated joint: τ = Kp (q̇* − q̇) + Ki ∫(q̇* − q̇) dt, limited to
+    ±effort_limit (a PI on velocity; drake_servo.dynamics).
+
+    Args:
+        proportional_gain: Kp, N·s/m (prismatic) or N·m·s/rad (revolute).
+        integral_gain: Ki, N/m or N·m/rad.
+        effort_limit: the largest force or torque the drive gives, N or N·m.
+    """
+
+    proportional_gain: float = 0.0
+    integral_gain: float = 0.0
+    effort_limit: float = 0.0
+
+
+@dc.dataclass
+class FrictionDescription:
+    """Friction in an actuated joint: viscous, and Coulomb with a static breakaway that falls
+    to the Coulomb level over the Stribeck velocity (drake_servo.dynamics):
+    f(q̇) = b q̇ + (F_c + (F_s − F_c) exp(−(q̇/v_s)²)) sign(q̇), any |f| ≤ F_s at rest.
+
+    Args:
+        viscous: b, N·s/m (prismatic) or N·m·s/rad (revolute).
+        coulomb: F_c, N or N·m.
+        static: F_s ≥ F_c, the breakaway, N or N·m.
+        stribeck_velocity: v_s, m/s or rad/s.
+    """
+
+    viscous: float = 0.0
+    coulomb: float = 0.0
+    static: float = 0.0
+    stribeck_velocity: float = 0.01
+
+
+@dc.dataclass
+class DynamicsDescription:
+    """The robot's dynamic parameters, for the MultibodyPlant model (drake_servo.dynamics).
+
+    Args:
+        time_step: the discrete MultibodyPlant's step (SAP solver), s.
+        platform: the nacelle: its mass (for a 4-DOF nacelle shared equally by its solids: the
+            parts carrying legs and the rotating element) and inertia (see BodyDescription).
+        actuated_body: per leg, the body the actuated joint moves: the jack's cylinder
+            ("leg_length", hinged at A1i), the slider ("base_slide"), the arm ("base_revolute").
+        observed_element: per leg, the observed element: the jack's rod ("leg_length") or the
+            forearm ("base_slide", "base_revolute"; a parallelogram's bars together).
+        jack_lengths: "leg_length" legs only: [cylinder, rod] lengths, m (the cylinder from A1i,
+            the rod from A2i; they overlap over the stroke).
+        joint_loop: the velocity loop of every leg's (first) actuated joint.
+        second_joint_loop: the loop of the second actuated joint (legs with one).
+        friction: the friction in every leg's (first) actuated joint; None: none.
+        second_friction: the friction in the second actuated joint; None: none.
+    """
+
+    time_step: float = 0.001
+    platform: BodyDescription = dc.field(default_factory=BodyDescription)
+    actuated_body: BodyDescription = dc.field(default_factory=BodyDescription)
+    observed_element: BodyDescription = dc.field(default_factory=BodyDescription)
+    jack_lengths: list[float] = dc.field(default_factory=list)
+    joint_loop: JointLoopDescription = dc.field(default_factory=JointLoopDescription)
+    second_joint_loop: JointLoopDescription | None = None
+    friction: FrictionDescription | None = None
+    second_friction: FrictionDescription | None = None
+
+
+@dc.dataclass
 class ReportedErrors:
     """Pose errors a publication reports for a trial: translation (mm) and rotation (degrees,
     signed as printed), at the start and at the end; all four required (NaN: not given)."""
@@ -218,6 +301,8 @@ class RobotDescription:
             4 DOF: x, y, z, θ; 3 DOF: x, y, z; m and rad).
         start: default start pose, same form.
         trials: named start–goal pairs (``--trial NAME``), e.g. the thesis's experiments.
+        dynamics: masses, inertias and joint loops of the dynamic plant (``--plant dynamic``);
+            None: the robot has no dynamic model.
         sources: where the numbers come from, one entry per field.
     """
 
@@ -230,6 +315,7 @@ class RobotDescription:
     goal: list[float] = dc.field(default_factory=list)
     start: list[float] = dc.field(default_factory=list)
     trials: dict[str, TrialDescription] = dc.field(default_factory=dict)
+    dynamics: DynamicsDescription | None = None
     sources: dict[str, str] = dc.field(default_factory=dict)
 
 
@@ -303,6 +389,9 @@ def _locate_field_error(schema: type, data: dict, prefix: str) -> str | None:
         if key not in fields:
             return f"unknown field {name!r} (expected one of {sorted(fields)})"
         field_type = fields[key]
+        optional = [t for t in typing.get_args(field_type) if t is not type(None)]
+        if len(optional) == 1 and dc.is_dataclass(optional[0]):  # an optional section
+            field_type = optional[0]
         if dc.is_dataclass(field_type) and isinstance(value, dict):
             nested = _locate_field_error(field_type, value, f"{name}.")
             if nested:
@@ -441,6 +530,73 @@ def _validate_leg(leg: LegDescription, i: int, kind: str) -> None:
         _range(second.range, f"{where}.second_actuator.range")
 
 
+def _validate_body(body: BodyDescription, where: str) -> None:
+    _finite(body.mass, f"{where}.mass", minimum=0.0)
+    if body.inertia:
+        moments = _vector(body.inertia, 3, f"{where}.inertia")
+        largest = int(np.argmax(moments))
+        if np.any(moments <= 0.0) or moments[largest] > moments.sum() - moments[largest]:
+            raise RobotFileError(
+                f"field '{where}.inertia': expected three positive principal moments, none larger"
+                f" than the other two together, got {body.inertia!r}"
+            )
+
+
+def _validate_joint_loop(loop: JointLoopDescription, where: str) -> None:
+    for name in ("proportional_gain", "effort_limit"):
+        _finite(getattr(loop, name), f"{where}.{name}", minimum=0.0)
+    # Ki > 0: the loop's integral holds the robot against gravity.
+    _finite(loop.integral_gain, f"{where}.integral_gain", minimum=0.0)
+
+
+def _validate_friction(friction: FrictionDescription, where: str) -> None:
+    for name in ("viscous", "coulomb", "static"):
+        _finite(getattr(friction, name), f"{where}.{name}")
+        if getattr(friction, name) < 0.0:
+            raise RobotFileError(f"field '{where}.{name}': expected a value ≥ 0")
+    if friction.static < friction.coulomb:
+        raise RobotFileError(
+            f"field '{where}.static': the breakaway must be at least the Coulomb level "
+            f"({friction.coulomb:g}), got {friction.static:g}"
+        )
+    _finite(friction.stribeck_velocity, f"{where}.stribeck_velocity", minimum=0.0)
+
+
+def _validate_dynamics(d: RobotDescription) -> None:
+    dynamics = d.dynamics
+    _finite(dynamics.time_step, "dynamics.time_step", minimum=0.0, maximum=0.1)
+    for name in ("platform", "actuated_body", "observed_element"):
+        _validate_body(getattr(dynamics, name), f"dynamics.{name}")
+    _validate_joint_loop(dynamics.joint_loop, "dynamics.joint_loop")
+    leg_length = d.legs[0].actuator.kind == "leg_length"
+    if leg_length:
+        lengths = _vector(dynamics.jack_lengths, 2, "dynamics.jack_lengths")
+        stroke = max(leg.actuator.range[1] for leg in d.legs)
+        if np.any(lengths <= 0.0) or lengths.sum() < stroke:
+            raise RobotFileError(
+                "field 'dynamics.jack_lengths': expected a positive cylinder and rod whose lengths"
+                f" add up to the longest leg ({stroke:g} m) at least, got {dynamics.jack_lengths!r}"
+            )
+    elif dynamics.jack_lengths:
+        raise RobotFileError("field 'dynamics.jack_lengths': only 'leg_length' legs have jacks")
+    if d.legs[0].second_actuator is not None:
+        if dynamics.second_joint_loop is None:
+            raise RobotFileError(
+                "field 'dynamics.second_joint_loop': required, the legs have a second actuator"
+            )
+        _validate_joint_loop(dynamics.second_joint_loop, "dynamics.second_joint_loop")
+    elif dynamics.second_joint_loop is not None:
+        raise RobotFileError("field 'dynamics.second_joint_loop': the legs have no second actuator")
+    if dynamics.friction is not None:
+        _validate_friction(dynamics.friction, "dynamics.friction")
+    if dynamics.second_friction is not None:
+        if d.legs[0].second_actuator is None:
+            raise RobotFileError(
+                "field 'dynamics.second_friction': the legs have no second actuator"
+            )
+        _validate_friction(dynamics.second_friction, "dynamics.second_friction")
+
+
 def validate_robot_description(d: RobotDescription) -> None:
     """Reject what no model can use: wrong sizes, coincident points, non-positive sizes, a count
     of actuators that differs from the controlled DOF."""
@@ -506,6 +662,8 @@ def validate_robot_description(d: RobotDescription) -> None:
         raise RobotFileError("field 'nacelle.tool_rotation_ratio': expected a non-zero number")
     _vector(d.goal, dof, "goal")
     _vector(d.start, dof, "start")
+    if d.dynamics is not None:
+        _validate_dynamics(d)
     for name, trial in d.trials.items():
         where = f"trials.{name}"
         if not TRIAL_NAME.fullmatch(name):

@@ -138,6 +138,7 @@ class ParallelRobotModel:
             [target.pitch * columns.ravel(), target.pitch * rows.ravel(), np.zeros(rows.size)]
         )
         self.target_dot_radius = float(target.dot_radius)
+        self.dynamics = d.dynamics  # masses, inertias, joint loops (drake_servo.dynamics)
         self.nacelle = NACELLES[d.nacelle.kind](
             [leg.platform_point for leg in legs], [leg.nacelle_lever for leg in legs]
         )
