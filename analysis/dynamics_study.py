@@ -21,11 +21,10 @@ from pathlib import Path
 import numpy as np
 
 from drake_servo.analysis.dynamic_plant import both_plants, rest_run
-from drake_servo.analysis.pools import process_pool
+from drake_servo.analysis.pools import map_in_pool
 from drake_servo.analysis.simulation import simulate
 from drake_servo.diagrams.scenario import Scenario
 from drake_servo.dynamics.multibody import robot_multibody
-from drake_servo.progress import Progress
 from drake_servo.robots.description import available_robots, load_robot_description
 from drake_servo.robots.model import ParallelRobotModel, UnreachablePoseError
 
@@ -259,13 +258,7 @@ def main() -> None:
             if (name, law) not in UNOBSERVABLE:
                 cases += [("follow", name, law), ("converge", name, law)]
     trees = {name: tree_summary(name) for name in robots}
-    progress = Progress(len(cases), "cases", "dynamics")
-    results = []
-    with process_pool(args.workers) as pool:
-        for result in pool.map(run, cases):
-            results.append(result)
-            progress(len(results))
-    progress.close()
+    results = map_in_pool(run, cases, args.workers, "cases", "dynamics")
     out = Path(args.out)
     out.write_text(page(results, trees, args.workers))
     results.sort(key=lambda r: (r["kind"], r["robot"], r.get("law", "")))

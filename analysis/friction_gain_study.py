@@ -22,10 +22,9 @@ from pathlib import Path
 import numpy as np
 
 from drake_servo.analysis.dynamic_plant import DRIVES, P_LOOP_GAIN, friction_run
-from drake_servo.analysis.pools import process_pool
+from drake_servo.analysis.pools import map_in_pool
 from drake_servo.analysis.simulation import simulate
 from drake_servo.diagrams.scenario import Scenario, make_setup
-from drake_servo.progress import Progress
 
 HERE = Path(__file__).resolve().parent
 ROBOT = "gough-stewart"
@@ -176,8 +175,9 @@ Two drives are compared:
   {gravity_only:.3g} mm away: gravity, which the loop carries with a velocity error.
 - **The file's stiff PI**: its integral builds up the force that the breakaway needs. The file's
   friction then leaves at most {file_worst_factor_1:.2g} mm at every gain, and 4 times that
-  friction at most {file_worst:.2g} mm. In this model the stall needs a drive without integral
-  action, as the thesis's explanation says: the kinematic law ignores the robot's dynamics.
+  friction at most {file_worst:.2g} mm. In this model the stall needs friction and a drive
+  without integral action. The thesis names friction in the prismatic joints, and a kinematic
+  law that ignores the robot's dynamics (§2.2.3).
 
 Made by `python analysis/friction_gain_study.py --workers {workers}` (also writes
 `docs/friction.json`); `tests/test_dynamics.py` checks the ordering at λ = 1, 8 and adaptive with
@@ -191,13 +191,7 @@ def main() -> None:
     arguments.add_argument("--out", default=str(HERE.parent / "docs" / "friction.md"))
     args = arguments.parse_args()
     todo = cases()
-    progress = Progress(len(todo), "runs", "friction")
-    results = []
-    with process_pool(args.workers) as pool:
-        for result in pool.map(run, todo):
-            results.append(result)
-            progress(len(results))
-    progress.close()
+    results = map_in_pool(run, todo, args.workers, "runs", "friction")
     out = Path(args.out)
     out.write_text(page(results, args.workers))
     out.with_suffix(".json").write_text(json.dumps(results, indent=1))

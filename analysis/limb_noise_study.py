@@ -18,10 +18,9 @@ from pathlib import Path
 import numpy as np
 
 from drake_servo.analysis.observability import observability
-from drake_servo.analysis.pools import process_pool
+from drake_servo.analysis.pools import map_in_pool
 from drake_servo.analysis.simulation import simulate
 from drake_servo.diagrams.scenario import Scenario, make_setup
-from drake_servo.progress import Progress
 from drake_servo.robots.description import available_robots
 
 NOISE_DEG = 0.2
@@ -55,13 +54,7 @@ def main() -> None:
         if observability(make_setup(Scenario(robot=robot, law=law))).observable
         for seed in range(args.seeds)
     ]
-    progress = Progress(len(cases), "runs", "limb noise")
-    results = []
-    with process_pool(args.workers) as pool:
-        for result in pool.map(run, cases):
-            results.append(result)
-            progress(len(results))
-    progress.close()
+    results = map_in_pool(run, cases, args.workers, "runs", "limb noise")
 
     lines = [
         "| robot | law | runs | failed | translation error, mm (mean / p95 / max) "

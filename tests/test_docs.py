@@ -228,16 +228,32 @@ def test_the_readme_integrator_table_counts_are_the_codes():
         assert int(quoted[2]) == pytest.approx(run["evaluations"], abs=21)
 
 
+def _study(name: str):
+    spec = importlib.util.spec_from_file_location(name, DOCS.parent / "analysis" / f"{name}.py")
+    study = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(study)
+    return study
+
+
+def test_the_dynamic_plant_pages_are_their_studies_results():
+    """docs/dynamics.md and docs/friction.md are what their scripts write from the results they
+    stored (docs/*.json)."""
+    import json
+
+    dynamics = json.loads((DOCS / "dynamics.json").read_text())
+    page = _study("dynamics_study").page(dynamics["results"], dynamics["trees"], 2)
+    assert (DOCS / "dynamics.md").read_text() == page, "run python analysis/dynamics_study.py"
+    friction = json.loads((DOCS / "friction.json").read_text())
+    page = _study("friction_gain_study").page(friction, 2)
+    assert (DOCS / "friction.md").read_text() == page, "run python analysis/friction_gain_study.py"
+
+
 def test_the_dynamic_plant_page_has_the_code_s_trees():
     """docs/dynamics.md's table of MultibodyPlant sizes and masses (analysis/dynamics_study.py,
     docs/dynamics.json) is what the robot files build today."""
     import json
 
-    spec = importlib.util.spec_from_file_location(
-        "dynamics_study", DOCS.parent / "analysis" / "dynamics_study.py"
-    )
-    study = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(study)
+    study = _study("dynamics_study")
     stored = json.loads((DOCS / "dynamics.json").read_text())["trees"]
     assert sorted(stored) == available_robots()
     for robot, tree in stored.items():

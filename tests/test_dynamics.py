@@ -3,6 +3,7 @@ at rest under gravity, and in the servo loop against the kinematic plant."""
 
 from __future__ import annotations
 
+import dataclasses as dc
 import zlib
 
 import numpy as np
@@ -192,6 +193,16 @@ def test_with_friction_low_gains_stall_where_high_and_adaptive_gains_do_not():
     assert final[1.0] > 2e-3  # a millimetre-level stall
     assert final[1.0] > 4.0 * final[8.0]
     assert final[1.0] > 4.0 * final["adaptive"]
+
+
+def test_the_rendered_camera_servoes_the_dynamic_plant():
+    """Pixels in the loop of the dynamic plant: 0.5 s at λ = 2 brings the error down by about
+    e⁻¹, as the analytic loop would."""
+    scenario = Scenario(plant="dynamic", camera="rendered", supersampling=1, gain=2.0)
+    summary = simulate(dc.replace(scenario, duration=0.5)).summary
+    assert summary["failure"] is None, summary["failure"]
+    ratio = summary["final_translation_error_m"] / summary["initial_translation_error_m"]
+    assert 0.3 < ratio < 0.45
 
 
 # Refusals -----------------------------------------------------------------------------------------

@@ -79,3 +79,18 @@ def stop_pool(pool: ProcessPoolExecutor) -> None:
         for process in list((getattr(pool, "_processes", None) or {}).values()):
             process.kill()
     pool.shutdown(wait=True, cancel_futures=True)
+
+
+def map_in_pool(function, cases: list, workers: int, unit: str, label: str) -> list:
+    """``function`` of every case, in order, on a :func:`process_pool` of ``workers``, with a
+    drake_servo.progress line (``label``: done/total ``unit``)."""
+    from drake_servo.progress import Progress
+
+    progress = Progress(len(cases), unit, label)
+    results = []
+    with process_pool(workers) as pool:
+        for result in pool.map(function, cases):
+            results.append(result)
+            progress(len(results))
+    progress.close()
+    return results
