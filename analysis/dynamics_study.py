@@ -6,7 +6,9 @@ For each robot: the tree's size; the worst difference between the MultibodyPlant
 kinematics (chains closed by Newton's method) and the model's at 50 seeded configurations; the
 drift and closure residual of 10 s at rest with the joint loops holding; for each law it observes,
 the largest pose deviation between the two plants at λ = 0.5 over 6 s and the dynamic run's final
-errors from the default start at λ = 1 (15 s).
+errors from the default start at λ = 1 (15 s); for the limb law with the robot file's camera and no
+latency, the sampled loop's largest stable gain, predicted from its frame map and checked by
+simulation.
 
     python analysis/dynamics_study.py [--workers 2] [--out docs/dynamics.md]
 """
@@ -21,9 +23,10 @@ from pathlib import Path
 import numpy as np
 
 from drake_servo.analysis.dynamic_plant import both_plants, rest_run
+from drake_servo.analysis.dynamic_stability import stability_check
 from drake_servo.analysis.pools import map_in_pool
 from drake_servo.analysis.simulation import simulate
-from drake_servo.diagrams.scenario import Scenario
+from drake_servo.diagrams.scenario import Scenario, make_setup
 from drake_servo.dynamics.multibody import robot_multibody
 from drake_servo.robots.description import available_robots, load_robot_description
 from drake_servo.robots.model import ParallelRobotModel, UnreachablePoseError
@@ -32,6 +35,9 @@ LAWS = ("limbs", "directions", "pose")
 UNOBSERVABLE = {("i4l", "directions")}  # §3.5.2
 CONFIGURATIONS = 50
 LOW_GAIN, FOLLOW_DURATION = 0.5, 6.0
+# Frames of latency for the sampled loop's stability: 0 only (with 1, the frame map's central
+# differences depend on their step: issue 16's note).
+LATENCIES = (0,)
 HERE = Path(__file__).resolve().parent
 
 
@@ -43,6 +49,10 @@ MODEL_HEADER = _header(
     "robot", "bodies", "positions", "actuators", "constraints (ball + coupler)",
     "moving mass (kg)", "forward kinematics vs model", "drift at rest, 10 s",
     "closure at rest (m)",
+)  # fmt: skip
+STABILITY_HEADER = _header(
+    "robot", "law", "frame rate (Hz)", "latency (frames)", "largest stable λ·T, kinematic loop",
+    "largest stable λ·T, dynamic loop", "offset growth at 0.9 λ*", "at 1.1 λ*",
 )  # fmt: skip
 LOOP_HEADER = _header(
     "robot", "law", "deviation (mm)", "deviation (°)", "final translation (mm)",
@@ -112,6 +122,12 @@ def run(case: tuple[str, str, str]) -> dict:
             "deviation_rad": report["deviation_rad"],
             "failure": report["dynamic"]["failure"],
         }
+    if kind.startswith("stability"):
+        latency = int(kind.split("-")[1])
+        setup = make_setup(
+            Scenario(robot=robot, law=law, sampled_camera=True, latency_frames=latency)
+        )
+        return {"kind": kind, **stability_check(setup)}
     summary = simulate(Scenario(robot=robot, law=law, plant="dynamic", friction=False)).summary
     return {
         "kind": kind,
@@ -149,6 +165,33 @@ def page(results: list[dict], trees: dict[str, dict], workers: int) -> str:
                 f"{np.degrees(c['final_rotation_error_rad']):.1e} | "
                 f"{'yes' if c['converged'] else 'no: ' + str(c['failure'])} |"
             )
+    stability_rows = []
+    for name in robots:
+        for latency in LATENCIES:
+            r = by[(f"stability-{latency}", name, "limbs")]
+            stability_rows.append(
+                f"| {name} | limbs | {r['frame_rate_hz']:g} | {latency} | "
+                f"{r['kinematic_gain_period']:.3f} | "
+                f"{r['dynamic_gain_period']:.3f} | {r['growth_below']:.2g} | "
+                f"{r['growth_above']:.3g} |"
+            )
+    checks = [r for r in results if r["kind"].startswith("stability")]
+    misses = []
+    for r in checks:
+        if r["growth_above"] < 1.0:
+            misses.append(f"the {r['robot']}'s loop is still stable at 1.1 λ*")
+        elif r["growth_below"] >= 1.0:
+            misses.append(f"the {r['robot']}'s loop is already unstable at 0.9 λ*")
+    verdict = (
+        f"The prediction holds within 10 % in {len(checks) - len(misses)} of {len(checks)} cases"
+        + (f"; {'; '.join(misses)}." if misses else ".")
+    )
+    lowest = sorted(checks, key=lambda r: r["dynamic_gain_period"])[:2]
+    verdict += (
+        " The joint loops' lag costs most on the "
+        + " and the ".join(f"{r['robot']} (λ·T {r['dynamic_gain_period']:.2f})" for r in lowest)
+        + "."
+    )
     return f"""# The dynamic plant
 
 `--plant dynamic` (Python: `Scenario(plant="dynamic")`) replaces the kinematic plant, whose
@@ -240,6 +283,31 @@ The kinematic plant's joints jump to λ e at t = 0, while the dynamic plant's mu
 the gravity load changes along the way, which the loops' integrals take up: both make the dynamic
 robot lag a little behind the kinematic one.
 
+## Stability of the sampled loop
+
+The camera gives one frame per period T (the robot file's frame rate), held until the next
+frame, and a latency of d frames delays it. The kinematic loop's largest stable λ·T is 2 for
+d = 0 (`drake-servo linearize`, analysis.sampled). The dynamic loop adds the joints' velocity
+loops and the robot's inertia (`drake_servo.analysis.dynamic_stability`):
+
+- **Prediction**: over one frame, the loop's discrete state (the plant's positions and
+  velocities, the loops' integrals, the held features) goes to its next value by a map F. F is
+  simulated and its Jacobian at the goal taken by central differences (step 1e-4; each perturbed
+  plant state is first projected back onto the chains' constraints, and steps of 1e-5 to 3e-4
+  give λ* within 3 % for the Gough-Stewart); Drake's `Linearize` does
+  not apply, because the SAP solver is float only. The Jacobian is affine in λ, so two of them
+  give its spectral radius at every λ, and bisection gives the largest stable λ*. Friction is
+  left out: its brakes stick at rest, which makes the map non-smooth.
+- **Check against simulation**: the loop is run at 0.9 λ* and at 1.1 λ*, from a 1 mm offset
+  along x, for 120 frames. The growth columns give the largest error over the last 10 frames
+  divided by that over the first 10. Below 1 the offset decays; above 1 (inf: it passed 20 mm)
+  the loop diverges.
+
+{STABILITY_HEADER}
+{chr(10).join(stability_rows)}
+
+{verdict}
+
 Made by `python analysis/dynamics_study.py --workers {workers}` (also writes
 `docs/dynamics.json`); `tests/test_dynamics.py` checks the same acceptance figures, and
 `tests/test_docs.py` checks the tree sizes and masses above against the code.
@@ -257,6 +325,7 @@ def main() -> None:
         for law in LAWS:
             if (name, law) not in UNOBSERVABLE:
                 cases += [("follow", name, law), ("converge", name, law)]
+        cases += [(f"stability-{latency}", name, "limbs") for latency in LATENCIES]
     trees = {name: tree_summary(name) for name in robots}
     results = map_in_pool(run, cases, args.workers, "cases", "dynamics")
     out = Path(args.out)

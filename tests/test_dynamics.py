@@ -15,6 +15,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Adder, ConstantVectorSource
 
 from drake_servo.analysis.dynamic_plant import both_plants, friction_run, rest_run
+from drake_servo.analysis.dynamic_stability import stability_check
 from drake_servo.analysis.linearization import linearize_at_goal
 from drake_servo.analysis.simulation import simulate
 from drake_servo.diagrams.scenario import Scenario, ScenarioError, make_setup
@@ -203,6 +204,18 @@ def test_the_rendered_camera_servoes_the_dynamic_plant():
     assert summary["failure"] is None, summary["failure"]
     ratio = summary["final_translation_error_m"] / summary["initial_translation_error_m"]
     assert 0.3 < ratio < 0.45
+
+
+def test_the_predicted_stability_limit_of_the_dynamic_sampled_loop_holds_in_simulation():
+    """Acceptance 4: the largest stable λ of the Gough-Stewart limb loop on the dynamic plant
+    with a 30 Hz camera, from the frame map's spectrum (analysis.dynamic_stability), is within
+    10 % of simulation's: an offset decays at 0.9 λ* and grows at 1.1 λ*. The joint loops' lag
+    brings it below the kinematic loop's λ·T = 2."""
+    check = stability_check(make_setup(Scenario(sampled_camera=True)))
+    assert check["growth_below"] < 1.0
+    assert check["growth_above"] > 1.0
+    assert check["dynamic_gain_period"] < check["kinematic_gain_period"]
+    assert check["kinematic_gain_period"] == pytest.approx(2.0, rel=1e-4)
 
 
 # Refusals -----------------------------------------------------------------------------------------

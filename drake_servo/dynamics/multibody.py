@@ -224,6 +224,22 @@ class RobotMultibody:
         unknowns = np.linalg.lstsq(np.hstack([B, J.T]), -gravity, rcond=None)[0]
         return unknowns[: B.shape[1]]  # B's columns: the actuators, added as :attr:`actuated`
 
+    def close_chains(self, plant_context) -> None:
+        """Project a plant state onto its constraints: the positions other than the actuated
+        joints' by Newton's method on the closures and couplers, then the velocities onto the
+        null space of the constraint Jacobian (least-squares change)."""
+        positions = self.plant.GetPositions(plant_context)
+        free = np.setdiff1d(np.arange(self.plant.num_positions()), self.actuated_position_indices())
+        for _ in range(ASSEMBLY_ITERATIONS):
+            self.plant.SetPositions(plant_context, positions)
+            residual, J = self._constraint_residuals_and_jacobian(plant_context)
+            if np.linalg.norm(residual) < ASSEMBLY_TOLERANCE:
+                break
+            positions[free] -= np.linalg.lstsq(J[:, free], residual, rcond=None)[0]
+        J = self._constraint_residuals_and_jacobian(plant_context, JacobianWrtVariable.kV)[1]
+        v = self.plant.GetVelocities(plant_context)
+        self.plant.SetVelocities(plant_context, v - np.linalg.pinv(J) @ (J @ v))
+
     def assemble(self, plant_context, q, x_guess) -> np.ndarray:
         """Close the chains with the actuated joints at q: Newton's method on the closure and
         coupler constraints over every other position, from the robot at ``x_guess``; returns
