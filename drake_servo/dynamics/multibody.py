@@ -224,18 +224,25 @@ class RobotMultibody:
         unknowns = np.linalg.lstsq(np.hstack([B, J.T]), -gravity, rcond=None)[0]
         return unknowns[: B.shape[1]]  # B's columns: the actuators, added as :attr:`actuated`
 
-    def close_chains(self, plant_context) -> None:
-        """Project a plant state onto its constraints: the positions other than the actuated
-        joints' by Newton's method on the closures and couplers, then the velocities onto the
-        null space of the constraint Jacobian (least-squares change)."""
+    def _close_positions(self, plant_context) -> bool:
+        """Newton's method on the closure and coupler constraints over every position but the
+        actuated joints', from the plant state's; True when they hold to ASSEMBLY_TOLERANCE."""
         positions = self.plant.GetPositions(plant_context)
-        free = np.setdiff1d(np.arange(self.plant.num_positions()), self.actuated_position_indices())
+        actuated = self.actuated_position_indices()
+        free = np.setdiff1d(np.arange(self.plant.num_positions()), actuated)
         for _ in range(ASSEMBLY_ITERATIONS):
             self.plant.SetPositions(plant_context, positions)
             residual, J = self._constraint_residuals_and_jacobian(plant_context)
             if np.linalg.norm(residual) < ASSEMBLY_TOLERANCE:
-                break
+                return True
             positions[free] -= np.linalg.lstsq(J[:, free], residual, rcond=None)[0]
+        return False
+
+    def close_chains(self, plant_context) -> None:
+        """Project a plant state onto its constraints: the positions (:meth:`_close_positions`),
+        then the velocities onto the null space of the constraint Jacobian (least-squares
+        change)."""
+        self._close_positions(plant_context)
         J = self._constraint_residuals_and_jacobian(plant_context, JacobianWrtVariable.kV)[1]
         v = self.plant.GetVelocities(plant_context)
         self.plant.SetVelocities(plant_context, v - np.linalg.pinv(J) @ (J @ v))
@@ -246,19 +253,13 @@ class RobotMultibody:
         the coordinates x (the multibody plant's forward kinematics)."""
         self.set_pose(plant_context, x_guess)
         positions = self.plant.GetPositions(plant_context)
-        actuated = self.actuated_position_indices()
-        positions[actuated] = q
-        free = np.setdiff1d(np.arange(self.plant.num_positions()), actuated)
-        for _ in range(ASSEMBLY_ITERATIONS):
-            self.plant.SetPositions(plant_context, positions)
-            residual, J = self._constraint_residuals_and_jacobian(plant_context)
-            if np.linalg.norm(residual) < ASSEMBLY_TOLERANCE:
-                return self.pose(plant_context)
-            step = np.linalg.lstsq(J[:, free], residual, rcond=None)[0]
-            positions[free] -= step
-        raise UnreachablePoseError(
-            f"the multibody model's chains do not close at joints {np.round(q, 6).tolist()}"
-        )
+        positions[self.actuated_position_indices()] = q
+        self.plant.SetPositions(plant_context, positions)
+        if not self._close_positions(plant_context):
+            raise UnreachablePoseError(
+                f"the multibody model's chains do not close at joints {np.round(q, 6).tolist()}"
+            )
+        return self.pose(plant_context)
 
 
 def robot_multibody(
