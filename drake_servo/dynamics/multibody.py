@@ -154,7 +154,7 @@ class RobotMultibody:
         """The plant state of the robot at coordinates x, at rest: actuated joints from the
         inverse model, hinge angles from the leg directions, coupled parts from θ."""
         x = np.asarray(x, dtype=float)
-        legs, q = self.model._legs_and_joints(x, None)
+        legs, q = self.model.legs(x), self.model.joint_positions(x)
         positions = np.zeros(self.plant.num_positions())
         positions[self.actuated_position_indices()] = q
         positions[self.pose_position_indices()] = x
@@ -279,7 +279,7 @@ def robot_multibody(
     plant.set_discrete_contact_approximation(DiscreteContactApproximation.kSap)
     robot = RobotMultibody(plant, model, plant.AddModelInstance(model.name))
     parts = _add_nacelle(robot, dynamics)
-    home_legs, home_q = model._legs_and_joints(model.home, None)
+    home_legs, home_q = model.legs(model.home), model.joint_positions(model.home)
     for i in range(model.leg_count):
         _add_leg(robot, dynamics, i, home_legs, home_q, parts[i])
     if friction:
