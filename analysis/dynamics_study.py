@@ -6,9 +6,9 @@ For each robot: the tree's size; the worst difference between the MultibodyPlant
 kinematics (chains closed by Newton's method) and the model's at 50 seeded configurations; the
 drift and closure residual of 10 s at rest with the joint loops holding; for each law it observes,
 the largest pose deviation between the two plants at λ = 0.5 over 6 s and the dynamic run's final
-errors from the default start at λ = 1 (15 s); for the limb law with the robot file's camera and no
-latency, the sampled loop's largest stable gain, predicted from its frame map and checked by
-simulation.
+errors from the default start at λ = 1 (15 s); for the limb law with the robot file's camera and a
+latency of 0 or 1 frame, the sampled loop's largest stable gain, predicted from its frame map and
+checked by simulation.
 
     python analysis/dynamics_study.py [--workers 2] [--out docs/dynamics.md]
 """
@@ -35,9 +35,7 @@ LAWS = ("limbs", "directions", "pose")
 UNOBSERVABLE = {("i4l", "directions")}  # §3.5.2
 CONFIGURATIONS = 50
 LOW_GAIN, FOLLOW_DURATION = 0.5, 6.0
-# Frames of latency for the sampled loop's stability: 0 only (with 1, the frame map's central
-# differences depend on their step: issue 16's note).
-LATENCIES = (0,)
+LATENCIES = (0, 1)  # frames, for the sampled loop's stability
 HERE = Path(__file__).resolve().parent
 
 
@@ -186,10 +184,12 @@ def page(results: list[dict], trees: dict[str, dict], workers: int) -> str:
         f"The prediction holds within 10 % in {len(checks) - len(misses)} of {len(checks)} cases"
         + (f"; {'; '.join(misses)}." if misses else ".")
     )
-    lowest = sorted(checks, key=lambda r: r["dynamic_gain_period"])[:2]
+    lowest = {}  # the smallest dynamic λ·T of each robot, robots by it
+    for r in sorted(checks, key=lambda r: r["dynamic_gain_period"]):
+        lowest.setdefault(r["robot"], r["dynamic_gain_period"])
     verdict += (
         " The joint loops' lag costs most on the "
-        + " and the ".join(f"{r['robot']} (λ·T {r['dynamic_gain_period']:.2f})" for r in lowest)
+        + " and the ".join(f"{name} (λ·T {value:.2f})" for name, value in list(lowest.items())[:2])
         + "."
     )
     return f"""# The dynamic plant
@@ -292,9 +292,10 @@ loops and the robot's inertia (`drake_servo.analysis.dynamic_stability`):
 
 - **Prediction**: over one frame, the loop's discrete state (the plant's positions and
   velocities, the loops' integrals, the held features) goes to its next value by a map F. F is
-  simulated and its Jacobian at the goal taken by central differences (step 1e-4; each perturbed
-  plant state is first projected back onto the chains' constraints, and steps of 1e-5 to 3e-4
-  give λ* within 3 % for the Gough-Stewart); Drake's `Linearize` does
+  simulated and its Jacobian at the goal taken by central differences (step 1e-4 on the plant's
+  state and 1e-7 on the held image-line normals, whose first components are ~1e-3; each
+  perturbed plant state is first projected back onto the chains' constraints; steps 3 times
+  smaller or larger give λ* within 0.2 % for the Gough-Stewart); Drake's `Linearize` does
   not apply, because the SAP solver is float only. The Jacobian is affine in λ, so two of them
   give its spectral radius at every λ, and bisection gives the largest stable λ*. Friction is
   left out: its brakes stick at rest, which makes the map non-smooth.

@@ -206,16 +206,20 @@ def test_the_rendered_camera_servoes_the_dynamic_plant():
     assert 0.3 < ratio < 0.45
 
 
-def test_the_predicted_stability_limit_of_the_dynamic_sampled_loop_holds_in_simulation():
+@pytest.mark.parametrize(("latency", "kinematic_gain_period"), [(0, 2.0), (1, 1.0)])
+def test_the_predicted_stability_limit_of_the_dynamic_sampled_loop_holds_in_simulation(
+    latency, kinematic_gain_period
+):
     """Acceptance 4: the largest stable λ of the Gough-Stewart limb loop on the dynamic plant
-    with a 30 Hz camera, from the frame map's spectrum (analysis.dynamic_stability), is within
-    10 % of simulation's: an offset decays at 0.9 λ* and grows at 1.1 λ*. The joint loops' lag
-    brings it below the kinematic loop's λ·T = 2."""
-    check = stability_check(make_setup(Scenario(sampled_camera=True)))
+    with a 30 Hz camera and a latency of 0 or 1 frame, from the frame map's spectrum
+    (analysis.dynamic_stability), is within 10 % of simulation's: an offset decays at 0.9 λ*
+    and grows at 1.1 λ*. The joint loops' lag brings it below the kinematic loop's λ·T."""
+    setup = make_setup(Scenario(sampled_camera=True, latency_frames=latency))
+    check = stability_check(setup)
     assert check["growth_below"] < 1.0
     assert check["growth_above"] > 1.0
+    assert check["kinematic_gain_period"] == pytest.approx(kinematic_gain_period, rel=1e-4)
     assert check["dynamic_gain_period"] < check["kinematic_gain_period"]
-    assert check["kinematic_gain_period"] == pytest.approx(2.0, rel=1e-4)
 
 
 # Refusals -----------------------------------------------------------------------------------------

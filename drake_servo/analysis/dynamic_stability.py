@@ -24,10 +24,14 @@ from drake_servo.diagrams.scenario import ScenarioError, ServoSetup
 from drake_servo.diagrams.servo import build_servo_diagram
 
 SETTLE_FRAMES = 3  # frames simulated at the goal before the map is taken (the holds fill up)
-# Central-difference step on every state variable. For the Gough-Stewart without latency, steps of
-# 1e-5, 1e-4 and 3e-4 give λ* = 23.0, 23.7 and 23.6; 1e-6 meets the SAP solver's tolerance. With
-# a latency of one frame the result still depends on the step (not resolved: issue 16).
+# Central-difference step on the plant's state. For the Gough-Stewart, steps of 3e-5, 1e-4 and
+# 3e-4 give λ* = 23.19, 23.22 and 23.22 /s without latency, 23.52, 23.56 and 23.54 with one frame;
+# 1e-6 meets the SAP solver's tolerance.
 STEP = 1e-4
+# The held image-line normals (pixel coordinates: first components ~1e-3) take a step this much
+# smaller: 1e-4 on them is a 10 % change of a line, whose command takes the plant out of its
+# linear range (they matter with a latency; without one the frame's update overwrites them).
+FEATURE_STEP_RATIO = 1e-3
 
 
 def _state(context) -> np.ndarray:
@@ -55,6 +59,7 @@ class FrameMap:
     simulator: Simulator
     at_goal: object  # a context at the goal, SETTLE_FRAMES frames in
     period: float
+    held_features: np.ndarray  # indices of the extraction's held features in the state
 
     def __call__(self, z: np.ndarray) -> np.ndarray:
         context = self.simulator.get_mutable_context()
@@ -75,12 +80,16 @@ class FrameMap:
         return _state(self.at_goal)
 
     def jacobian(self, step: float = STEP) -> np.ndarray:
+        """Central differences, ``step`` on the plant's state and FEATURE_STEP_RATIO × ``step``
+        on the held features (image-line normals whose first components are ~1e-3)."""
         z0 = self.goal_state
+        steps = np.full(z0.size, step)
+        steps[self.held_features] *= FEATURE_STEP_RATIO
         columns = []
         for i in range(z0.size):
             dz = np.zeros_like(z0)
-            dz[i] = step
-            columns.append((self(z0 + dz) - self(z0 - dz)) / (2.0 * step))
+            dz[i] = steps[i]
+            columns.append((self(z0 + dz) - self(z0 - dz)) / (2.0 * steps[i]))
         return np.column_stack(columns)
 
 
@@ -99,7 +108,14 @@ def frame_map(setup: ServoSetup) -> FrameMap:
     simulator = Simulator(diagram)
     period = 1.0 / setup.frame_rate_hz
     simulator.AdvanceTo(SETTLE_FRAMES * period)
-    return FrameMap(setup, simulator, simulator.get_context().Clone(), period)
+    at_goal = simulator.get_context().Clone()
+    # Where the extraction's held features sit in the state: mark them and look.
+    marked = at_goal.Clone()
+    extraction = diagram.GetSubsystemByName("extraction").GetMyMutableContextFromRoot(marked)
+    held = extraction.get_mutable_discrete_state(0)
+    held.SetFromVector(np.full(held.size(), np.nan))
+    features = np.flatnonzero(np.isnan(_state(marked)))
+    return FrameMap(setup, simulator, at_goal, period, features)
 
 
 @dc.dataclass(frozen=True)
