@@ -22,14 +22,14 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_servo.analysis.dynamic_plant import both_plants, rest_run
+from drake_servo.analysis.dynamic_plant import both_plants, configurations_about_goal, rest_run
 from drake_servo.analysis.dynamic_stability import stability_check
 from drake_servo.analysis.pools import map_in_pool
 from drake_servo.analysis.simulation import simulate
 from drake_servo.diagrams.scenario import Scenario, make_setup
 from drake_servo.dynamics.multibody import robot_multibody
 from drake_servo.robots.description import available_robots, load_robot_description
-from drake_servo.robots.model import ParallelRobotModel, UnreachablePoseError
+from drake_servo.robots.model import ParallelRobotModel
 
 LAWS = ("limbs", "directions", "pose")
 UNOBSERVABLE = {("i4l", "directions")}  # §3.5.2
@@ -80,19 +80,11 @@ def forward_kinematics_error(name: str) -> float:
     model = ParallelRobotModel(load_robot_description(name))
     robot = robot_multibody(model, model.dynamics)
     context = robot.plant.CreateDefaultContext()
-    rng = np.random.default_rng(zlib.crc32(name.encode()))
-    spread = np.r_[np.full(3, 0.05), np.full(model.dof - 3, 0.15)]
-    worst, found = 0.0, 0
-    while found < CONFIGURATIONS:
-        x = model.home + rng.uniform(-1.0, 1.0, model.dof) * spread
-        try:
-            model.check_reachable(x)
-        except UnreachablePoseError:
-            continue
-        found += 1
-        assembled = robot.assemble(context, model.joint_positions(x), model.home)
-        worst = max(worst, float(np.abs(assembled - x).max()))
-    return worst
+    seed = zlib.crc32(name.encode())
+    return max(
+        float(np.abs(robot.assemble(context, model.joint_positions(x), model.home) - x).max())
+        for x in configurations_about_goal(model, CONFIGURATIONS, seed)
+    )
 
 
 def run(case: tuple[str, str, str]) -> dict:

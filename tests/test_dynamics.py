@@ -14,7 +14,12 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Adder, ConstantVectorSource
 
-from drake_servo.analysis.dynamic_plant import both_plants, friction_run, rest_run
+from drake_servo.analysis.dynamic_plant import (
+    both_plants,
+    configurations_about_goal,
+    friction_run,
+    rest_run,
+)
 from drake_servo.analysis.dynamic_stability import stability_check
 from drake_servo.analysis.linearization import linearize_at_goal
 from drake_servo.analysis.simulation import simulate
@@ -29,7 +34,7 @@ from drake_servo.robots.description import (
     load_robot_description,
     robot_file_path,
 )
-from drake_servo.robots.model import ParallelRobotModel, UnreachablePoseError
+from drake_servo.robots.model import ParallelRobotModel
 
 ROBOTS = available_robots()
 PAIRS = [
@@ -52,21 +57,6 @@ def model_of(name: str) -> ParallelRobotModel:
     return ParallelRobotModel(load_robot_description(name))
 
 
-def random_configurations(model: ParallelRobotModel, count: int, seed: int) -> list[np.ndarray]:
-    """Reachable coordinates within ±5 cm and ±0.15 rad of the robot file's goal."""
-    rng = np.random.default_rng(seed)
-    spread = np.r_[np.full(3, 0.05), np.full(model.dof - 3, 0.15)]
-    found = []
-    while len(found) < count:
-        x = model.home + rng.uniform(-1.0, 1.0, model.dof) * spread
-        try:
-            model.check_reachable(x)
-        except UnreachablePoseError:
-            continue
-        found.append(x)
-    return found
-
-
 @pytest.mark.parametrize("name", ROBOTS)
 def test_multibody_forward_kinematics_is_the_models(name):
     """The MultibodyPlant, its actuated joints set to q(x) and its chains closed by Newton's
@@ -75,7 +65,7 @@ def test_multibody_forward_kinematics_is_the_models(name):
     model = model_of(name)
     robot = robot_multibody(model, model.dynamics)
     context = robot.plant.CreateDefaultContext()
-    for x in random_configurations(model, CONFIGURATIONS, zlib.crc32(name.encode())):
+    for x in configurations_about_goal(model, CONFIGURATIONS, zlib.crc32(name.encode())):
         robot.set_pose(context, x)
         assert np.abs(robot.closure_residuals(context)).max() < 1e-12
         np.testing.assert_allclose(robot.joint_positions(context), model.joint_positions(x))

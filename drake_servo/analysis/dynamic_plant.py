@@ -16,7 +16,23 @@ from drake_servo.analysis.simulation import SimulationResult, simulate
 from drake_servo.diagrams.scenario import Scenario, ServoSetup, make_setup
 from drake_servo.dynamics.plant import DynamicPlant
 from drake_servo.robots.description import FrictionDescription
-from drake_servo.robots.model import ParallelRobotModel
+from drake_servo.robots.model import ParallelRobotModel, UnreachablePoseError
+
+
+def configurations_about_goal(model: ParallelRobotModel, count: int, seed: int) -> list:
+    """``count`` seeded reachable coordinates within ±5 cm and ±0.15 rad of the robot file's goal
+    (where the MultibodyPlant's forward kinematics is checked against the model's)."""
+    rng = np.random.default_rng(seed)
+    spread = np.r_[np.full(3, 0.05), np.full(model.dof - 3, 0.15)]
+    found = []
+    while len(found) < count:
+        x = model.home + rng.uniform(-1.0, 1.0, model.dof) * spread
+        try:
+            model.check_reachable(x)
+        except UnreachablePoseError:
+            continue
+        found.append(x)
+    return found
 
 
 @dc.dataclass(frozen=True)

@@ -20,6 +20,7 @@ import dataclasses as dc
 import numpy as np
 from pydrake.systems.analysis import InitializeParams, Simulator
 
+from drake_servo.analysis.sampled import largest_stable_gain_period
 from drake_servo.diagrams.scenario import ScenarioError, ServoSetup
 from drake_servo.diagrams.servo import build_servo_diagram
 
@@ -125,7 +126,6 @@ class DynamicStability:
     largest_stable_gain: float  # λ, 1/s
     period: float  # T, s
     latency_frames: int
-    state_dimension: int
 
     @property
     def largest_stable_gain_period(self) -> float:
@@ -156,13 +156,11 @@ def largest_stable_gain(setup: ServoSetup, tolerance: float = 1e-3) -> DynamicSt
     while radius(high) < 1.0:
         low, high = high, 2.0 * high
         if high > 1e4:
-            return DynamicStability(np.inf, 1.0 / setup.frame_rate_hz, setup.latency_frames, 0)
+            return DynamicStability(np.inf, 1.0 / setup.frame_rate_hz, setup.latency_frames)
     while high - low > tolerance * high:
         middle = 0.5 * (low + high)
         low, high = (middle, high) if radius(middle) < 1.0 else (low, middle)
-    return DynamicStability(
-        0.5 * (low + high), 1.0 / setup.frame_rate_hz, setup.latency_frames, slope.shape[0]
-    )
+    return DynamicStability(0.5 * (low + high), 1.0 / setup.frame_rate_hz, setup.latency_frames)
 
 
 def simulated_growth(setup: ServoSetup, gain: float, frames: int = 120, offset: float = 1e-3):
@@ -202,8 +200,6 @@ def simulated_growth(setup: ServoSetup, gain: float, frames: int = 120, offset: 
 def stability_check(setup: ServoSetup) -> dict:
     """The dynamic sampled loop's predicted largest stable λ·T against the kinematic loop's
     (analysis.sampled) and against simulation at 0.9 and 1.1 times the predicted λ."""
-    from drake_servo.analysis.sampled import largest_stable_gain_period
-
     predicted = largest_stable_gain(setup)
     kinematic = largest_stable_gain_period(
         dc.replace(setup, plant="kinematic", sampled_camera=True), setup.latency_frames

@@ -103,7 +103,9 @@ class RobotMultibody:
         actuated: the actuated joints in the model's order (per leg q0i, then q1i if any).
         joint_loops: their velocity loops (robots.description.JointLoopDescription).
         hinges: per leg, the two revolute joints at A1i (x, then y).
+        hinge_frames: per leg, the hinge's frame F on its parent body.
         nacelle_joints: the joints whose positions are the coordinates x, in x's order.
+        rpy_joint: a rigid nacelle's floating joint (its positions are x reordered), or None.
         couplers: (joint, of_joint, ratio): joint's position = ratio × of_joint's.
         closures: per leg, (element body, p at its far end, nacelle body, p of the joint).
         frictions: per actuated joint, its FrictionDescription or None ([] without friction).
@@ -146,10 +148,6 @@ class RobotMultibody:
         """The actuated joints q in a plant state (the joint sensors)."""
         return self.plant.GetPositions(plant_context)[self.actuated_position_indices()]
 
-    def joint_velocities(self, plant_context) -> np.ndarray:
-        velocities = self.plant.GetVelocities(plant_context)
-        return velocities[[joint.velocity_start() for joint in self.actuated]]
-
     def set_pose(self, plant_context, x) -> None:
         """The plant state of the robot at coordinates x, at rest: actuated joints from the
         inverse model, hinge angles from the leg directions, coupled parts from θ."""
@@ -162,16 +160,14 @@ class RobotMultibody:
         self.plant.SetVelocities(plant_context, np.zeros(self.plant.num_velocities()))
         for joint, of_joint, ratio in self.couplers:
             positions[joint.position_start()] = ratio * positions[of_joint.position_start()]
+        # The hinge frames hang from the actuated bodies: they are placed now.
+        self.plant.SetPositions(plant_context, positions)
         for (first, second), frame, u_B in zip(
             self.hinges, self.hinge_frames, legs.u_F, strict=True
         ):
-            # The hinge frames depend on the actuated joints only: set those first.
-            self.plant.SetPositions(plant_context, positions)
             R_WF = frame.CalcPoseInWorld(plant_context).rotation().matrix()
             u_F = R_WF.T @ u_B  # = Rx(α) Ry(β) z = [sin β, −sin α cos β, cos α cos β]
-            if self.model.has_second_actuator and first in self.actuated:
-                pass  # α is actuated: set from q already
-            else:
+            if first not in self.actuated:  # the Space's α is actuated: set from q already
                 positions[first.position_start()] = np.arctan2(-u_F[1], u_F[2])
             positions[second.position_start()] = np.arcsin(np.clip(u_F[0], -1.0, 1.0))
         self.plant.SetPositions(plant_context, positions)
