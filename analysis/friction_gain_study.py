@@ -1,5 +1,5 @@
 """Joint friction and the servo gain on the dynamic Gough-Stewart (issue 16, study (a)):
-the thesis's gain study (T. Dallej, doctoral thesis, LASMEA, §2.2.3, Tab. 2.5 and 2.6; §4.1.5,
+the thesis's gain study (T. Dallej, doctoral thesis, LASMEA, §2.2.3.2, Tab. 2.5 and 2.6; §4.1.5,
 Fig. 4.9–4.17) on the dynamic plant with the robot file's proposed friction
 (docs/friction.md, docs/friction.json).
 
@@ -115,7 +115,7 @@ def page(results: list[dict], workers: int) -> str:
 
 The thesis's Gough-Stewart experiments with the pose law and no joint sensors stopped short of
 the goal at low gain: 7.8 mm / 2.35° and 5.2 mm / 1.41° left at λ = 1 (T. Dallej, doctoral
-thesis, LASMEA, §2.2.3, Tab. 2.5 and 2.6). The thesis puts this down to friction in the
+thesis, LASMEA, §2.2.3.2, Tab. 2.5 and 2.6). The thesis puts this down to friction in the
 prismatic joints at low speed, and to the kinematic control law ignoring the robot's dynamics.
 Higher gains or the adaptive gain λ = 0.8 + (8 − 0.8) exp(−200‖e‖) closed the gap. This page
 runs that study on the [dynamic plant](dynamics.md).
@@ -177,7 +177,7 @@ Two drives are compared:
   friction then leaves at most {file_worst_factor_1:.2g} mm at every gain, and 4 times that
   friction at most {file_worst:.2g} mm. In this model the stall needs friction and a drive
   without integral action. The thesis names friction in the prismatic joints, and a kinematic
-  law that ignores the robot's dynamics (§2.2.3).
+  law that ignores the robot's dynamics (§2.2.3.2).
 
 Made by `python analysis/friction_gain_study.py --workers {workers}` (also writes
 `docs/friction.json`); `tests/test_dynamics.py` checks the ordering at λ = 1, 8 and adaptive with

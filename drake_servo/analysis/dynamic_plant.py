@@ -112,7 +112,7 @@ def scaled_friction(friction: FrictionDescription, factor: float) -> FrictionDes
     )
 
 
-# The thesis's adaptive gain λ = 0.8 + (8 − 0.8) exp(−200‖e‖) (§2.2.3, Tab. 2.5): λ0, λ∞, k.
+# The thesis's adaptive gain λ = 0.8 + (8 − 0.8) exp(−200‖e‖) (§2.2.3.2, Fig. 2.21): λ0, λ∞, k.
 THESIS_ADAPTIVE_GAIN = (8.0, 0.8, 200.0)
 # A proportional velocity loop, τ = Kp (q̇* − q̇), no integral action (ours): the drive of the
 # friction study's second column (docs/friction.md), against the robot file's stiff PI. At rest
