@@ -45,6 +45,7 @@ nav:
   - The dynamic plant:
       - dynamics.md
       - Friction and the gain: friction.md
+      - How fast a robot can be servoed: servo_speed.md
   - Rendered camera: rendering.md
   - Watching a run: visualization.md
   - Command line: cli.md

@@ -229,6 +229,10 @@ Built from the robot file alone (`drake_servo.dynamics.multibody`):
     `joint_velocity_loops`). The solver integrates it implicitly, so stiff loops stay stable at
     the plant's step.
   - Drake's K_p is the PI's integral gain Ki, and K_d its proportional gain Kp.
+  - A drive takes set-points up to its `velocity_limit`; a larger command is scaled down with
+    all the others (ours: the robot keeps the commanded direction of motion, only slower). The
+    plant's output `drive_efforts` gives the drives' forces and torques (logged by
+    `drake-servo simulate --out` as `effort<i>_N` or `effort<i>_N_m`).
   - A run starts at rest with the loops in their steady state: the integral holds the robot
     against gravity. That holding effort comes from the static balance of the closed chains,
     B τ + g(q) + J_cᵀ λ = 0.

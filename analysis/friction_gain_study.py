@@ -19,9 +19,14 @@ import argparse
 import json
 from pathlib import Path
 
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
 import numpy as np
 
 from drake_servo.analysis.dynamic_plant import DRIVES, P_LOOP_GAIN, friction_run
+from drake_servo.analysis.figures import save_figure
 from drake_servo.analysis.pools import map_in_pool
 from drake_servo.analysis.simulation import simulate
 from drake_servo.diagrams.scenario import Scenario, make_setup
@@ -67,6 +72,35 @@ def cases() -> list[tuple]:
 
 def _gain_label(gain) -> str:
     return "adaptive" if gain == "adaptive" else f"λ = {gain:g}"
+
+
+def figures(results: list[dict], folder: Path) -> list[Path]:
+    """The pose law's final translation error against the gain (beside Tab. 2.5, 2.6) and
+    against the friction level, for both drives."""
+    by = {(r["drive"], r["law"], r["gain"], r["friction_factor"]): r for r in results}
+    figure, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    ticks = np.arange(len(POSE_GAINS))
+    for k, essai in enumerate(("Essai 1 (Tab. 2.5)", "Essai 2 (Tab. 2.6)")):
+        errors = [THESIS[gain][k][0] for gain in POSE_GAINS]
+        axes[0].plot(ticks, errors, "k" + "^v"[k], linestyle="none", label=f"thesis, {essai}")
+    for j, drive in enumerate(DRIVES):
+        errors = [by[(drive, "pose", gain, 1.0)]["final_translation_mm"] for gain in POSE_GAINS]
+        axes[0].plot(ticks, errors, "o-", color=f"C{j}", label=f"ours, {drive}")
+        sweep = [by[(drive, "pose", 1.0, f)]["final_translation_mm"] for f in FRICTION_FACTORS]
+        axes[1].plot(FRICTION_FACTORS, sweep, "o-", color=f"C{j}", label=f"ours, {drive}")
+    axes[0].set_xticks(ticks, [_gain_label(gain) for gain in POSE_GAINS])
+    axes[0].set(
+        yscale="log", ylabel="final translation error (mm)",
+        title="Pose law without joint sensors, after 15 s",
+    )  # fmt: skip
+    axes[1].set(
+        yscale="log", xlabel="friction / the robot file's", ylabel="final translation error (mm)",
+        title="Pose law, λ = 1: the friction scaled",
+    )  # fmt: skip
+    for ax in axes:
+        ax.legend(fontsize=8)
+    figure.tight_layout()
+    return save_figure(figure, folder, "friction_gain", formats=("png",))
 
 
 def page(results: list[dict], workers: int) -> str:
@@ -146,6 +180,8 @@ Two drives are compared:
 | --- | --- | --- | --- | --- |
 {chr(10).join(pose_rows)}
 
+![Final errors against the gain and the friction](figures/friction/friction_gain.png)
+
 ## The limb law (§4.1.5, Fig. 4.9–4.17)
 
 | gain | {" | ".join(DRIVES)} |
@@ -180,8 +216,8 @@ Two drives are compared:
   law that ignores the robot's dynamics (§2.2.3.2).
 
 Made by `python analysis/friction_gain_study.py --workers {workers}` (also writes
-`docs/friction.json`); `tests/test_dynamics.py` checks the ordering at λ = 1, 8 and adaptive with
-the P velocity loop.
+`docs/friction.json` and the figure); `tests/test_dynamics.py` checks the ordering at λ = 1, 8
+and adaptive with the P velocity loop.
 """
 
 
@@ -195,7 +231,8 @@ def main() -> None:
     out = Path(args.out)
     out.write_text(page(results, args.workers))
     out.with_suffix(".json").write_text(json.dumps(results, indent=1))
-    print(f"wrote {out} and {out.with_suffix('.json')}")
+    figures(results, out.parent / "figures" / "friction")
+    print(f"wrote {out}, {out.with_suffix('.json')} and its figure")
 
 
 if __name__ == "__main__":

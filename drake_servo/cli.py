@@ -649,6 +649,9 @@ def _run_montecarlo(args: argparse.Namespace) -> tuple[int, str]:
         check_export_path(args.export)
         _check_new_file(args.export, "--export")
     _check_database(args.db)
+    if args.no_friction and args.plant != "dynamic":
+        raise BadInputError("--no-friction applies to --plant dynamic only")
+    dynamic = args.plant == "dynamic"
     study = MonteCarloStudy(
         robot=args.robot,
         law=args.law,
@@ -666,7 +669,9 @@ def _run_montecarlo(args: argparse.Namespace) -> tuple[int, str]:
             camera_rotation_rad=args.camera_rotation_error,
             focal_relative=args.focal_error,
         ),
-        **({"batch_size": args.batch_size} if args.batch_size else {}),
+        plant=args.plant,
+        friction=not args.no_friction,
+        **({"batch_size": args.batch_size or 1} if args.batch_size or dynamic else {}),
     )
     make_setup(study.scenario())  # the study's options, checked before the database is touched
     executor = _dask_executor(args.scheduler) if args.scheduler else None
@@ -895,6 +900,16 @@ def parser() -> argparse.ArgumentParser:
     )
     montecarlo.add_argument(
         "--legs", type=_leg_numbers, default=None, metavar="I,J,...", help="as simulate's --legs"
+    )
+    montecarlo.add_argument(
+        "--plant",
+        default="kinematic",
+        choices=PLANTS,
+        help="as simulate's --plant; on the dynamic plant each sample runs alone (default "
+        "--batch-size 1) and its margin is its loop's on the kinematic plant",
+    )
+    montecarlo.add_argument(
+        "--no-friction", action="store_true", help="as simulate's --no-friction"
     )
     montecarlo.add_argument(
         "--export", default="", metavar="FILE", help="also write the samples to a .csv or .parquet"

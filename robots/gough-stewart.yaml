@@ -65,14 +65,19 @@ start: [0.06, -0.05, 0.39, 0.10, -0.15, 0.20]
 # Dynamic model (drake_servo.dynamics, docs/dynamics.md; --plant dynamic): proposed, the thesis
 # gives no masses, inertias or drive gains; a desktop platform: an aluminium plate, electric jacks.
 # Each actuated joint tracks its commanded velocity with a PI loop τ = Kp (q̇* − q̇) + Ki ∫(q̇* −
-# q̇) dt limited to ±effort_limit (N·s/m, N/m, N).
+# q̇) dt limited to ±effort_limit (N·s/m, N/m, N),
+# on velocity set-points of at most velocity_limit (m/s; scaled down together beyond it).
 dynamics:
   time_step: 0.001
   platform: {mass: 1.5}
   actuated_body: {mass: 0.6}
   observed_element: {mass: 0.3}
   jack_lengths: [0.40, 0.40]  # cylinder from A1i, rod from A2i, m
-  joint_loop: {proportional_gain: 200.0, integral_gain: 40000.0, effort_limit: 200.0}
+  joint_loop:
+    proportional_gain: 200.0
+    integral_gain: 40000.0
+    effort_limit: 200.0
+    velocity_limit: 0.3
   # Friction in the actuated joints (N·s/m, N, N, m/s): viscous, Coulomb, breakaway, Stribeck velocity.
   friction: {viscous: 20.0, coulomb: 10.0, static: 15.0, stribeck_velocity: 0.01}
 

@@ -61,13 +61,18 @@ start: [0.0, -0.01, -0.99, 0.3]
 # Dynamic model (drake_servo.dynamics, docs/dynamics.md; --plant dynamic): proposed, the thesis
 # gives no masses, inertias or drive gains; linear-motor carriages, carbon parallelogram bars. Each
 # actuated joint tracks its commanded velocity with a PI loop τ = Kp (q̇* − q̇) + Ki ∫(q̇* − q̇) dt
-# limited to ±effort_limit (N·s/m, N/m, N).
+# limited to ±effort_limit (N·s/m, N/m, N),
+# on velocity set-points of at most velocity_limit (m/s; scaled down together beyond it).
 dynamics:
   time_step: 0.001
   platform: {mass: 1.0}
   actuated_body: {mass: 2.0}
   observed_element: {mass: 0.4}
-  joint_loop: {proportional_gain: 400.0, integral_gain: 80000.0, effort_limit: 500.0}
+  joint_loop:
+    proportional_gain: 400.0
+    integral_gain: 80000.0
+    effort_limit: 500.0
+    velocity_limit: 2.0
   # Friction in the actuated joints (N·s/m, N, N, m/s): viscous, Coulomb, breakaway, Stribeck velocity.
   friction: {viscous: 10.0, coulomb: 5.0, static: 7.0, stribeck_velocity: 0.01}
 

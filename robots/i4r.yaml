@@ -60,13 +60,18 @@ start: [0.0, -0.01, -0.99, 0.3]
 # Dynamic model (drake_servo.dynamics, docs/dynamics.md; --plant dynamic): proposed, the thesis
 # gives no masses, inertias or drive gains; geared motors, aluminium arms, carbon parallelogram
 # bars (of the Quattro's kind). Each actuated joint tracks its commanded velocity with a PI loop τ
-# = Kp (q̇* − q̇) + Ki ∫(q̇* − q̇) dt limited to ±effort_limit (N·m·s/rad, N·m/rad, N·m).
+# = Kp (q̇* − q̇) + Ki ∫(q̇* − q̇) dt limited to ±effort_limit (N·m·s/rad, N·m/rad, N·m),
+# on velocity set-points of at most velocity_limit (rad/s; scaled down together beyond it).
 dynamics:
   time_step: 0.001
   platform: {mass: 1.0}
   actuated_body: {mass: 1.0}
   observed_element: {mass: 0.4}
-  joint_loop: {proportional_gain: 30.0, integral_gain: 7200.0, effort_limit: 150.0}
+  joint_loop:
+    proportional_gain: 30.0
+    integral_gain: 7200.0
+    effort_limit: 150.0
+    velocity_limit: 20.0
   # Friction in the actuated joints (N·m·s/rad, N·m, N·m, rad/s): viscous, Coulomb, breakaway, Stribeck velocity.
   friction: {viscous: 0.5, coulomb: 1.0, static: 1.5, stribeck_velocity: 0.01}
 

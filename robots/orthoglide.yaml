@@ -50,13 +50,18 @@ start: [0.1, 0.1, 0.0]
 # Dynamic model (drake_servo.dynamics, docs/dynamics.md; --plant dynamic): proposed, the thesis
 # gives no masses, inertias or drive gains; linear-motor carriages, light parallelogram bars. Each
 # actuated joint tracks its commanded velocity with a PI loop τ = Kp (q̇* − q̇) + Ki ∫(q̇* − q̇) dt
-# limited to ±effort_limit (N·s/m, N/m, N).
+# limited to ±effort_limit (N·s/m, N/m, N),
+# on velocity set-points of at most velocity_limit (m/s; scaled down together beyond it).
 dynamics:
   time_step: 0.001
   platform: {mass: 0.8}
   actuated_body: {mass: 1.5}
   observed_element: {mass: 0.3}
-  joint_loop: {proportional_gain: 300.0, integral_gain: 60000.0, effort_limit: 300.0}
+  joint_loop:
+    proportional_gain: 300.0
+    integral_gain: 60000.0
+    effort_limit: 300.0
+    velocity_limit: 1.0
   # Friction in the actuated joints (N·s/m, N, N, m/s): viscous, Coulomb, breakaway, Stribeck velocity.
   friction: {viscous: 10.0, coulomb: 5.0, static: 7.0, stribeck_velocity: 0.01}
 

@@ -67,16 +67,25 @@ start: [0.05, -0.05, 0.95, 0.05, 0.0, 0.7]
 # Dynamic model (drake_servo.dynamics, docs/dynamics.md; --plant dynamic): proposed, the thesis
 # gives no masses, inertias or drive gains; metre-size jacks on motorised universal joints. Each
 # actuated joint tracks its commanded velocity with a PI loop τ = Kp (q̇* − q̇) + Ki ∫(q̇* − q̇) dt
-# limited to ±effort_limit (N·s/m, N/m, N).
+# limited to ±effort_limit (N·s/m, N/m, N),
+# on velocity set-points of at most velocity_limit (m/s; scaled down together beyond it).
 dynamics:
   time_step: 0.001
   platform: {mass: 3.0}
   actuated_body: {mass: 1.0}
   observed_element: {mass: 0.5}
   jack_lengths: [0.80, 0.80]  # cylinder from A1i, rod from A2i, m
-  joint_loop: {proportional_gain: 300.0, integral_gain: 60000.0, effort_limit: 400.0}
-  # The universal joint's motor (N·m·s/rad, N·m/rad, N·m):
-  second_joint_loop: {proportional_gain: 50.0, integral_gain: 10000.0, effort_limit: 200.0}
+  joint_loop:
+    proportional_gain: 300.0
+    integral_gain: 60000.0
+    effort_limit: 400.0
+    velocity_limit: 0.3
+  # The universal joint's motor (N·m·s/rad, N·m/rad, N·m, rad/s):
+  second_joint_loop:
+    proportional_gain: 50.0
+    integral_gain: 10000.0
+    effort_limit: 200.0
+    velocity_limit: 3.0
   # Friction in the actuated joints (N·s/m, N, N, m/s): viscous, Coulomb, breakaway, Stribeck velocity.
   friction: {viscous: 30.0, coulomb: 15.0, static: 22.0, stribeck_velocity: 0.01}
   second_friction: {viscous: 1.0, coulomb: 2.0, static: 3.0, stribeck_velocity: 0.01}

@@ -246,6 +246,18 @@ def test_the_dynamic_plant_pages_are_their_studies_results():
     friction = json.loads((DOCS / "friction.json").read_text())
     page = _study("friction_gain_study").page(friction, 2)
     assert (DOCS / "friction.md").read_text() == page, "run python analysis/friction_gain_study.py"
+    assert (DOCS / "figures" / "friction" / "friction_gain.png").is_file()
+
+
+def test_the_servo_speed_page_is_its_studys_results():
+    """docs/servo_speed.md is what analysis/servo_speed_study.py writes from docs/servo_speed.json,
+    and its figure is there."""
+    import json
+
+    stored = json.loads((DOCS / "servo_speed.json").read_text())["results"]
+    page = _study("servo_speed_study").page(stored, 2)
+    assert (DOCS / "servo_speed.md").read_text() == page, "run analysis/servo_speed_study.py"
+    assert (DOCS / "figures" / "servo_speed" / "servo_speed.png").is_file()
 
 
 def test_the_dynamic_plant_page_has_the_code_s_trees():

@@ -26,7 +26,7 @@ from drake_servo.analysis.simulation import simulate
 from drake_servo.diagrams.scenario import Scenario, ScenarioError, make_setup
 from drake_servo.diagrams.servo import build_servo_diagram
 from drake_servo.dynamics.multibody import DynamicsError, add_joint_friction, robot_multibody
-from drake_servo.dynamics.plant import DynamicPlant, StribeckRelief
+from drake_servo.dynamics.plant import DynamicPlant, JointVelocityReference, StribeckRelief
 from drake_servo.robots.description import (
     FrictionDescription,
     RobotFileError,
@@ -226,6 +226,30 @@ def _without_dynamics(text: str) -> str:
     return text[:start] + text[end:]
 
 
+def test_drive_set_points_beyond_a_velocity_limit_are_scaled_down_together():
+    reference = JointVelocityReference(np.zeros(3), 1e-3, 0, np.array([1.0, 2.0, np.inf]))
+    context = reference.CreateDefaultContext()
+    for command, set_point in (
+        ([0.5, -1.5, 9.0], [0.5, -1.5, 9.0]),  # within the limits
+        ([3.0, -2.0, 6.0], [1.0, -2.0 / 3.0, 2.0]),  # 3× the first limit: all divided by 3
+        ([0.5, -8.0, 4.0], [0.125, -2.0, 1.0]),  # 4× the second
+    ):
+        reference.get_input_port().FixValue(context, command)
+        np.testing.assert_allclose(reference.set_point(context), set_point, rtol=1e-15)
+        desired = reference.GetOutputPort("desired_state").Eval(context)
+        np.testing.assert_allclose(desired[3:], set_point, rtol=1e-15)
+
+
+def test_a_run_on_the_dynamic_plant_logs_its_drive_efforts_within_their_limits():
+    result = simulate(Scenario(law="limbs", gain=6.0, plant="dynamic", duration=1.0))
+    efforts = result.logs["effort_log"].values
+    model = result.setup.model
+    assert efforts.shape[1] == model.actuator_count
+    assert 0.5 < np.abs(efforts).max() <= model.dynamics.joint_loop.effort_limit
+    commanded = np.abs(result.logs["joint_velocity_log"].values).max()
+    assert commanded > model.dynamics.joint_loop.velocity_limit  # λ = 6: the drives saturate
+
+
 def test_a_robot_without_dynamics_runs_the_kinematic_plant_only(tmp_path):
     path = _robot_file(tmp_path, _without_dynamics)
     make_setup(Scenario(robot=path))
@@ -242,6 +266,8 @@ def test_a_robot_without_dynamics_runs_the_kinematic_plant_only(tmp_path):
         ("platform: {mass: 1.5}", "platform: {mass: 1.5, inertia: [1, 1, 3]}", "inertia"),
         ("jack_lengths: [0.40, 0.40]", "jack_lengths: [0.20, 0.20]", "jack_lengths"),
         ("integral_gain: 40000.0", "integral_gain: 0.0", "joint_loop.integral_gain"),
+        ("velocity_limit: 0.3", "velocity_limit: 0.0", "joint_loop.velocity_limit"),
+        ("velocity_limit: 0.3", "velocity_limit: .nan", "joint_loop.velocity_limit"),
         ("time_step: 0.001", "time_step: 0.5", "time_step"),
         ("time_step: 0.001", "time_step: 0.001\n  mass: 3", "unknown field 'dynamics.mass'"),
     ],

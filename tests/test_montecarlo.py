@@ -387,3 +387,29 @@ def test_resuming_a_study_stored_with_another_batch_size_says_which(tmp_path, ca
             check=True,
         ).stdout.split()
     )
+
+
+def test_a_study_on_the_dynamic_plant_runs_each_sample_alone(tmp_path, capsys):
+    """`montecarlo --plant dynamic`: each sample runs alone on its own MultibodyPlant (the
+    default batch is one sample), its outcome is that of simulate on the sample's set-up, and
+    its margin is its loop's on the kinematic plant (Drake's Linearize)."""
+    db = tmp_path / "dynamic.db"
+    argv = ["montecarlo", "--samples", "2", "--seed", "4", "--duration", "2", "--db", str(db)]
+    assert main([*argv, "--plant", "dynamic", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["completed"] == 2
+    store = StudyStore(db)
+    ((stored,),) = store.connection.execute("SELECT description FROM studies").fetchall()
+    study = montecarlo._study_from_json(stored)  # what the command line made
+    assert (study.plant, study.batch_size) == ("dynamic", 1)
+    rows = {row["sample"]: row for row in store.rows(1)}
+    for index in (0, 1):
+        setup = sample_setup(study, sample_inputs(study, index))
+        assert setup.plant == "dynamic"
+        alone = montecarlo.simulate(study.scenario(), setup).summary
+        assert rows[index]["final_translation_error_m"] == pytest.approx(
+            alone["final_translation_error_m"], rel=1e-9
+        )
+        kinematic = linearize_at_goal(dataclasses.replace(setup, plant="kinematic")).margin
+        assert rows[index]["linearized_margin"] == pytest.approx(kinematic, rel=1e-9)
+    assert main([*argv[:-1], str(tmp_path / "other.db"), "--no-friction"]) == 2
+    assert "--no-friction applies to --plant dynamic only" in capsys.readouterr().err

@@ -88,7 +88,12 @@ class MonteCarloStudy:
         batch_size: samples i with the same i // batch_size run as one batch: one diagram whose
             blocks evaluate them all at once. Each is integrated at least as accurately as alone
             (the batch takes the steps of its most demanding sample); 1 runs every sample
-            alone.
+            alone. On the dynamic plant every sample runs alone; the batch is then only the
+            samples one task runs.
+        plant, friction: as in Scenario. On the dynamic plant a sample's margin is that of its
+            loop on the kinematic plant (Drake's Linearize; the MultibodyPlant's SAP step is
+            not differentiated, docs/dynamics.md): the kinematic prediction beside the dynamic
+            outcome.
     """
 
     robot: str = "gough-stewart"
@@ -108,6 +113,8 @@ class MonteCarloStudy:
     max_step_size: float = 1.0
     max_wall_time_s: float = 60.0
     batch_size: int = 64
+    plant: str = "kinematic"
+    friction: bool = True
 
     def to_json(self) -> str:
         return json.dumps(dc.asdict(self), sort_keys=True)
@@ -124,6 +131,8 @@ class MonteCarloStudy:
             legs=self.legs,
             limb_noise_deg=self.limb_noise_deg,
             max_wall_time_s=self.max_wall_time_s,
+            plant=self.plant,
+            friction=self.friction,
             simulator=SimulatorConfig(
                 integration_scheme="runge_kutta5",
                 accuracy=self.accuracy,
@@ -234,14 +243,17 @@ def run_batch(study_json: str, indices: list[int], batch: bool = True) -> list[d
     for the random subsample of :func:`checked_by_linearize`, also from Drake's Linearize of the
     sample's own loop (``drake_linearize_margin``); for one sample (``--batch-size 1``, where
     Linearize costs no more), or when the loops cannot be differentiated so, from Drake's
-    Linearize. The batches are fixed by the indices, so each sample's method is too."""
+    Linearize. The batches are fixed by the indices, so each sample's method is too. On the
+    dynamic plant each sample runs alone and its margin is its kinematic loop's (Linearize)."""
     study = _study_from_json(study_json)
     scenario = study.scenario()
     inputs = [sample_inputs(study, index) for index in indices]
     setups = [sample_setup(study, sample) for sample in inputs]
-    margins = _batch_margins(setups) if len(setups) > 1 else None
+    batch = batch and study.plant == "kinematic"  # one MultibodyPlant per sample
+    kinematic = [dc.replace(setup, plant="kinematic") for setup in setups]
+    margins = _batch_margins(kinematic) if len(setups) > 1 and batch else None
     rows = []
-    for k, (index, sample, setup) in enumerate(zip(indices, inputs, setups, strict=True)):
+    for k, (index, sample, setup) in enumerate(zip(indices, inputs, kinematic, strict=True)):
         row = {"sample": index, "inputs": sample, "drake_linearize_margin": None}
         if margins is None or checked_by_linearize(study, index):
             row["drake_linearize_margin"] = _drake_margin(setup, row)

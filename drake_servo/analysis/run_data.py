@@ -11,6 +11,8 @@ One row per integrator step. Columns, with their units in the names:
 - ``q<i>_m`` or ``q<i>_rad``: leg i's actuated joint (m for leg lengths and slides, rad for
   motors); ``q<i>_second_rad``: its second actuator (Space). ``qdot<i>_m_per_s`` (or
   ``_rad_per_s``): the commanded joint velocities.
+- ``effort<i>_N`` or ``effort<i>_N_m`` (``effort<i>_second_N_m``): the dynamic plant's drive
+  forces or torques (``--plant dynamic`` only).
 - ``v_x_m_per_s`` … ``w_z_rad_per_s``: the controller's twist V of the platform, at the point
   that coincides with the camera's optical centre, in the camera frame (6 DOF: v, ω; 4 DOF:
   v, ω_z; 3 DOF: v).
@@ -72,6 +74,10 @@ def run_table(result: SimulationResult):
     for k, name in enumerate(joints):
         speed = name.replace("q", "qdot", 1).replace("_m", "_m_per_s").replace("_rad", "_rad_per_s")
         columns[speed] = logs["joint_velocity_log"].values[:, k]
+    if "effort_log" in logs:
+        for k, name in enumerate(joints):
+            effort = name.replace("q", "effort", 1).replace("_m", "_N").replace("_rad", "_N_m")
+            columns[effort] = logs["effort_log"].values[:, k]
     for k, name in enumerate(TWIST_NAMES[dof]):
         columns[name] = logs["twist_log"].values[:, k]
     for k in range(logs["feature_error_log"].values.shape[1]):

@@ -19,7 +19,7 @@ from drake_servo.diagrams.scenario import (
     make_setup,
     stacked_setup,
 )
-from drake_servo.diagrams.servo import LOGGED_SIGNALS, build_servo_diagram
+from drake_servo.diagrams.servo import build_servo_diagram, logged_signals
 from drake_servo.math.pose import pose_error, pose_from_coordinates, rotation_of_coordinates
 from drake_servo.math.rotation import theta_u_from_rotation
 from drake_servo.robots.model import SingularConfigurationError
@@ -72,8 +72,11 @@ def outcome(
     return "failed"
 
 
-def time_to_converge(times: np.ndarray, errors: np.ndarray, tolerance: float) -> float | None:
-    """First logged time from which both pose errors stay ≤ tolerance to the end (else None)."""
+def time_to_converge(
+    times: np.ndarray, errors: np.ndarray, tolerance: float | np.ndarray
+) -> float | None:
+    """First logged time from which both pose errors stay ≤ tolerance to the end (else None);
+    ``tolerance``: one for both, or (translation, rotation)."""
     inside = np.all(errors <= tolerance, axis=1)
     if not inside[-1]:
         return None
@@ -176,7 +179,7 @@ def simulate(
         simulator.get_num_steps_taken(),
         failure[-1] if failure else None,
     )
-    return _result(scenario, setup, _logs(diagram, context), run, recorded)
+    return _result(scenario, setup, _logs(diagram, context, setup), run, recorded)
 
 
 @dc.dataclass
@@ -189,9 +192,9 @@ class _Run:
     failure: str | None
 
 
-def _logs(diagram, context) -> dict[str, SignalLog]:
+def _logs(diagram, context, setup: ServoSetup) -> dict[str, SignalLog]:
     logs = {}
-    for name in LOGGED_SIGNALS:
+    for name in logged_signals(setup):
         log = diagram.GetSubsystemByName(name).FindLog(context)
         logs[name] = SignalLog(log.sample_times().copy(), log.data().T.copy())
     return logs
@@ -286,7 +289,7 @@ def simulate_batch(scenario: Scenario, setups: list[ServoSetup]) -> list[Simulat
     if not finished:
         return [simulate(scenario, setup) for setup in setups]
     context = simulator.get_context()
-    logs = _logs(diagram, context)
+    logs = _logs(diagram, context, setups[0])
     count = len(setups)
     wall_time = (time.perf_counter() - wall_start) / count
     run = _Run(context.get_time(), wall_time, simulator.get_num_steps_taken(), None)

@@ -83,10 +83,14 @@ def servo_task(
 
 def logged_signals(setup: ServoSetup) -> dict[str, tuple[str, str]]:
     """LOGGED_SIGNALS for this set-up: with a rendered camera the visibility log is the
-    validity of the measured legs."""
+    validity of the measured legs; the dynamic plant's drive efforts are logged too
+    (``effort_log``)."""
+    signals = dict(LOGGED_SIGNALS)
     if setup.rendered_camera:
-        return {**LOGGED_SIGNALS, "visibility_log": ("limb_extractor", "leg_validity")}
-    return LOGGED_SIGNALS
+        signals["visibility_log"] = ("limb_extractor", "leg_validity")
+    if setup.plant == "dynamic":
+        signals["effort_log"] = ("plant", "drive_efforts")
+    return signals
 
 
 def _add_frame_recorder(

@@ -17,6 +17,10 @@ class JointVelocityReference(LeafSystem):
     implicit PD actuators, whose −Kp(q − q_d) − Kd(q̇ − q̇*) is then the PI velocity loop
     Kd(q̇* − q̇) + Kp ∫(q̇* − q̇) dt (dynamics.multibody._joint_gains).
 
+    The drives take set-points of at most their velocity limits: a command beyond one is scaled
+    down with all the others, q̇* ← s q̇*, s = min(1, minᵢ limitᵢ / |q̇*ᵢ|). This is ours: it
+    keeps the direction of the commanded motion, which clipping each joint alone would not.
+
     The friction brakes (dynamics.multibody.BRAKE_DAMPING) follow the drives in the plant's
     desired state, with desired velocity 0.
 
@@ -25,11 +29,19 @@ class JointVelocityReference(LeafSystem):
             loops in their steady state, RobotMultibody.holding_efforts / Kp).
         time_step: h, s.
         brakes: the number of friction brakes.
+        velocity_limits: each drive's largest set-point (inf: none).
     """
 
-    def __init__(self, initial: np.ndarray, time_step: float, brakes: int = 0) -> None:
+    def __init__(
+        self,
+        initial: np.ndarray,
+        time_step: float,
+        brakes: int = 0,
+        velocity_limits: np.ndarray | None = None,
+    ) -> None:
         super().__init__()
         n = len(initial)
+        self._limits = np.full(n, np.inf) if velocity_limits is None else velocity_limits
         self._brakes = np.zeros(brakes)
         self._command = self.DeclareVectorInputPort("actuated_joint_velocities", n)
         state = self.DeclareDiscreteState(BasicVector(np.asarray(initial, dtype=float)))
@@ -43,17 +55,24 @@ class JointVelocityReference(LeafSystem):
             prerequisites_of_calc={self.xd_ticket(), self._command.ticket()},
         )
 
+    def set_point(self, context) -> np.ndarray:
+        """The drives' velocity set-points: the command within the velocity limits."""
+        command = self._command.Eval(context)
+        ratio = np.abs(command) / self._limits
+        largest = ratio.max(initial=0.0)
+        return command / largest if largest > 1.0 else command
+
     def _integrate(self, context, discrete_state) -> None:
         q_d = context.get_discrete_state(self._state).get_value()
-        command = self._command.Eval(context)
         discrete_state.get_mutable_vector(self._state).SetFromVector(
-            q_d + self._time_step * command
+            q_d + self._time_step * self.set_point(context)
         )
 
     def _desired_state(self, context, output) -> None:
         q_d = context.get_discrete_state(self._state).get_value()
-        command = self._command.Eval(context)
-        output.SetFromVector(np.concatenate([q_d, self._brakes, command, self._brakes]))
+        output.SetFromVector(
+            np.concatenate([q_d, self._brakes, self.set_point(context), self._brakes])
+        )
 
 
 class StribeckRelief(LeafSystem):
@@ -97,9 +116,11 @@ class DynamicPlant(Diagram):
     """The robot as a Diagram of its MultibodyPlant (``multibody``, discrete, SAP), the joints'
     velocity loops (``joint_velocity_loops``) and read-outs, with the KinematicPlant's ports:
     input ``actuated_joint_velocities`` q̇*, outputs ``platform_pose`` x (the nacelle joints'
-    positions) and ``joint_positions`` q. It starts at rest at ``initial_pose`` with the loops
-    holding it against gravity (in their steady state). With ``friction``, the actuated joints
-    have the robot file's friction (RobotMultibody.frictions, ``stribeck_relief``).
+    positions) and ``joint_positions`` q, and ``drive_efforts`` (the drives' forces or torques,
+    in q's order, of the plant's last step: 0 before the first). It starts at rest at
+    ``initial_pose`` with the loops holding it against gravity (in their steady state). With
+    ``friction``, the actuated joints have the robot file's friction (RobotMultibody.frictions,
+    ``stribeck_relief``).
 
     Attributes: ``robot`` (dynamics.multibody.RobotMultibody), ``model``.
     """
@@ -128,7 +149,12 @@ class DynamicPlant(Diagram):
         builder.AddNamedSystem("multibody", plant)
         reference = builder.AddNamedSystem(
             "joint_velocity_loops",
-            JointVelocityReference(q_d, plant.time_step(), len(robot.brakes)),
+            JointVelocityReference(
+                q_d,
+                plant.time_step(),
+                len(robot.brakes),
+                np.array([loop.velocity_limit for loop in robot.joint_loops]),
+            ),
         )
         # (robot.frictions is empty without friction)
         relief = StribeckRelief(plant, list(zip(robot.actuated, robot.frictions, strict=False)))
@@ -151,6 +177,13 @@ class DynamicPlant(Diagram):
             gain = builder.AddNamedSystem(name, MatrixGain(_selection(indices, size)))
             builder.Connect(plant.get_state_output_port(), gain.get_input_port())
             builder.ExportOutput(gain.get_output_port(), name)
+        # The drives' efforts (the first actuators; the brakes come after them).
+        drives = builder.AddNamedSystem(
+            "drive_efforts",
+            MatrixGain(np.eye(len(robot.actuated), plant.num_actuated_dofs())),
+        )
+        builder.Connect(plant.get_net_actuation_output_port(), drives.get_input_port())
+        builder.ExportOutput(drives.get_output_port(), "drive_efforts")
         builder.ExportInput(
             reference.GetInputPort("actuated_joint_velocities"), "actuated_joint_velocities"
         )

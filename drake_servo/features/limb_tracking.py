@@ -254,17 +254,82 @@ def _robust_line(points: np.ndarray):
     return centre, normal, r, weights > 0.0
 
 
-def _measure_limb(gray, n, segment, others, p: MovingEdgeParameters):
-    """Fit one limb: (status, a point of the line, its unit normal) — the last two None unless
-    VALID. ``others`` are the other legs' silhouette edges (K, 4, 3)."""
+def _sites(segment: np.ndarray, p: MovingEdgeParameters):
+    """A limb's direction τ along its segment (2, 2) and its sites: every ``sample_step`` px,
+    ``end_margin`` px clear of its ends (None when the limb is too short for ``min_sites``)."""
     p0, p1 = segment
-    nu = n[:2] / np.linalg.norm(n[:2])  # outward: ⁱᵐn · p̃ grows along ν
     tau = (p1 - p0) / np.linalg.norm(p1 - p0)
     length = np.linalg.norm(p1 - p0) - 2.0 * p.end_margin
     if length < p.min_sites * p.sample_step:
-        return LegStatus.LOST, None, None
+        return tau, None
     count = int(length // p.sample_step) + 1
-    sites = p0 + (p.end_margin + np.linspace(0.0, length, count))[:, None] * tau
+    return tau, p0 + (p.end_margin + np.linspace(0.0, length, count))[:, None] * tau
+
+
+def tracking_reach(
+    previous: LimbTracks, current: LimbTracks, parameters: MovingEdgeParameters = DEFAULT_PARAMETERS
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Whether :func:`track_limbs`, searching from ``previous``, can reach each leg's limbs at
+    ``current``: the geometric part of its acceptance, without the image (contrast and the
+    image border aside). The sites it searches are those clear of the other legs' previous
+    silhouettes; a site's edge lies where the current line crosses the site's search line along
+    the previous normal, and is within reach inside the search's inner range,
+    |offset| ≤ ⌈search_range⌉ − 1 (the derivative's extreme samples are refused), and on the
+    current segment. A limb is reached when enough sites are clear (``min_visible_fraction``)
+    and those within reach meet ``min_sites``, ``min_inlier_fraction`` and
+    ``min_span_fraction``; a leg when both limbs are and its apparent width changed by at most
+    ``max_width_change``. Returns (reached legs, each leg's largest site offset in px, legs
+    whose sites are all clear of the other legs: on those the image adds nothing to this, while
+    a limb split by another leg can fail the tracker's span test with less motion).
+
+    The tracker's own reach is checked against this on rendered images
+    (tests/test_servo_speed.py)."""
+    p = parameters
+    reach = np.ceil(p.search_range) - 1.0
+    legs = len(previous.limbs)
+    silhouettes = _silhouette_edges(previous.segments)
+    reached, motion = np.ones(legs, dtype=bool), np.zeros(legs)
+    unoccluded = np.ones(legs, dtype=bool)
+    for i in range(legs):
+        others = np.delete(silhouettes, i, axis=0)
+        for j in range(LIMBS_PER_LEG):
+            tau, sites = _sites(previous.segments[i, j], p)
+            clear = None if sites is None else _clear_of(sites, others, p.occlusion_margin)
+            unoccluded[i] &= clear is not None and bool(clear.all())
+            if clear is None or clear.mean() < p.min_visible_fraction:
+                reached[i] = False
+                continue
+            searched = sites[clear]
+            n_before, n_now = previous.limbs[i, j], current.limbs[i, j]
+            nu = n_before[:2] / np.linalg.norm(n_before[:2])
+            offsets = -(searched @ n_now[:2] + n_now[2]) / (n_now[:2] @ nu)
+            motion[i] = max(motion[i], float(np.abs(offsets).max()))
+            # The edge is there only along the limb's current segment.
+            start, end = current.segments[i, j]
+            length = np.linalg.norm(end - start)
+            on_limb = (searched + offsets[:, None] * nu - start) @ ((end - start) / length)
+            near = (np.abs(offsets) <= reach) & (on_limb >= 0.0) & (on_limb <= length)
+            along = searched[near] @ tau
+            reached[i] &= bool(
+                near.sum() >= max(p.min_sites, p.min_inlier_fraction * len(searched))
+                and along.size > 0
+                and np.ptp(along) >= p.min_span_fraction * np.ptp(searched @ tau)
+            )
+        middle = previous.segments[i, 0].mean(axis=0)
+        width_change = _apparent_width(current.limbs[i], middle) - _apparent_width(
+            previous.limbs[i], middle
+        )
+        reached[i] &= abs(width_change) <= p.max_width_change
+    return reached, motion, unoccluded
+
+
+def _measure_limb(gray, n, segment, others, p: MovingEdgeParameters):
+    """Fit one limb: (status, a point of the line, its unit normal) — the last two None unless
+    VALID. ``others`` are the other legs' silhouette edges (K, 4, 3)."""
+    nu = n[:2] / np.linalg.norm(n[:2])  # outward: ⁱᵐn · p̃ grows along ν
+    tau, sites = _sites(segment, p)
+    if sites is None:
+        return LegStatus.LOST, None, None
     height, width = gray.shape
     margin = p.search_range + 2.0 + p.image_margin
     inside = np.all((sites >= margin) & (sites <= np.array([width, height]) - 1.0 - margin), axis=1)

@@ -105,6 +105,32 @@ def predicted_dot_ellipses(
     return pixels, np.min(z, axis=1)
 
 
+def dot_reach(
+    previous_rims: np.ndarray,
+    current_rims: np.ndarray,
+    parameters: DotDetectionParameters,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Whether :func:`find_dot`, searching the windows of ``previous_rims`` (dots, points, 2),
+    finds each dot now at ``current_rims``: the geometric part of its acceptance, without the
+    image. A dot is a candidate of a window when its rim lies inside the window without
+    touching its border; a window keeps the candidate nearest its predicted centre, which must
+    be its own dot. Returns (found dots, each dot's centre motion in px)."""
+    margin = parameters.search_margin
+    low = np.floor(previous_rims.min(axis=1) - margin)  # (dots, 2)
+    high = np.ceil(previous_rims.max(axis=1) + margin)
+    # inside[i, k]: dot k's current rim inside window i.
+    inside = np.all(
+        (current_rims.min(axis=1)[None] > low[:, None])
+        & (current_rims.max(axis=1)[None] < high[:, None]),
+        axis=2,
+    )
+    predicted, now = previous_rims.mean(axis=1), current_rims.mean(axis=1)
+    distance = np.linalg.norm(now[None] - predicted[:, None], axis=2)
+    nearest = np.argmin(np.where(inside, distance, np.inf), axis=1)
+    found = inside[np.arange(len(now)), np.arange(len(now))] & (nearest == np.arange(len(now)))
+    return found, np.linalg.norm(now - predicted, axis=1)
+
+
 def _polygon_area(polygon: np.ndarray) -> float:
     x, y = polygon[:, 0], polygon[:, 1]
     return 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))

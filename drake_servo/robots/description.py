@@ -191,17 +191,22 @@ class BodyDescription:
 @dc.dataclass
 class JointLoopDescription:
     """The velocity loop of an actuated joint: τ = Kp (q̇* − q̇) + Ki ∫(q̇* − q̇) dt, limited to
-    ±effort_limit (a PI on velocity; drake_servo.dynamics).
+    ±effort_limit (a PI on velocity; drake_servo.dynamics), on a set-point q̇* of at most
+    velocity_limit.
 
     Args:
         proportional_gain: Kp, N·s/m (prismatic) or N·m·s/rad (revolute).
         integral_gain: Ki, N/m or N·m/rad.
         effort_limit: the largest force or torque the drive gives, N or N·m.
+        velocity_limit: the largest velocity set-point the drive takes, m/s or rad/s (.inf:
+            none). A command beyond it is scaled down with all the others
+            (dynamics.plant.JointVelocityReference).
     """
 
     proportional_gain: float = 0.0
     integral_gain: float = 0.0
     effort_limit: float = 0.0
+    velocity_limit: float = math.inf
 
 
 @dc.dataclass
@@ -547,6 +552,12 @@ def _validate_joint_loop(loop: JointLoopDescription, where: str) -> None:
         _finite(getattr(loop, name), f"{where}.{name}", minimum=0.0)
     # Ki > 0: the loop's integral holds the robot against gravity.
     _finite(loop.integral_gain, f"{where}.integral_gain", minimum=0.0)
+    limit = loop.velocity_limit
+    if isinstance(limit, bool) or not (isinstance(limit, int | float) and limit > 0.0):
+        raise RobotFileError(
+            f"field '{where}.velocity_limit': expected a positive number (.inf: none), "
+            f"got {loop.velocity_limit!r}"
+        )
 
 
 def _validate_friction(friction: FrictionDescription, where: str) -> None:
