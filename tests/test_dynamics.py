@@ -9,7 +9,7 @@ import zlib
 import numpy as np
 import pytest
 from pydrake.multibody.plant import DiscreteContactApproximation, MultibodyPlant
-from pydrake.multibody.tree import PrismaticJoint, SpatialInertia
+from pydrake.multibody.tree import JacobianWrtVariable, PrismaticJoint, SpatialInertia
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Adder, ConstantVectorSource
@@ -77,6 +77,39 @@ def test_multibody_forward_kinematics_is_the_models(name):
             atol=FORWARD_KINEMATICS_TOLERANCE,
             rtol=0,
         )
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_the_constraint_jacobians_are_the_residuals_derivatives(name):
+    """The closure and coupler constraints' Jacobians (RobotMultibody, used by the assembly, the
+    holding efforts and the projection of perturbed states) against central differences of the
+    residuals, at seeded configurations moved off the constraints: with respect to q̇ column
+    by column, and with respect to v along random velocities (q̇ = N(q) v)."""
+    model = model_of(name)
+    robot = robot_multibody(model, model.dynamics)
+    plant = robot.plant
+    context = plant.CreateDefaultContext()
+    rng = np.random.default_rng(zlib.crc32(name.encode()) + 1)
+    step = 1e-6
+    for x in configurations_about_goal(model, 10, zlib.crc32(name.encode())):
+        robot.set_pose(context, x)
+        q = plant.GetPositions(context) + 0.01 * rng.normal(size=plant.num_positions())
+
+        def residual(positions):
+            plant.SetPositions(context, positions)
+            return robot._constraint_residuals_and_jacobian(context)[0]
+
+        numeric = np.column_stack(
+            [(residual(q + step * e) - residual(q - step * e)) / (2 * step) for e in np.eye(len(q))]
+        )
+        plant.SetPositions(context, q)
+        J_q = robot._constraint_residuals_and_jacobian(context)[1]
+        J_v = robot._constraint_residuals_and_jacobian(context, JacobianWrtVariable.kV)[1]
+        assert np.abs(J_q - numeric).max() <= 1e-6 * max(1.0, np.abs(J_q).max())
+        v = rng.normal(size=plant.num_velocities())
+        q_dot = plant.MapVelocityToQDot(context, v)
+        along = (residual(q + step * q_dot) - residual(q - step * q_dot)) / (2 * step)
+        assert np.abs(J_v @ v - along).max() <= 1e-6 * max(1.0, np.abs(along).max())
 
 
 @pytest.mark.parametrize("name", ROBOTS)
