@@ -343,15 +343,15 @@ A faster servo needs a larger gain λ. Three things bound it:
   discrete loop (docs/dynamics.md, "Stability of the sampled loop");
 - **the drives**: their velocity and effort limits (the robot files' `dynamics.joint_loop`,
   proposed values). Beyond its velocity limit a command is scaled down with all the others, so
-  the robot moves as commanded, only slower.
+  the robot moves in the commanded direction, only slower.
 
 Every run starts at the robot file's start, with a sampled camera and one frame of latency
 (ours); study (b) runs the limb law. A run lasts 15/λ s, and at least {MIN_DURATION:g} s. It is
 **servoable** when it converges (within {1e3 * SPEED_TOLERANCE[0]:g} mm and
 {SPEED_TOLERANCE[1]:g} rad of the goal, ours: the friction leaves a few hundredths of a mm,
 docs/friction.md) and loses no feature between two frames (`drake_servo.analysis.servo_speed`).
-The feature motion columns give the largest offset of a limb's edge site, or of a dot's centre,
-between two frames. The dynamic plant has the robot files' friction, drive loops and limits.
+The feature motion (px per frame) is the largest offset of a limb's edge site, or of a dot's
+centre, between two frames. The dynamic plant has the robot files' friction, drive loops and limits.
 
 ## Each robot, three frame rates (study b)
 
