@@ -19,7 +19,6 @@ import itertools
 import numpy as np
 
 from drake_servo.analysis.simulation import (
-    SimulationResult,
     pose_errors,
     simulate,
     time_to_converge,
@@ -47,12 +46,11 @@ FEATURE_REACH_PX = {
 }
 
 
-def poses_at_frames(result: SimulationResult, period: float) -> np.ndarray:
-    """The platform's coordinates at the frame instants 0, T, 2T, … of the run (interpolated in
-    its pose log)."""
-    log = result.logs["pose_log"]
-    frames = np.arange(0.0, log.times[-1] + 1e-12, period)
-    return np.column_stack([np.interp(frames, log.times, column) for column in log.values.T])
+def resampled(log, step: float) -> np.ndarray:
+    """A logged signal at the instants 0, step, 2 step, … of its run (interpolated): the pose at
+    the camera's frames, or at the dynamic plant's steps."""
+    times = np.arange(0.0, log.times[-1] + 1e-12, step)
+    return np.column_stack([np.interp(times, log.times, column) for column in log.values.T])
 
 
 def limbs_across_frames(model, camera, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -97,12 +95,6 @@ def features_across_frames(setup, poses: np.ndarray) -> tuple[np.ndarray, np.nda
     return limbs_across_frames(setup.model, setup.camera, poses)
 
 
-def _steps(log, time_step: float) -> np.ndarray:
-    """The log resampled at the dynamic plant's steps."""
-    times = np.arange(0.0, log.times[-1] + 1e-12, time_step)
-    return np.column_stack([np.interp(times, log.times, column) for column in log.values.T])
-
-
 def speed_run(
     robot: str,
     law: str,
@@ -136,7 +128,7 @@ def speed_run(
     log = result.logs["pose_log"]
     errors = pose_errors(log.values, setup.goal, setup.model.dof)
     converged = summary["failure"] is None and bool(np.all(errors[-1] <= SPEED_TOLERANCE))
-    lost_at, motion = features_across_frames(setup, poses_at_frames(result, 1.0 / frame_rate_hz))
+    lost_at, motion = features_across_frames(setup, resampled(log, 1.0 / frame_rate_hz))
     lost = np.flatnonzero(lost_at)
     dynamics = setup.model.dynamics
     limits = _drive_limits(setup.model, dynamics, "velocity_limit")
@@ -164,7 +156,7 @@ def speed_run(
     }
     if plant == "dynamic":
         h = dynamics.time_step
-        positions = _steps(result.logs["pose_log"], h)[:, :3]
+        positions = resampled(log, h)[:, :3]
         velocity = np.diff(positions, axis=0) / h
         acceleration = np.diff(velocity, axis=0) / h
         efforts = _drive_limits(setup.model, dynamics, "effort_limit")

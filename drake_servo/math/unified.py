@@ -58,10 +58,9 @@ def unified_pixels(p_CP: np.ndarray, xi, K: np.ndarray) -> np.ndarray:
 def unified_projection_jacobian(p_CP: np.ndarray, xi) -> np.ndarray:
     """∂(x, y)/∂P (..., 2, 3) of :func:`unified_normalized`: with d = P_z + ξ‖P‖,
     ∂x/∂P = (e_x − x (e_z + ξ P/‖P‖))/d and ∂y/∂P = (e_y − y (e_z + ξ P/‖P‖))/d."""
-    depth = _shifted_depth(p_CP, xi)[..., None, None]
-    m = unified_normalized(p_CP, xi)
+    depth = _shifted_depth(p_CP, xi)[..., None]
     grad_depth = IDENTITY_3[2] + xi * sphere_point(p_CP)  # ∂d/∂P
-    return (IDENTITY_3[:2] - outer(m[..., :2], grad_depth)) / depth
+    return (IDENTITY_3[:2] - outer(p_CP[..., :2] / depth, grad_depth)) / depth[..., None]
 
 
 def sphere_point_rate_matrix(p_CP: np.ndarray) -> np.ndarray:
