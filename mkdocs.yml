@@ -47,6 +47,7 @@ nav:
       - Friction and the gain: friction.md
       - How fast a robot can be servoed: servo_speed.md
   - Rendered camera: rendering.md
+  - Omnidirectional camera: omni.md
   - Watching a run: visualization.md
   - Command line: cli.md
 markdown_extensions:

@@ -374,7 +374,7 @@ def _progress(args: argparse.Namespace, total: float, unit: str, label: str):
 
 
 def _run_robots(args: argparse.Namespace) -> tuple[int, str]:
-    names = available_robots()
+    names = available_robots(variants=True)
     return EXIT_DONE, json.dumps(names) if args.json else "\n".join(names)
 
 
@@ -406,7 +406,12 @@ def _run_simulate(args: argparse.Namespace) -> tuple[int, str]:
         meshcat = local_meshcat()
         print(f"Meshcat: {meshcat.web_url()}", file=sys.stderr)
     recording = None
-    if scenario.camera == "rendered" and (args.out or args.video):
+    omni = setup.camera_model != "pinhole"
+    if args.video and omni:
+        raise BadInputError(
+            "--video: the frames of a rendered omnidirectional camera are not recorded yet"
+        )
+    if scenario.camera == "rendered" and not omni and (args.out or args.video):
         from drake_servo.visualization.camera_frames import FrameRecording
 
         if args.out:

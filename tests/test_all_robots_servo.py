@@ -12,7 +12,7 @@ from drake_servo.analysis.simulation import simulate
 from drake_servo.diagrams.scenario import Scenario, ScenarioError, check_pose, make_setup
 from drake_servo.robots.description import available_robots
 
-ROBOTS = available_robots()
+ROBOTS = available_robots(variants=True)  # the thesis's robots and their variants
 # The direction law cannot observe every DOF of the I4L (§3.5.2).
 OBSERVABLE = [
     (r, law)

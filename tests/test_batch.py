@@ -69,7 +69,7 @@ def evaluated(setup) -> dict[str, np.ndarray]:
 
 @pytest.mark.parametrize("joint_sensors", [True, False])
 @pytest.mark.parametrize("law", LAWS)
-@pytest.mark.parametrize("robot", available_robots())
+@pytest.mark.parametrize("robot", available_robots(variants=True))
 def test_a_batch_evaluates_every_loop_as_it_is_alone(robot, law, joint_sensors):
     rng = np.random.default_rng([len(robot), LAWS.index(law), joint_sensors])
     try:

@@ -128,6 +128,12 @@ BAD_INVOCATIONS = [
     ([*SIMULATE, "--adaptive-gain=-1,1,1"], "adaptive_gain"),
     ([*SIMULATE, "--adaptive-gain", "1,inf,3"], "--adaptive-gain"),
     ([*SIMULATE, "--robot", "no-such-robot"], "no-such-robot"),
+    ([*SIMULATE, "--robot", "gough-stewart-omni", "--camera", "rendered", "--law", "pose"], "pose"),
+    ([*CALIBRATE, "--robot", "gough-stewart-omni", "--camera", "rendered"], "unified"),
+    (
+        [*SIMULATE, "--robot", "gough-stewart-omni", "--camera", "rendered", "--video", "a.mp4"],
+        "--video",
+    ),
     ([*SIMULATE, "--robot", "infinite_radius.yaml"], "leg_radius"),
     ([*SIMULATE, "--robot", "misspelt.yaml"], "leg_radiuss"),
     ([*SIMULATE, "--robot", "tag.yaml"], "tag.yaml"),

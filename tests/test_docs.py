@@ -260,6 +260,22 @@ def test_the_servo_speed_page_is_its_studys_results():
     assert (DOCS / "figures" / "servo_speed" / "servo_speed.png").is_file()
 
 
+def test_the_omni_page_is_its_studys_results_and_its_visibility_todays():
+    """docs/omni.md is what analysis/omni_study.py writes from docs/omni.json; its visibility
+    table and its linearizations are what the code computes today."""
+    import json
+
+    study = _study("omni_study")
+    stored = json.loads((DOCS / "omni.json").read_text())
+    assert (DOCS / "omni.md").read_text() == study.page(stored), "run analysis/omni_study.py"
+    assert (DOCS / "figures" / "omni" / "visibility.png").is_file()
+    poses = stored["visibility"][0]["poses"]
+    assert study.visibility_results(poses) == stored["visibility"]
+    for now, then in zip(study.linearizations(), stored["linearizations"], strict=True):
+        assert now["state_dimension"] == then["state_dimension"]
+        assert now["largest_deviation"] < 1e-9 and then["largest_deviation"] < 1e-9
+
+
 def test_the_dynamic_plant_page_has_the_code_s_trees():
     """docs/dynamics.md's table of MultibodyPlant sizes and masses (analysis/dynamics_study.py,
     docs/dynamics.json) is what the robot files build today."""

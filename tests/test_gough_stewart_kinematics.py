@@ -495,7 +495,7 @@ def test_image_limb_interaction_matrix_against_finite_differences():
 def _servo_matrix_error(X: RigidTransform, n_im_star: np.ndarray) -> float:
     legs, _, G12, M, _ = limb_matrices_C(X)
     n_im = image_limbs(X)
-    N = limb_servo_matrix(n_im, n_im_star, CAMERA.K, legs.u_F, legs.p_FA2, G12, M)
+    N = limb_servo_matrix(n_im, n_im_star, CAMERA.limb_features, legs.u_F, legs.p_FA2, G12, M)
     assert N.shape == (36, 6)
 
     def error(Y):
@@ -522,7 +522,7 @@ def test_limb_servo_matrix_at_the_goal():
     assert error <= RELATIVE_TOLERANCE, f"N at the goal: relative error {error:.3e}"
     # The goal is observable: N has full column rank there (the limb servo can converge).
     legs, _, G12, M, _ = limb_matrices_C(GOAL)
-    N = limb_servo_matrix(n_im_star, n_im_star, CAMERA.K, legs.u_F, legs.p_FA2, G12, M)
+    N = limb_servo_matrix(n_im_star, n_im_star, CAMERA.limb_features, legs.u_F, legs.p_FA2, G12, M)
     s = np.linalg.svd(N, compute_uv=False)
     assert s[-1] > 1e-6 * s[0]
 
@@ -533,7 +533,7 @@ def test_limb_servo_matrix_does_not_depend_on_the_camera_normal_route():
     for X in POSES[:10]:
         legs, _, G12, M, L_C = limb_matrices_C(X)
         n_im = image_limbs(X)
-        N = limb_servo_matrix(n_im, n_im_star, CAMERA.K, legs.u_F, legs.p_FA2, G12, M)
+        N = limb_servo_matrix(n_im, n_im_star, CAMERA.limb_features, legs.u_F, legs.p_FA2, G12, M)
         L_im = image_line_jacobian(n_im, CAMERA.K) @ L_C
         ref = np.empty((6, 2, 3, 6))
         for i in range(6):

@@ -35,14 +35,17 @@ import pytest
 from pydrake.math import RigidTransform
 from scipy.spatial.transform import Rotation
 
-from drake_servo.features.limbs import limb_error, limb_servo_matrix
+from drake_servo.features.limbs import leg_directions_from_limbs, limb_error, limb_servo_matrix
+from drake_servo.features.tasks import DirectionTask, Measurements
 from drake_servo.math.pose import pose_from_coordinates, twist_from_coordinate_rates_matrix
-from drake_servo.robots.camera import PinholeCamera
+from drake_servo.robots.camera import camera_from_description
 from drake_servo.robots.description import available_robots, load_robot_description
 from drake_servo.robots.model import ParallelRobotModel, UnreachablePoseError
 from drake_servo.systems.camera import analytic_image_limbs
 
 ROBOTS = available_robots()
+# The camera-dependent checks run on the variants too (another camera on the same robot).
+ROBOTS_AND_VARIANTS = available_robots(variants=True)
 CONFIGURATION_COUNT = 50
 FORWARD_KINEMATICS_COUNT = 25
 TRANSLATION_SPREAD = 0.05  # m, about the goal
@@ -161,7 +164,7 @@ def attachment_points(model, X_FB):
 def robot(name_or_path: str):
     """(description, model, camera) of a robot file (shipped name or path)."""
     d = load_robot_description(name_or_path)
-    return d, ParallelRobotModel(d), PinholeCamera.from_description(d.camera)
+    return d, ParallelRobotModel(d), camera_from_description(d.camera)
 
 
 def random_configurations(model, goal, count: int, seed: int) -> list[np.ndarray]:
@@ -315,26 +318,57 @@ def test_singularity_factors_factor_the_joint_rates_leg_by_leg(name):
 
 
 # 4. Limb interaction ---------------------------------------------------------------------------
-@pytest.mark.parametrize("name", ROBOTS)
+@pytest.mark.parametrize("name", ROBOTS_AND_VARIANTS)
 def test_limb_servo_matrix_matches_finite_differences(name):
-    """ė = N V (3.72), e = limb_error(analytic limbs, limbs at the goal), V in C at Co; at the
-    random configurations and at the goal (where e = 0 but N ≠ 0)."""
+    """ė = N V ((3.72); on an omnidirectional camera's sphere normals N = −[ᶜn*]× ᶜL),
+    e = limb_error(measured limb features, those at the goal), V in C at Co; at the random
+    configurations and at the goal (where e = 0 but N ≠ 0)."""
     d, model, camera = robot(name)
     goal = np.asarray(d.goal, dtype=float)
-    n_star = analytic_image_limbs(model, camera, goal)
+
+    def limbs(y):
+        return camera.limb_features.measured(analytic_image_limbs(model, camera, y))
+
+    n_star = limbs(goal)
 
     def error(y):
-        return limb_error(analytic_image_limbs(model, camera, y), n_star).reshape(-1)
+        return limb_error(limbs(y), n_star).reshape(-1)
 
     errors = []
     for x in (goal, *configurations(name)):
         legs, _, _, G12, _, M = model.kinematics(x, camera.X_CB, np.zeros(3))
-        n = analytic_image_limbs(model, camera, x)
-        N = limb_servo_matrix(n, n_star, camera.K, legs.u_F, legs.p_FA2, G12, M)
+        n = limbs(x)
+        N = limb_servo_matrix(n, n_star, camera.limb_features, legs.u_F, legs.p_FA2, G12, M)
         assert N.shape == (6 * model.leg_count, model.dof)
         fd = fd_interaction(error, x, model.dof, camera.X_CB, np.zeros(3), LIMB_FD_STEP)
         errors.append(leg_block_errors(N, fd, model.leg_count))
     check_blocks(name, "N (limbs), C at Co", errors)
+
+
+@pytest.mark.parametrize("name", ROBOTS_AND_VARIANTS)
+def test_direction_law_on_measured_limbs_matches_finite_differences(name):
+    """ė = L V, e = ᶜu × ᶜu* (3.54) with ᶜu from the limb features the camera measures (the
+    image lines of a pinhole, the great-circle normals of a unified camera), L = −[ᶜu*]× M
+    (3.57–3.58), V in C at Co."""
+    d, model, camera = robot(name)
+    features = camera.limb_features
+
+    def directions(y):
+        limbs = features.measured(analytic_image_limbs(model, camera, y))
+        return leg_directions_from_limbs(limbs, features)
+
+    task = DirectionTask(directions(np.asarray(d.goal, dtype=float)))
+
+    def error(y):
+        return task.error(Measurements(None, directions(y), None, None))
+
+    errors = []
+    for x in configurations(name):
+        legs, _, _, G12, _, M = model.kinematics(x, camera.X_CB, np.zeros(3))
+        L = task.interaction(Measurements(None, directions(x), None, None), legs, G12, M)
+        fd = fd_interaction(error, x, model.dof, camera.X_CB, np.zeros(3))
+        errors.append(leg_block_errors(L, fd, model.leg_count))
+    check_blocks(name, "L (directions), C at Co", errors)
 
 
 # 5. The controller's view ----------------------------------------------------------------------

@@ -49,7 +49,7 @@ def replays(tmp_path_factory, meshcat):
     """robot → (replay path, simulation result) of a DURATION_S limb-servo run."""
     folder = tmp_path_factory.mktemp("replays")
     runs = {}
-    for robot in available_robots():
+    for robot in available_robots(variants=True):
         scenario = Scenario(robot=robot, duration=DURATION_S)
         path = folder / f"{robot}.html"
         runs[robot] = (path, record_replay(make_setup(scenario), scenario, path, meshcat=meshcat))
@@ -73,7 +73,7 @@ def animation_tracks(html: str) -> dict[tuple[str, str], list[dict]]:
     }
 
 
-@pytest.mark.parametrize("robot", available_robots())
+@pytest.mark.parametrize("robot", available_robots(variants=True))
 def test_replay_is_a_self_contained_animation_of_the_run(robot, replays):
     path, result = replays[robot]
     assert result.summary["failure"] is None

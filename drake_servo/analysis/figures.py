@@ -215,17 +215,20 @@ def plot_robot_geometry(model, camera, x):
 
 def _draw_image(axes, model, camera, x, style: str) -> None:
     """The limbs (3.9) of every observed leg over the leg's extent, in the leg's colour, and the
-    target's dots, as the TRUE camera sees the robot at coordinates x."""
-    from drake_servo.features.limb_tracking import limb_segments
+    target's dots, as the TRUE camera sees the robot at coordinates x (a pinhole's limbs are
+    segments, a unified camera's arcs of conics: each is drawn through points of its generator)."""
+    from drake_servo.features.limbs import limb_ends
     from drake_servo.math.lines import cylinder_limbs
     from drake_servo.systems.camera import analytic_target_pose
 
     legs = model.legs(x, X_FB=camera.X_CB)
     n_C = cylinder_limbs(legs.p_FA1, legs.u_F, model.leg_radius)
-    segments = limb_segments(legs.p_FA1, legs.p_FA2, n_C, model.leg_radius, camera.K)
-    for i, leg in enumerate(segments):
-        for ends in leg:
-            axes.plot(ends[:, 0], ends[:, 1], style, color=f"C{i}", linewidth=1.5)
+    ends = limb_ends(legs.p_FA1, legs.p_FA2, n_C, model.leg_radius)
+    s = np.linspace(0.0, 1.0, 40)[:, None]
+    for i, leg in enumerate(ends):
+        for a, b in leg:
+            curve = camera.pixels(a + s * (b - a))
+            axes.plot(curve[:, 0], curve[:, 1], style, color=f"C{i}", linewidth=1.5)
     R_CP, p_CP = analytic_target_pose(model, camera, x)
     dots = camera.pixels(model.target_points_P @ R_CP.T + p_CP)
     axes.plot(dots[:, 0], dots[:, 1], "o" if style == "-" else "x", color="tab:gray", ms=3)

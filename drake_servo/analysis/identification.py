@@ -562,8 +562,13 @@ def calibrate(
     rendered = camera_kind == "rendered"
     if rendered and (noise_deg > 0.0 or pose_noise_m > 0.0 or pose_noise_rad > 0.0):
         raise ScenarioError("a rendered camera's noise comes from its pixels: no added noise")
-    xs = design_configurations(setup, configurations, spread_m, spread_rad, seed)
     description = load_robot_description(robot)
+    if rendered and description.camera.model != "pinhole":
+        raise ScenarioError(
+            f"identification from rendered {description.camera.model!r} images is not there "
+            "yet: identify with the analytic camera"
+        )
+    xs = design_configurations(setup, configurations, spread_m, spread_rad, seed)
     poses = normals = None
     if rendered:
         normals, legs_valid, R_CP, p_CP, target_valid = rendered_measurements(

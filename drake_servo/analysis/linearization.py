@@ -12,7 +12,7 @@ from pydrake.systems.primitives import Linearize
 
 from drake_servo.diagrams.scenario import ScenarioError, ServoSetup, stacked_setup
 from drake_servo.diagrams.servo import build_servo_diagram, servo_task
-from drake_servo.features.limbs import leg_direction_from_image_limbs
+from drake_servo.features.limbs import leg_directions_from_limbs
 from drake_servo.features.tasks import Measurements, leg_rows
 from drake_servo.math.scalar import left_pseudo_inverse
 from drake_servo.systems.camera import analytic_image_limbs, analytic_target_pose
@@ -134,9 +134,10 @@ def true_interaction_matrix(setup: ServoSetup, x=None) -> np.ndarray:
     x = setup.goal if x is None else x
     model, camera = setup.model, setup.camera
     legs, _, _, G12, _, M = model.kinematics(x, camera.X_CB, TWIST_ORIGIN_C)
-    limbs = analytic_image_limbs(model, camera, x)
+    features = camera.limb_features
+    limbs = features.measured(analytic_image_limbs(model, camera, x))
     R_CP, p_CP = analytic_target_pose(model, camera, x)
-    measured = Measurements(limbs, leg_direction_from_image_limbs(limbs, camera.K), R_CP, p_CP)
+    measured = Measurements(limbs, leg_directions_from_limbs(limbs, features), R_CP, p_CP)
     # The task of the TRUE geometry and camera (K, X_EP, camera axes), not the controller's.
     truth = setup.with_estimates(setup.model, setup.camera)
     return observed_rows(setup, servo_task(truth).interaction(measured, legs, G12, M))

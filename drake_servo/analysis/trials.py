@@ -10,7 +10,7 @@ import numpy as np
 from drake_servo.analysis.simulation import simulate
 from drake_servo.diagrams.scenario import Scenario, ServoSetup, make_setup
 from drake_servo.features.pose import target_pose_error
-from drake_servo.robots.camera import PinholeCamera
+from drake_servo.robots.camera import PinholeCamera, UnifiedCamera
 from drake_servo.robots.description import load_robot_description
 from drake_servo.robots.model import ParallelRobotModel
 from drake_servo.systems.camera import analytic_target_pose
@@ -22,16 +22,18 @@ def path_image_margin(
     model: ParallelRobotModel, camera: PinholeCamera, start, goal, points: int = PATH_POINTS
 ) -> float:
     """The smallest distance (px) of a leg end to the image border along the straight path from
-    ``start`` to ``goal`` in coordinates; −inf when one is behind the camera (or within 5 cm of
-    its plane)."""
+    ``start`` to ``goal`` in coordinates; −inf when one is outside the field of view (for a
+    pinhole: behind the camera, or within 5 cm of its plane)."""
     start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
     worst = np.inf
     for s in np.linspace(0.0, 1.0, points):
         legs = model.legs(start + s * (goal - start), X_FB=camera.X_CB)
         for ends in (legs.p_FA1, legs.p_FA2):
-            if np.any(ends[:, 2] <= 0.05):
+            pinhole = not isinstance(camera, UnifiedCamera)
+            uv = camera.pixels(ends)
+            if np.any(np.isnan(uv)) or (pinhole and np.any(ends[:, 2] <= 0.05)):
                 return -np.inf
-            u, v = camera.pixels(ends).T
+            u, v = uv.T
             worst = min(worst, float(np.min([u, camera.width - u, v, camera.height - v])))
     return worst
 

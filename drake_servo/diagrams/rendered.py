@@ -18,6 +18,7 @@ from pydrake.systems.framework import DiagramBuilder, OutputPort
 
 from drake_servo.diagrams.scenario import ScenarioError, ServoSetup
 from drake_servo.features.limb_tracking import LegStatus, track_limbs
+from drake_servo.features.omni_limb_tracking import measure_sphere_limbs, predicted_sphere_limbs
 from drake_servo.features.target_detection import TargetStatus, estimate_target_pose
 from drake_servo.robots.model import SingularConfigurationError, UnreachablePoseError
 from drake_servo.systems.camera import analytic_target_pose
@@ -27,10 +28,16 @@ from drake_servo.systems.limb_extractor import (
     grey_image,
     predicted_limb_tracks,
 )
+from drake_servo.systems.omni_limb_extractor import OmniLimbExtractor
 from drake_servo.systems.rendered_camera import (
     RenderedCamera,
     add_rendered_camera,
     build_rendered_camera,
+)
+from drake_servo.systems.rendered_omni_camera import (
+    RenderedOmniCamera,
+    add_rendered_omni_camera,
+    build_rendered_omni_camera,
 )
 from drake_servo.systems.target_pose_estimator import TargetPoseEstimator
 
@@ -58,11 +65,12 @@ class TaughtFeatures:
 
 @dc.dataclass(frozen=True)
 class RenderedFrontEnd:
-    """The systems :func:`add_rendered_front_end` added."""
+    """The systems :func:`add_rendered_front_end` added (an omni camera's: no target
+    estimator)."""
 
-    camera: RenderedCamera
-    limb_extractor: LimbExtractor
-    target_estimator: TargetPoseEstimator
+    camera: RenderedCamera | RenderedOmniCamera
+    limb_extractor: LimbExtractor | OmniLimbExtractor
+    target_estimator: TargetPoseEstimator | None
 
 
 def estimated_start(setup: ServoSetup) -> np.ndarray:
@@ -100,13 +108,24 @@ def rendered_goal_features(setup: ServoSetup) -> TaughtFeatures:
     measured. Raises ScenarioError when no leg (leg laws) or not the target (pose law) is
     measured there: such a law cannot be taught.
     """
-    diagram = build_rendered_camera(
+    build = build_rendered_omni_camera if setup.camera_model == "unified" else build_rendered_camera
+    diagram = build(
         setup.model, setup.camera, supersampling=setup.supersampling, renderer=setup.renderer
     )
     context = diagram.CreateDefaultContext()
     diagram.GetInputPort("platform_pose").FixValue(context, setup.goal)
     grey = grey_image(diagram.GetOutputPort("color_image").Eval(context))
     model_hat, camera_hat = setup.estimated_model, setup.estimated_camera
+    if setup.camera_model == "unified":
+        predicted, ends, axes = predicted_sphere_limbs(model_hat, camera_hat, setup.goal)
+        normals, status = measure_sphere_limbs(
+            grey, camera_hat, predicted, ends, axes, model_hat.leg_radius
+        )
+        measured = status == LegStatus.VALID
+        if not np.any(measured):
+            raise ScenarioError("no leg is measured in the goal image: the law cannot be taught")
+        R_CP, p_CP = analytic_target_pose(model_hat, camera_hat, setup.goal)  # not read
+        return TaughtFeatures(normals, R_CP, p_CP, measured)
     tracks, target = measure_in_image(grey, model_hat, camera_hat, setup.goal)
     measured = tracks.status == LegStatus.VALID
     if setup.law == "pose" and target.status != TargetStatus.VALID:
@@ -121,6 +140,32 @@ def rendered_goal_features(setup: ServoSetup) -> TaughtFeatures:
     return TaughtFeatures(limbs, target.R_CP, target.p_CP, measured)
 
 
+def _add_rendered_omni_front_end(
+    builder: DiagramBuilder, setup: ServoSetup, platform_pose, joint_positions
+) -> RenderedFrontEnd:
+    camera = add_rendered_omni_camera(
+        builder,
+        setup.model,
+        setup.camera,
+        platform_pose,
+        name="camera",
+        supersampling=setup.supersampling,
+        renderer=setup.renderer,
+    )
+    extractor = builder.AddNamedSystem(
+        "limb_extractor",
+        OmniLimbExtractor(
+            setup.estimated_model,
+            setup.estimated_camera,
+            estimated_start(setup),
+            1.0 / setup.frame_rate_hz,
+        ),
+    )
+    builder.Connect(camera.color_image, extractor.GetInputPort("color_image"))
+    builder.Connect(joint_positions, extractor.GetInputPort("joint_positions"))
+    return RenderedFrontEnd(camera, extractor, None)
+
+
 def add_rendered_front_end(
     builder: DiagramBuilder,
     setup: ServoSetup,
@@ -131,8 +176,14 @@ def add_rendered_front_end(
     ``target_estimator`` of :mod:`this module <drake_servo.diagrams.rendered>`.
 
     With the joint sensors, a ``limb_predictor`` restarts the tracking of every lost leg from
-    the limbs the estimated model predicts at the joint values (forward kinematics).
+    the limbs the estimated model predicts at the joint values (forward kinematics). An omni
+    camera (robots.camera.UnifiedCamera) renders through a cube of views
+    (systems.rendered_omni_camera) and its ``limb_extractor`` measures the limbs' great circles
+    from those the estimated model predicts at the joint values (systems.omni_limb_extractor);
+    it measures no target (diagrams.scenario.check_rendered_omni).
     """
+    if setup.camera_model == "unified":
+        return _add_rendered_omni_front_end(builder, setup, platform_pose, joint_positions)
     period = 1.0 / setup.frame_rate_hz
     model_hat, camera_hat = setup.estimated_model, setup.estimated_camera
     camera = add_rendered_camera(

@@ -11,7 +11,12 @@ from pydrake.systems.analysis import SimulatorConfig
 from drake_servo.features.tasks import AdaptiveGain
 from drake_servo.math.pose import COORDINATE_NAMES
 from drake_servo.rendering.engines import check_render_engine
-from drake_servo.robots.camera import CameraStack, PinholeCamera
+from drake_servo.robots.camera import (
+    CameraStack,
+    PinholeCamera,
+    UnifiedCamera,
+    camera_from_description,
+)
 from drake_servo.robots.description import RobotDescription, load_robot_description
 from drake_servo.robots.model import ParallelRobotModel
 from drake_servo.systems.camera import (
@@ -80,7 +85,8 @@ class Scenario:
         noise_seed: seed of the limb noise.
         camera: "analytic", the exact projection of the leg cylinders (differentiable, can be
             linearized); "rendered", images rendered by Drake (RenderEngineVtk) from which
-            OpenCV measures the limbs and the target's pose, once per frame (diagrams.rendered).
+            OpenCV measures the limbs and the target's pose, once per frame (diagrams.rendered;
+            an omnidirectional camera's from a cube of perspective views, its leg laws only).
         supersampling: a rendered camera's subpixels per pixel side: each pixel is the mean of
             s × s rendered samples (area integration, as a real sensor; 1 = point sampling, whose
             staircase edges double the PnP errors; the cost grows as s²).
@@ -164,6 +170,11 @@ class ServoSetup:
     observed_legs: tuple[int, ...] = ()  # 0-based; () = every leg
 
     @property
+    def camera_model(self) -> str:
+        """ "pinhole", or "unified" for an omnidirectional camera (robots.camera)."""
+        return "unified" if isinstance(self.camera, UnifiedCamera) else "pinhole"
+
+    @property
     def observed(self) -> np.ndarray:
         """(legs,) booleans: the legs the law observes."""
         mask = np.zeros(self.model.leg_count, dtype=bool)
@@ -230,6 +241,20 @@ def stacked_setup(setups: list[ServoSetup]) -> ServoSetup:
     )
 
 
+def check_rendered_omni(law: str, joint_sensors: bool) -> None:
+    """What a rendered omnidirectional camera cannot do yet, refused in one line."""
+    if law == "pose":
+        raise ScenarioError(
+            "the pose law with a rendered omnidirectional camera is not there yet (its target's "
+            "pose is not measured): use a leg law, or the analytic camera"
+        )
+    if not joint_sensors:
+        raise ScenarioError(
+            "a rendered omnidirectional camera predicts the limbs from the joint sensors: "
+            "run it with them"
+        )
+
+
 def _pose_vector(values, fallback, dof: int, what: str) -> np.ndarray:
     values = fallback if values is None or len(values) == 0 else values
     x = np.asarray(values, dtype=float)
@@ -290,6 +315,7 @@ def _structure(d: RobotDescription) -> dict:
         "legs": len(d.legs),
         "actuators": [leg.actuator.kind for leg in d.legs],
         "second actuators": [leg.second_actuator is not None for leg in d.legs],
+        "camera model": d.camera.model,
     }
 
 
@@ -384,6 +410,8 @@ def make_setup(scenario: Scenario) -> ServoSetup:
         estimated = load_robot_description(scenario.estimated_robot)
         check_estimates(description, estimated, scenario.estimated_robot)
     dof = ParallelRobotModel(description).dof
+    if rendered and description.camera.model != "pinhole":
+        check_rendered_omni(scenario.law, scenario.joint_sensors)
     if scenario.plant == "dynamic" and description.dynamics is None:
         raise ScenarioError(
             f"the {description.name} robot file has no 'dynamics' section: it runs with the "
@@ -402,9 +430,9 @@ def make_setup(scenario: Scenario) -> ServoSetup:
         robot=description.name,
         law=scenario.law,
         model=ParallelRobotModel(description),
-        camera=PinholeCamera.from_description(description.camera),
+        camera=camera_from_description(description.camera),
         estimated_model=ParallelRobotModel(estimated),
-        estimated_camera=PinholeCamera.from_description(estimated.camera),
+        estimated_camera=camera_from_description(estimated.camera),
         goal=_pose_vector(scenario.goal, default_goal, dof, "goal"),
         start=_pose_vector(scenario.start, default_start, dof, "start"),
         gain=float(scenario.gain),

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder, TriggerType
-from pydrake.systems.primitives import LogVectorOutput
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
 from drake_servo.diagrams.rendered import (
     TaughtFeatures,
@@ -40,8 +40,13 @@ LOGGED_SIGNALS = {
 
 
 def desired_limbs(setup: ServoSetup):
-    """ⁱᵐnᵢʲ*: the limbs the TRUE camera sees at the goal (teaching by showing)."""
-    return analytic_image_limbs(setup.model, setup.camera, setup.goal)
+    """ⁱᵐnᵢʲ*: the limb features measured (with the estimated camera, as the extraction block
+    does) in what the TRUE camera sees at the goal (teaching by showing); one per sample for a
+    batch."""
+    image = analytic_image_limbs(setup.model, setup.camera, setup.goal)
+    return setup.estimated_camera.limb_features.measured(
+        np.broadcast_to(image, setup.samples + image.shape)
+    )
 
 
 def taught_features(setup: ServoSetup) -> TaughtFeatures:
@@ -60,12 +65,14 @@ def servo_task(
     :func:`taught_features`), for the estimated K̂, target mounting X̂_EP and camera
     orientation."""
     taught = taught or taught_features(setup)
+    features = setup.estimated_camera.limb_features
     if setup.law == "limbs":
-        return LimbTask(taught.limbs, setup.estimated_camera.K)
+        return LimbTask(taught.limbs, features)
     if setup.law == "directions":
-        K = setup.estimated_camera.K
+        samples = np.shape(features.K)[:-2]
+        limbs = taught.limbs
         return DirectionTask.from_limbs(
-            np.broadcast_to(taught.limbs, K.shape[:-2] + taught.limbs.shape), K
+            np.broadcast_to(limbs, samples + limbs.shape[limbs.ndim - 3 :]), features
         )
     if setup.law == "pose":
         model_hat = setup.estimated_model
@@ -162,7 +169,7 @@ def build_servo_diagram(
         "extraction",
         LimbFeatureExtraction(
             setup.model.leg_count,
-            camera_hat.K,
+            camera_hat.limb_features,
             setup.limb_noise_deg,
             setup.frame_rate_hz,
             setup.noise_seed,
@@ -202,15 +209,25 @@ def build_servo_diagram(
         limbs, target = front.limb_extractor, front.target_estimator
         builder.Connect(limbs.GetOutputPort("image_limbs"), extraction.GetInputPort("image_limbs"))
         builder.Connect(
-            target.GetOutputPort("target_pose_C"), extraction.GetInputPort("target_pose")
-        )
-        builder.Connect(
             limbs.GetOutputPort("leg_validity"), controller.GetInputPort("leg_validity")
         )
-        builder.Connect(
-            target.GetOutputPort("target_validity"), controller.GetInputPort("target_validity")
-        )
+        if target is None:  # an omni camera's leg laws: the target is not measured, nor read
+            unmeasured = builder.AddNamedSystem(
+                "target_unmeasured",
+                ConstantVectorSource(np.concatenate([taught.p_CP, taught.R_CP.reshape(-1)])),
+            )
+            builder.Connect(unmeasured.get_output_port(), extraction.GetInputPort("target_pose"))
+        else:
+            builder.Connect(
+                target.GetOutputPort("target_pose_C"), extraction.GetInputPort("target_pose")
+            )
+            builder.Connect(
+                target.GetOutputPort("target_validity"),
+                controller.GetInputPort("target_validity"),
+            )
         if recording is not None:
+            if target is None:
+                raise ScenarioError("the frames of a rendered omni camera are not recorded yet")
             _add_frame_recorder(builder, setup, front, taught, recording)
     else:
         camera = builder.AddNamedSystem(

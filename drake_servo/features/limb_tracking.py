@@ -34,7 +34,7 @@ import enum
 import cv2
 import numpy as np
 
-from drake_servo.features.limbs import LIMBS_PER_LEG
+from drake_servo.features.limbs import LIMBS_PER_LEG, limb_ends
 
 IRLS_ITERATIONS = 5
 
@@ -126,8 +126,7 @@ def limb_segments(p_CA1: np.ndarray, p_CA2: np.ndarray, n_C: np.ndarray, radius,
         radius: the leg radius R, m.
         K: the intrinsic matrix (2.4).
     """
-    ends = np.stack([p_CA1, p_CA2], axis=1)[:, None, :, :] + radius * n_C[:, :, None, :]
-    uvw = ends @ np.asarray(K).T
+    uvw = limb_ends(p_CA1, p_CA2, n_C, radius) @ np.asarray(K).T
     return uvw[..., :2] / uvw[..., 2:3]
 
 
@@ -178,8 +177,9 @@ def _clear_of(points: np.ndarray, silhouettes: np.ndarray, margin: float) -> np.
     return np.all(np.max(beyond, axis=2) > margin, axis=1)
 
 
-def _edge_points(gray, sites, nu, tau, p: MovingEdgeParameters) -> tuple[np.ndarray, np.ndarray]:
-    """Sub-pixel edge points along the normals ν of the sites (N, 2): (points, found mask).
+def edge_points(gray, sites, nu, tau, p: MovingEdgeParameters) -> tuple[np.ndarray, np.ndarray]:
+    """Sub-pixel edge points along the normals ν of the sites (N, 2): (points, found mask). ν
+    and τ: one direction (2,) for every site, or one per site (N, 2).
 
     The profile at offsets s ∈ [−r − 1, r + 1] along ν is the (1, 2, 1)-weighted mean of three
     profiles one pixel apart along τ; its central difference D(s) (times the polarity) peaks at
@@ -188,6 +188,7 @@ def _edge_points(gray, sites, nu, tau, p: MovingEdgeParameters) -> tuple[np.ndar
     r = int(np.ceil(p.search_range))
     s = np.arange(-r - 1, r + 2, dtype=float)
     t = np.array([-1.0, 0.0, 1.0])
+    nu, tau = np.reshape(nu, (-1, 1, 1, 2)), np.reshape(tau, (-1, 1, 1, 2))
     offsets = s[None, None, :, None] * nu + t[None, :, None, None] * tau
     xy = sites[:, None, None, :] + offsets  # (N, 3, 2r + 3, 2)
     values = _sample(gray, xy[..., 0], xy[..., 1])
@@ -210,7 +211,7 @@ def _edge_points(gray, sites, nu, tau, p: MovingEdgeParameters) -> tuple[np.ndar
     curvature = before - 2.0 * peak + after
     delta = np.where(curvature < 0.0, 0.5 * (before - after) / np.minimum(curvature, -1e-9), 0.0)
     offset = k - r + np.clip(delta, -0.5, 0.5)
-    return sites + offset[:, None] * nu, found
+    return sites + offset[:, None] * nu[:, 0, 0], found
 
 
 def _weighted_line(points: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -339,7 +340,7 @@ def _measure_limb(gray, n, segment, others, p: MovingEdgeParameters):
     if clear.mean() < p.min_visible_fraction:
         return LegStatus.OCCLUDED, None, None
     searched = sites[clear]
-    points, found = _edge_points(gray, searched, nu, tau, p)
+    points, found = edge_points(gray, searched, nu, tau, p)
     if found.sum() < max(p.min_sites, 2):
         return LegStatus.LOST, None, None
     centre, normal, residuals, inliers = _robust_line(points[found])

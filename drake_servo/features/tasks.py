@@ -14,7 +14,8 @@ import numpy as np
 
 from drake_servo.features.limbs import (
     LIMBS_PER_LEG,
-    leg_direction_from_image_limbs,
+    LimbFeatures,
+    leg_directions_from_limbs,
     limb_error,
     limb_servo_matrix,
 )
@@ -41,10 +42,11 @@ class Measurements:
 
 @dc.dataclass(frozen=True)
 class LimbTask:
-    """Leg-limb servo: eᵢʲ = ⁱᵐnᵢʲ × ⁱᵐnᵢʲ* (3.55), ė = N V with N of (3.72)."""
+    """Leg-limb servo: eᵢʲ = ⁱᵐnᵢʲ × ⁱᵐnᵢʲ* (3.55), ė = N V with N of (3.72); with a unified
+    camera's sphere normals, eᵢʲ = ᶜnᵢʲ × ᶜnᵢʲ* and N = −[ᶜnᵢʲ*]× ᶜLᵢʲ (features.limbs)."""
 
-    desired_limbs: np.ndarray  # (legs, 2, 3)
-    K: np.ndarray  # the intrinsics the controller believes in
+    desired_limbs: np.ndarray  # (legs, 2, 3), or (samples, legs, 2, 3)
+    limb_features: LimbFeatures  # the estimated camera's, with the K̂ it believes in
 
     name = "limbs"
     reads = ("limbs",)
@@ -60,7 +62,7 @@ class LimbTask:
 
     def interaction(self, measured: Measurements, legs, G12, M) -> np.ndarray:
         return limb_servo_matrix(
-            measured.limbs, self.desired_limbs, self.K, legs.u_F, legs.p_FA2, G12, M
+            measured.limbs, self.desired_limbs, self.limb_features, legs.u_F, legs.p_FA2, G12, M
         )
 
 
@@ -75,9 +77,10 @@ class DirectionTask:
     rows_per_leg = 3
 
     @classmethod
-    def from_limbs(cls, desired_limbs: np.ndarray, K: np.ndarray) -> DirectionTask:
-        """The directions the extraction block measures from the desired limbs with K̂."""
-        return cls(leg_direction_from_image_limbs(desired_limbs, K))
+    def from_limbs(cls, desired_limbs: np.ndarray, limb_features: LimbFeatures) -> DirectionTask:
+        """The directions the extraction block measures from the desired limb features with the
+        estimated camera's ``limb_features`` (its K̂)."""
+        return cls(leg_directions_from_limbs(desired_limbs, limb_features))
 
     @property
     def error_size(self) -> int:

@@ -130,3 +130,19 @@ def image_line_jacobian(n_im: np.ndarray, K: np.ndarray, scale=None) -> np.ndarr
     scale = scale[..., None, None]
     K_inverse_T = aligned(transposed(intrinsic_matrix_inverse(K)), n_im, 2)
     return scale * (IDENTITY_3 - outer(n_im, n_im)) @ K_inverse_T
+
+
+def segment_distances(p0, p1, q0, q1) -> np.ndarray:
+    """The distances between segments [p0, p1] and [q0, q1] (stacks (..., 3) that broadcast;
+    float only): the closest points' parameters clamped to the segments (Ericson, Real-Time
+    Collision Detection, §5.1.9)."""
+    d1, d2, r = p1 - p0, q1 - q0, p0 - q0
+    a, e = np.sum(d1 * d1, axis=-1), np.sum(d2 * d2, axis=-1)
+    b, c, f = np.sum(d1 * d2, axis=-1), np.sum(d1 * r, axis=-1), np.sum(d2 * r, axis=-1)
+    denominator = a * e - b * b
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(denominator > 1e-15 * a * e, (b * f - c * e) / denominator, 0.0)
+    s = np.clip(s, 0.0, 1.0)
+    t = np.clip((b * s + f) / e, 0.0, 1.0)
+    s = np.clip((b * t - c) / a, 0.0, 1.0)  # s again for the clamped t
+    return np.linalg.norm(p0 + s[..., None] * d1 - q0 - t[..., None] * d2, axis=-1)

@@ -1,4 +1,5 @@
-"""The pinhole camera observing a robot, fixed in the base frame (eye-to-hand)."""
+"""The camera observing a robot, fixed in the base frame (eye-to-hand): the thesis's pinhole, or
+a central omnidirectional camera (the unified model, math.unified)."""
 
 from __future__ import annotations
 
@@ -8,7 +9,9 @@ import functools
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 
+from drake_servo.features.limbs import ImageLineLimbs, SphereLimbs
 from drake_servo.math.points import intrinsic_matrix
+from drake_servo.math.unified import unified_pixels
 from drake_servo.robots.description import CameraDescription
 
 
@@ -43,6 +46,11 @@ class PinholeCamera:
             X_BC=camera_pose_looking_at(d.position_B, d.look_at_B, d.up_B),
         )
 
+    @property
+    def limb_features(self) -> ImageLineLimbs:
+        """What the laws use of a limb seen by this camera: its image line ⁱᵐn (3.7)."""
+        return ImageLineLimbs(self.K)
+
     def scaled(self, factor: float, width: int | None = None, height: int | None = None):
         """The same camera with pixels ``factor`` times smaller: K scaled about the pixel
         centres (u′ = factor·(u + ½) − ½, pixel (0, 0) centred at (0, 0)), an image of
@@ -71,8 +79,8 @@ class PinholeCamera:
 
     def sees(self, p_CP: np.ndarray, margin_px: float = 0.0) -> np.ndarray:
         """For each point (N×3, or any stack (..., 3), camera frame): in front of the camera
-        and inside the image."""
-        uv = self.pixels(p_CP)  # NaN (behind) compares False, without a warning
+        (in its field of view) and inside the image."""
+        uv = self.pixels(p_CP)  # NaN (outside the field of view) compares False, without a warning
         return (
             (uv[..., 0] >= margin_px)
             & (uv[..., 0] <= self.width - margin_px)
@@ -82,17 +90,66 @@ class PinholeCamera:
 
 
 @dc.dataclass(frozen=True)
+class UnifiedCamera(PinholeCamera):
+    """A central omnidirectional camera (math.unified): the unit sphere seen through the pinhole
+    K shifted by ``xi`` along the axis, which sees the directions at angles from its optical axis
+    within ``field_of_view_rad`` = (θ_min, θ_max) (its mirror's), inside its image."""
+
+    xi: float = 0.0
+    field_of_view_rad: tuple[float, float] = (0.0, 0.5 * np.pi)
+
+    @classmethod
+    def from_description(cls, d: CameraDescription) -> UnifiedCamera:
+        pinhole = PinholeCamera.from_description(d)
+        return cls(
+            **{f.name: getattr(pinhole, f.name) for f in dc.fields(PinholeCamera)},
+            xi=float(d.xi),
+            field_of_view_rad=tuple(float(a) for a in np.deg2rad(d.field_of_view_deg)),
+        )
+
+    @property
+    def limb_features(self) -> SphereLimbs:
+        """What the laws use of a limb seen by this camera: its great circle's normal ᶜn."""
+        return SphereLimbs(self.K, self.xi)
+
+    def in_field_of_view(self, p_CP: np.ndarray) -> np.ndarray:
+        """For each point (..., 3), camera frame: its direction within the mirror's angles."""
+        p = np.asarray(p_CP, dtype=float)
+        rho = np.linalg.norm(p, axis=-1)
+        cos_theta = np.divide(p[..., 2], rho, out=np.full(rho.shape, np.nan), where=rho > 0.0)
+        low, high = self.field_of_view_rad
+        return (cos_theta <= np.cos(low)) & (cos_theta >= np.cos(high))
+
+    def pixels(self, p_CP: np.ndarray) -> np.ndarray:
+        """Pixel coordinates (math.unified.unified_pixels) of points (N×3, or any stack (..., 3),
+        camera frame); NaN for points outside the field of view."""
+        p = np.atleast_2d(np.asarray(p_CP, dtype=float))
+        seen = self.in_field_of_view(p)
+        uv = np.full((*p.shape[:-1], 2), np.nan)
+        if np.any(seen):
+            uv[seen] = unified_pixels(p[seen], self.xi, self.K)
+        return uv
+
+
+def camera_from_description(d: CameraDescription) -> PinholeCamera:
+    """The robot file's camera: a PinholeCamera, or a UnifiedCamera (``model: unified``)."""
+    return (UnifiedCamera if d.model == "unified" else PinholeCamera).from_description(d)
+
+
+@dc.dataclass(frozen=True)
 class CameraStack:
     """The estimated cameras of a batch of samples (diagrams.scenario.stacked_setup): what the
     estimation, extraction and controller blocks use of each, stacked (S, ...).
 
     Attributes: K (S, 3, 3); X_CB and X_BC, each a pair (R (S, 3, 3), p (S, 3)), a frame per
-    sample (robots.model.frame_arrays).
+    sample (robots.model.frame_arrays); limb_features, the cameras' (features.limbs), with K
+    stacked (unified cameras of a batch share ξ).
     """
 
     K: np.ndarray
     X_CB: tuple[np.ndarray, np.ndarray]
     X_BC: tuple[np.ndarray, np.ndarray]
+    limb_features: ImageLineLimbs | SphereLimbs
 
     @classmethod
     def stacked(cls, cameras: list[PinholeCamera]) -> CameraStack:
@@ -102,8 +159,12 @@ class CameraStack:
                 np.stack([X.translation() for X in poses]),
             )
 
+        if len({(type(camera), getattr(camera, "xi", None)) for camera in cameras}) > 1:
+            raise ValueError("a batch's cameras must be of one model (and share ξ)")
+        K = np.stack([camera.K for camera in cameras])
         return cls(
-            K=np.stack([camera.K for camera in cameras]),
+            K=K,
             X_CB=frames([camera.X_CB for camera in cameras]),
             X_BC=frames([camera.X_BC for camera in cameras]),
+            limb_features=dc.replace(cameras[0].limb_features, K=K),
         )

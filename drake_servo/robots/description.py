@@ -14,6 +14,7 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
+import yaml
 from pydrake.common.yaml import yaml_load_typed
 
 TRIAL_NAME = re.compile(r"[a-z0-9][a-z0-9-]*")
@@ -25,9 +26,19 @@ class RobotFileError(ValueError):
 
 @dc.dataclass
 class CameraDescription:
-    """A pinhole camera fixed in the base frame B (eye-to-hand).
+    """A camera fixed in the base frame B (eye-to-hand): a pinhole, or a central
+    omnidirectional camera (the unified model, math.unified).
 
     Args:
+        model: "pinhole" (the thesis's camera, (2.4)); "unified", the sphere model of central
+            catadioptric cameras and fisheyes (Geyer–Daniilidis, Barreto, Mei–Rives): a point goes
+            to the unit sphere, then through a pinhole of intrinsics K shifted by ξ along the axis.
+        xi: ξ of the unified model (0: the pinhole; 1: a parabolic mirror; between: hyperbolic
+            mirrors); a pinhole has none.
+        field_of_view_deg: the unified camera's field of view, [θ_min, θ_max], the angles from
+            the optical axis between which its mirror sees (θ_min > 0 for the blind spot where the
+            camera sees itself), degrees; θ_max must lie where the model has an image
+            (cos θ_max + ξ > 0). A pinhole has none: it sees its image rectangle.
         width: image width, pixels.
         height: image height, pixels.
         alpha_u: focal length along u, pixels (K of (2.4)).
@@ -52,6 +63,9 @@ class CameraDescription:
     look_at_B: list[float] = dc.field(default_factory=list)
     up_B: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, 1.0])
     frame_rate_hz: float = 30.0
+    model: str = "pinhole"
+    xi: float = 0.0
+    field_of_view_deg: list[float] = dc.field(default_factory=list)
 
 
 ACTUATOR_KINDS = ("leg_length", "base_slide", "base_revolute")
@@ -297,6 +311,10 @@ class RobotDescription:
 
     Args:
         name: the robot's name, as used on the command line.
+        extends: a robot file this one is a variant of (a shipped name, or a path relative to
+            this file): its sections are the parent's, each section this file gives replacing
+            the parent's whole, and its ``sources`` entries added to the parent's (replacing
+            those of the same key); empty: none.
         legs: the legs, all with the same kinds of actuators.
         leg_radius: radius R of the observed leg cylinders, m.
         nacelle: the platform and the controlled DOF.
@@ -312,6 +330,7 @@ class RobotDescription:
     """
 
     name: str = ""
+    extends: str = ""
     legs: list[LegDescription] = dc.field(default_factory=list)
     leg_radius: float = 0.0
     nacelle: NacelleDescription = dc.field(default_factory=NacelleDescription)
@@ -336,9 +355,14 @@ def robot_files_folder() -> Path:
     return Path(str(resources.files("drake_servo.robot_files")))
 
 
-def available_robots() -> list[str]:
-    """Names of the shipped robot files."""
-    return sorted(p.stem for p in robot_files_folder().glob("*.yaml"))
+def available_robots(variants: bool = False) -> list[str]:
+    """Names of the shipped robot files: the thesis's robots, and with ``variants`` the files
+    that extend one of them (another camera, say: ``extends``)."""
+    return sorted(
+        p.stem
+        for p in robot_files_folder().glob("*.yaml")
+        if variants or not _robot_file_data(p).get("extends")
+    )
 
 
 def robot_file_path(name_or_path: "str | Path") -> Path:
@@ -359,7 +383,8 @@ def robot_file_path(name_or_path: "str | Path") -> Path:
 def load_robot_description(name_or_path: str | Path) -> RobotDescription:
     """Read and validate a robot file (a shipped name such as "gough-stewart", or a path)."""
     path = robot_file_path(name_or_path)
-    text = path.read_text()
+    data = _robot_file_data(path)
+    text = yaml.safe_dump(data, sort_keys=False) if data.get("extends") else path.read_text()
     try:
         description = yaml_load_typed(schema=RobotDescription, data=text)
     except Exception as error:
@@ -371,10 +396,53 @@ def load_robot_description(name_or_path: str | Path) -> RobotDescription:
     return description
 
 
+class _Yaml12Loader(yaml.SafeLoader):
+    """PyYAML's safe loader reading floats as YAML 1.2 and Drake do (1e-3 is a number)."""
+
+
+_Yaml12Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(
+        r"^[-+]?(?:[0-9][0-9_]*\.[0-9_]*(?:[eE][-+]?[0-9]+)?|\.[0-9_]+(?:[eE][-+]?[0-9]+)?"
+        r"|[0-9][0-9_]*[eE][-+]?[0-9]+|\.inf|\.Inf|\.INF|\.nan|\.NaN|\.NAN)$"
+    ),
+    list("-+0123456789."),
+)
+
+
+def _robot_file_data(path: Path, children: tuple[Path, ...] = ()) -> dict:
+    """The top-level mapping of a robot file, with its parent's sections under it when it
+    ``extends`` another (RobotDescription.extends)."""
+    try:
+        data = yaml.load(path.read_text(), Loader=_Yaml12Loader)
+    except yaml.YAMLError as error:
+        raise RobotFileError(f"{path}: not valid YAML: {error}") from None
+    if not isinstance(data, dict):
+        raise RobotFileError(f"{path}: expected a mapping of fields at the top level")
+    parent = data.get("extends")
+    if parent is None or parent == "":  # a written-out description says extends: ''
+        return data
+    if not isinstance(parent, str) or not parent.strip():
+        raise RobotFileError(
+            f"{path}: field 'extends': expected a robot name or file, got {parent!r}"
+        )
+    parent_path = Path(parent)
+    if parent_path.suffix in (".yaml", ".yml") and not parent_path.is_absolute():
+        parent_path = path.parent / parent_path
+    try:
+        parent_path = robot_file_path(parent_path if parent_path.suffix else parent)
+    except RobotFileError as error:
+        raise RobotFileError(f"{path}: field 'extends': {error}") from None
+    if parent_path.resolve() in {p.resolve() for p in (path, *children)}:
+        raise RobotFileError(f"{path}: field 'extends': {parent!r} extends this file again")
+    inherited = _robot_file_data(parent_path, (path, *children))
+    merged = {**inherited, **data}
+    merged["sources"] = {**(inherited.get("sources") or {}), **(data.get("sources") or {})}
+    return merged
+
+
 def _locate_schema_error(text: str, error: Exception) -> str:
     """Name the field behind a ``yaml_load_typed`` failure (its own messages sometimes do not)."""
-    import yaml
-
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as yaml_error:
@@ -386,8 +454,6 @@ def _locate_schema_error(text: str, error: Exception) -> str:
 
 def _locate_field_error(schema: type, data: dict, prefix: str) -> str | None:
     """The first field of ``data`` that ``schema`` rejects, searched depth-first."""
-    import yaml
-
     fields = {f.name: f.type for f in dc.fields(schema)}
     for key, value in data.items():
         name = f"{prefix}{key}"
@@ -658,6 +724,7 @@ def validate_robot_description(d: RobotDescription) -> None:
         raise RobotFileError("field 'camera.look_at_B': coincides with camera.position_B")
     if np.linalg.norm(np.cross(axis / np.linalg.norm(axis), up)) < 1e-9:
         raise RobotFileError("field 'camera.up_B': parallel to the optical axis (or zero)")
+    _validate_camera_model(c)
     _vector(d.target.position_E, 3, "target.position_E")
     _vector(d.target.rpy_E, 3, "target.rpy_E")
     _finite(d.target.pitch, "target.pitch", minimum=0.0)
@@ -695,6 +762,33 @@ def validate_robot_description(d: RobotDescription) -> None:
         if trial.reported is not None:
             for field in dc.fields(ReportedErrors):
                 _finite(getattr(trial.reported, field.name), f"{where}.reported.{field.name}")
+
+
+CAMERA_MODELS = ("pinhole", "unified")
+
+
+def _validate_camera_model(c: CameraDescription) -> None:
+    if c.model not in CAMERA_MODELS:
+        raise RobotFileError(
+            f"field 'camera.model': expected one of {', '.join(CAMERA_MODELS)}, got {c.model!r}"
+        )
+    if c.model == "pinhole":
+        if c.xi != 0.0 or c.field_of_view_deg:
+            raise RobotFileError(
+                "field 'camera.xi/field_of_view_deg': only a unified camera has them "
+                "(camera.model: unified)"
+            )
+        return
+    xi = _finite(c.xi, "camera.xi")
+    if not 0.0 <= xi <= 1.0:
+        raise RobotFileError(f"field 'camera.xi': expected 0 ≤ ξ ≤ 1, got {c.xi!r}")
+    low, high = _vector(c.field_of_view_deg, 2, "camera.field_of_view_deg")
+    edge = np.rad2deg(np.arccos(-xi))  # where s_z + ξ = 0
+    if not 0.0 <= low < high < edge:
+        raise RobotFileError(
+            f"field 'camera.field_of_view_deg': expected 0 ≤ θ_min < θ_max < {edge:.4g}° (the "
+            f"model's edge for ξ = {xi:g}), got {c.field_of_view_deg!r}"
+        )
 
 
 def with_shifted_base_points(d: RobotDescription, offsets_B) -> RobotDescription:

@@ -1,23 +1,32 @@
-"""The analytic camera: exact projection of the leg cylinders (the differentiable stand-in)."""
+"""The analytic camera: exact projection of the leg cylinders (the differentiable stand-in), for
+a pinhole or an omnidirectional (unified) camera (robots.camera)."""
 
 from __future__ import annotations
 
 import numpy as np
 from pydrake.systems.framework import LeafSystem_
 
-from drake_servo.features.limbs import LIMBS_PER_LEG, leg_image_limbs
+from drake_servo.features.limbs import LIMBS_PER_LEG
+from drake_servo.math.lines import cylinder_limbs
 from drake_servo.math.scalar import matvec, values_of
 from drake_servo.systems import declare_cached_value, sample_axes, template_system
 
 
 def analytic_image_limbs(model, camera, x) -> np.ndarray:
-    """Image limbs (legs, 2, 3) of every observed leg cylinder at coordinates x (3.8–3.9, 3.7)."""
+    """The image of every observed leg's limbs at coordinates x (3.8–3.9, then the camera's
+    :attr:`limb_features` image: a pinhole's lines (legs, 2, 3) by (3.7))."""
     return image_limbs_of_legs(model, camera, model.legs(x, X_FB=camera.X_CB))
 
 
 def image_limbs_of_legs(model, camera, legs_C) -> np.ndarray:
-    """Image limbs (legs, 2, 3) of the observed elements ``legs_C`` (in the camera frame)."""
-    return leg_image_limbs(legs_C.p_FA1, legs_C.u_F, model.leg_radius, camera.K)
+    """The image of the limbs of the observed elements ``legs_C`` (in the camera frame)."""
+    n_C = cylinder_limbs(legs_C.p_FA1, legs_C.u_F, model.leg_radius)
+    return camera.limb_features.image(n_C, legs_C, model.leg_radius)
+
+
+def image_limb_size(camera, leg_count: int) -> int:
+    """The number of values of the image limbs of ``leg_count`` legs."""
+    return camera.limb_features.values_per_limb * LIMBS_PER_LEG * leg_count
 
 
 def analytic_target_pose(model, camera, x) -> tuple[np.ndarray, np.ndarray]:
@@ -52,14 +61,16 @@ def AnalyticCamera_(T):
         3.7), with the TRUE geometry and the TRUE camera pose and intrinsics.
 
         Input ``platform_pose``: the robot's coordinates x (drake_servo.math.pose).
-        Outputs ``image_limbs``: per leg i and limb j the unit normal ⁱᵐnᵢʲ (pixel frame),
-        flattened leg-major (legs × 2 × 3); ``leg_visibility``: 1 where both ends of observed
-        element i project inside the image in front of the camera, else 0; ``target_pose``: the
-        pose of the target frame P in C, [p_CP; R_CP row-major] (12).
+        Outputs ``image_limbs``: per leg i and limb j, for a pinhole the unit normal ⁱᵐnᵢʲ
+        (pixel frame), flattened leg-major (legs × 2 × 3), for a unified camera the pixels of
+        the limb's two ends (legs × 2 × 2 × 2, features.limbs.SphereLimbs); ``leg_visibility``:
+        1 where both ends of observed element i are in the camera's field of view and project
+        inside the image, else 0; ``target_pose``: the pose of the target frame P in C,
+        [p_CP; R_CP row-major] (12).
 
         Args:
             model: the ParallelRobotModel (true geometry).
-            camera: the PinholeCamera (true intrinsics and pose).
+            camera: the PinholeCamera or UnifiedCamera (true intrinsics and pose).
             samples: for a batch of independent robots (float only, stacked_setup), their
                 number; every port then holds all samples, sample-major.
         """
@@ -83,7 +94,7 @@ def AnalyticCamera_(T):
             legs_ticket = {self._legs_C.ticket()}
             self.DeclareVectorOutputPort(
                 "image_limbs",
-                count * 3 * LIMBS_PER_LEG * model.leg_count,
+                count * image_limb_size(camera, model.leg_count),
                 self._calc_limbs,
                 prerequisites_of_calc=legs_ticket,
             )

@@ -17,7 +17,6 @@ from pydrake.systems.framework import LeafSystem_
 
 from drake_servo.features.limbs import LIMBS_PER_LEG
 from drake_servo.features.tasks import Measurements
-from drake_servo.math.lines import camera_line_from_image_line
 from drake_servo.math.scalar import matvec
 from drake_servo.robots.model import frame_arrays
 from drake_servo.systems import sample_axes, template_system
@@ -88,7 +87,7 @@ def estimated_kinematics(
         return model.kinematics_from_measurements(
             q, measured.directions, X_CB, TWIST_ORIGIN_C, observed
         )
-    n_C = camera_line_from_image_line(measured.limbs, camera.K)
+    n_C = camera.limb_features.camera_normals(measured.limbs)
     x_hat = model.coordinates_from_limbs(n_C, X_CB)
     return model.kinematics_from_pose(x_hat, X_CB, TWIST_ORIGIN_C)
 

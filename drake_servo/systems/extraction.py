@@ -7,27 +7,26 @@ from pydrake.systems.framework import LeafSystem_
 
 from drake_servo.features.limbs import (
     LIMBS_PER_LEG,
-    leg_direction_from_image_limbs,
+    leg_directions_from_limbs,
     limb_noise_rotations,
 )
-from drake_servo.math.lines import camera_line_from_image_line, image_line_from_camera_line
-from drake_servo.math.scalar import normalized
 from drake_servo.systems import template_system
 
 
 @template_system("LimbFeatureExtraction_", __name__)
 def LimbFeatureExtraction_(T):
     class Impl(LeafSystem_[T]):
-        """Turns the analytic camera's image lines into the limb-law features.
+        """Turns the analytic camera's image limbs into the limb-law features.
 
-        MEASURES the image limbs ⁱᵐnᵢʲ (renormalised to unit length); ESTIMATES the leg
-        directions ᶜuᵢ in the camera frame from each leg's two limbs with the ESTIMATED
-        intrinsics K̂ ((3.7), then (3.10) with the sign of docs/conventions.md §Limb signs). Image
-        noise enters here.
+        MEASURES the limb features with the ESTIMATED camera (features.limbs: a pinhole's image
+        limbs ⁱᵐnᵢʲ renormalised to unit length, a unified camera's great-circle normals ᶜnᵢʲ
+        from its limbs' ends lifted with K̂ and ξ̂); ESTIMATES the leg directions ᶜuᵢ in the
+        camera frame from each leg's two limbs ((3.7) with K̂, then (3.10) with the sign of
+        docs/conventions.md §Limb signs). Image noise enters here.
 
-        Inputs ``image_limbs`` (legs × 2 × 3) and ``target_pose`` (12). Outputs ``limbs`` (same
-        layout), ``leg_directions_C`` (legs × 3) and ``target_pose_C`` (the measured target pose,
-        [p_CP; R_CP row-major]).
+        Inputs ``image_limbs`` (the camera's, systems.camera.AnalyticCamera) and ``target_pose``
+        (12). Outputs ``limbs`` (legs × 2 × 3), ``leg_directions_C`` (legs × 3) and
+        ``target_pose_C`` (the measured target pose, [p_CP; R_CP row-major]).
 
         Sampled camera: with ``sampled`` (or noise) the features of each frame (``frame_rate_hz``)
         are held until the next, and delivered ``latency_frames`` frames late. Noise: with
@@ -39,9 +38,9 @@ def LimbFeatureExtraction_(T):
 
         Args:
             leg_count: number of observed legs.
-            K_estimated: the intrinsic matrix K̂ the controller believes in; (samples, 3, 3) for
-                a batch of independent loops (float only, stacked_setup), every port then
-                holding all samples, sample-major.
+            limb_features: the limb features of the ESTIMATED camera (its ``limb_features``,
+                features.limbs), with K̂ (samples, 3, 3) for a batch of independent loops (float
+                only, stacked_setup), every port then holding all samples, sample-major.
             noise_deg: amplitude of the limb noise, degrees (the thesis's simulations used 0.2).
             frame_rate_hz: the camera's frame rate.
             seed: the noise's seed (one per sample for a batch).
@@ -52,7 +51,7 @@ def LimbFeatureExtraction_(T):
         def _construct(
             self,
             leg_count,
-            K_estimated,
+            limb_features,
             noise_deg=0.0,
             frame_rate_hz=30.0,
             seed=0,
@@ -62,8 +61,8 @@ def LimbFeatureExtraction_(T):
         ):
             LeafSystem_[T].__init__(self, converter)
             self.leg_count = leg_count
-            self.K_estimated = np.asarray(K_estimated, dtype=float)
-            self.samples = self.K_estimated.shape[:-2]
+            self.limb_features = limb_features
+            self.samples = np.shape(limb_features.K)[:-2]
             count = int(np.prod(self.samples))
             self.noise_deg = float(noise_deg)
             self.frame_rate_hz = float(frame_rate_hz)
@@ -72,7 +71,7 @@ def LimbFeatureExtraction_(T):
             self.latency_frames = int(latency_frames)
             self._frame_size = count * (3 * LIMBS_PER_LEG * leg_count + 12)
             self._image_limbs = self.DeclareVectorInputPort(
-                "image_limbs", count * 3 * LIMBS_PER_LEG * leg_count
+                "image_limbs", count * limb_features.values_per_limb * LIMBS_PER_LEG * leg_count
             )
             self._target = self.DeclareVectorInputPort("target_pose", count * 12)
             ticket = {self._image_limbs.ticket()}
@@ -109,7 +108,7 @@ def LimbFeatureExtraction_(T):
             Impl._construct(
                 self,
                 other.leg_count,
-                other.K_estimated,
+                other.limb_features,
                 other.noise_deg,
                 other.frame_rate_hz,
                 other.seed,
@@ -118,12 +117,16 @@ def LimbFeatureExtraction_(T):
                 converter=converter,
             )
 
-        def _image_limbs_of(self, context) -> np.ndarray:
-            limbs = self._image_limbs.Eval(context)
-            return limbs.reshape(*self.samples, self.leg_count, LIMBS_PER_LEG, 3)
+        def _measured_limbs(self, context) -> np.ndarray:
+            image = self._image_limbs.Eval(context)
+            shape = (*self.samples, self.leg_count, LIMBS_PER_LEG)
+            per_limb = self.limb_features.values_per_limb
+            return self.limb_features.measured(
+                image.reshape(*shape, *((3,) if per_limb == 3 else (2, 2)))
+            )
 
         def _sample_frame(self, context, discrete_state):
-            n = self._image_limbs_of(context)
+            n = self._measured_limbs(context)
             if self.noise_deg > 0.0:
                 frame = round(context.get_time() * self.frame_rate_hz)
                 R = np.stack(
@@ -137,10 +140,9 @@ def LimbFeatureExtraction_(T):
                         for seed in self.seed.reshape(-1)
                     ]
                 ).reshape((*n.shape, 3))
-                n_C = (R @ camera_line_from_image_line(n, self.K_estimated)[..., None])[..., 0]
-                n = image_line_from_camera_line(n_C, self.K_estimated)
-            else:
-                n = normalized(n)
+                features = self.limb_features
+                n_C = (R @ features.camera_normals(n)[..., None])[..., 0]
+                n = features.from_camera_normals(n_C)
             newest = np.concatenate([n.reshape(-1), self._target.Eval(context)])
             held = context.get_discrete_state(self._held).CopyToVector()
             if context.get_time() == 0.0:  # initialisation: as if the robot had been still
@@ -156,7 +158,7 @@ def LimbFeatureExtraction_(T):
             if self.sampled:
                 frame = self._delivered_frame(context)[: self._limb_values]
                 return frame.reshape(*self.samples, self.leg_count, LIMBS_PER_LEG, 3)
-            return normalized(self._image_limbs_of(context))
+            return self._measured_limbs(context)
 
         @property
         def _limb_values(self) -> int:
@@ -175,7 +177,7 @@ def LimbFeatureExtraction_(T):
             limbs = self._limbs_out.Eval(context).reshape(
                 *self.samples, self.leg_count, LIMBS_PER_LEG, 3
             )
-            u = leg_direction_from_image_limbs(limbs, self.K_estimated)
+            u = leg_directions_from_limbs(limbs, self.limb_features)
             output.SetFromVector(u.reshape(-1))
 
     return Impl

@@ -33,6 +33,7 @@ from pydrake.geometry import (
     ColorRenderCamera,
     DepthRange,
     DepthRenderCamera,
+    LightParameter,
     MakeRenderEngineGl,
     MakeRenderEngineVtk,
     RenderCameraCore,
@@ -100,23 +101,33 @@ class RenderedCamera:
     label_image: OutputPort
 
 
-def add_camera_sensor(
-    builder: DiagramBuilder,
+def add_renderer(
     scene_graph: SceneGraph,
-    camera: PinholeCamera,
     background=DEFAULT_APPEARANCE.background,
-    name: str = "rendered_camera",
     renderer: str = "vtk",
-) -> RgbdSensor:
-    """Add a renderer (``renderer``: "vtk" or "gl"; clear colour ``background``) to
-    ``scene_graph`` and an RgbdSensor at the camera pose X_BC with the camera's intrinsics
-    (:func:`camera_info`), wired to it."""
+    lights: list[LightParameter] | None = None,
+) -> None:
+    """Add the render engine ``renderer`` ("vtk" or "gl"; clear colour ``background``) to
+    ``scene_graph`` as RENDERER, once for all its sensors; ``lights``: the engine's lights
+    (None: its default, a light at each camera)."""
     check_render_engine(renderer)
+    options = {} if lights is None else {"lights": lights}
     if renderer == "gl":
-        engine = MakeRenderEngineGl(RenderEngineGlParams(default_clear_color=Rgba(*background)))
+        engine = MakeRenderEngineGl(
+            RenderEngineGlParams(default_clear_color=Rgba(*background), **options)
+        )
     else:
-        engine = MakeRenderEngineVtk(RenderEngineVtkParams(default_clear_color=list(background)))
+        engine = MakeRenderEngineVtk(
+            RenderEngineVtkParams(default_clear_color=list(background), **options)
+        )
     scene_graph.AddRenderer(RENDERER, engine)
+
+
+def add_sensor(
+    builder: DiagramBuilder, scene_graph: SceneGraph, camera: PinholeCamera, name: str
+) -> RgbdSensor:
+    """An RgbdSensor of RENDERER at the camera pose X_BC with the camera's intrinsics
+    (:func:`camera_info`), wired to ``scene_graph``."""
     core = RenderCameraCore(
         RENDERER, camera_info(camera), ClippingRange(NEAR, FAR), RigidTransform()
     )
@@ -131,6 +142,20 @@ def add_camera_sensor(
     )
     builder.Connect(scene_graph.get_query_output_port(), sensor.query_object_input_port())
     return sensor
+
+
+def add_camera_sensor(
+    builder: DiagramBuilder,
+    scene_graph: SceneGraph,
+    camera: PinholeCamera,
+    background=DEFAULT_APPEARANCE.background,
+    name: str = "rendered_camera",
+    renderer: str = "vtk",
+) -> RgbdSensor:
+    """Add a renderer (:func:`add_renderer`) to ``scene_graph`` and an RgbdSensor at the camera
+    pose X_BC with the camera's intrinsics (:func:`add_sensor`), wired to it."""
+    add_renderer(scene_graph, background, renderer)
+    return add_sensor(builder, scene_graph, camera, name)
 
 
 class AreaSampler(LeafSystem):

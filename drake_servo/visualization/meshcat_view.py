@@ -42,7 +42,7 @@ from pydrake.geometry import (
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import DiagramBuilder, EventStatus, LeafSystem, OutputPort
 
-from drake_servo.robots.camera import PinholeCamera
+from drake_servo.robots.camera import PinholeCamera, UnifiedCamera
 from drake_servo.robots.model import ParallelRobotModel
 
 if TYPE_CHECKING:  # only a type here: the diagram builders may import this module
@@ -100,6 +100,16 @@ def frustum_corners_C(camera: PinholeCamera, depth: float) -> np.ndarray:
     w, h = camera.width, camera.height
     pixels = np.array([[0.0, 0.0, 1.0], [w, 0.0, 1.0], [w, h, 1.0], [0.0, h, 1.0]])
     return depth * pixels @ np.linalg.inv(camera.K).T
+
+
+def field_of_view_rim_C(angle: float, depth: float, points: int = 48) -> np.ndarray:
+    """The directions at ``angle`` from the optical axis (a unified camera's field-of-view edge),
+    ``depth`` from C: (points, 3)."""
+    phi = np.linspace(0.0, 2.0 * np.pi, points, endpoint=False)
+    return depth * np.stack(
+        [np.sin(angle) * np.cos(phi), np.sin(angle) * np.sin(phi), np.full(points, np.cos(angle))],
+        axis=-1,
+    )
 
 
 class ServoScene:
@@ -295,6 +305,9 @@ class ServoScene:
             end = np.zeros(3)
             end[k] = 0.12 * s
             self._static_rod(f"camera/axis_{'xyz'[k]}", np.zeros(3), end, 0.3 * R, rgba)
+        if isinstance(self.camera, UnifiedCamera):
+            self._add_field_of_view_cone()
+            return
         # A small pyramid with the image plane near C, and the field of view's edges out to the
         # goal's depth (lines only: a plane that large would veil the robot).
         near = frustum_corners_C(self.camera, 0.15 * s)
@@ -309,6 +322,23 @@ class ServoScene:
         self.meshcat.SetTriangleMesh(
             self._path("camera/image_plane"), near.T, faces.T, _IMAGE_PLANE
         )
+
+    def _add_field_of_view_cone(self) -> None:
+        """A unified camera's field of view: the cones at θ_min (if > 0) and θ_max from its axis,
+        out to the goal's distance (its rims, and eight rays on each)."""
+        depth = float(np.linalg.norm(self.camera.X_CB.multiply(self.model.tool_pose(self.goal)[1])))
+        for k, angle in enumerate(a for a in self.camera.field_of_view_rad if a > 0.0):
+            rim = field_of_view_rim_C(angle, depth)
+            self.meshcat.SetLine(
+                self._path(f"camera/field_of_view_{k}"),
+                np.vstack([rim, rim[:1]]).T,
+                1.0,
+                _FIELD_OF_VIEW,
+            )
+            rays = rim[:: len(rim) // 8]
+            self.meshcat.SetLineSegments(
+                self._path(f"camera/frustum_{k}"), np.zeros_like(rays).T, rays.T, 2.0, _FRUSTUM
+            )
 
     def _add_goal(self) -> None:
         legs = self.model.legs(self.goal)

@@ -1,0 +1,525 @@
+"""The omnidirectional camera against the perspective one (issue 19), on the Gough-Stewart and
+the Par4 (docs/omni.md, docs/omni.json, docs/figures/omni/visibility.png).
+
+- Visibility: over a seeded sample of each robot's workspace (the reachable, regular poses of a
+  box about the goal, ours), the legs each file's camera has in view and sees unhidden by the
+  other legs (drake_servo.analysis.visibility), the perspective file against its omni variant.
+- Loops: each omni file's limb, direction and pose laws from its default start and 5 seeded
+  random starts (λ = 1, 15 s), and Drake's linearization at the goal (λ = 1).
+- Rendered images: the limbs' great circles measured in rendered omni images
+  (drake_servo.systems.rendered_omni_camera, drake_servo.features.omni_limb_tracking) at 100
+  seeded poses about the goal, against the true ones; and the leg laws' loops through them.
+- Noise: the thesis's limb noise (0.2° per limb and frame, §4.3.3) on the omni files' leg laws,
+  as analysis/limb_noise_study.py runs it on the thesis's robots (docs/noise.md), beside the
+  perspective files' runs stored in docs/noise.json.
+
+    python analysis/omni_study.py [--poses 1000] [--seeds 20] [--workers 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from drake_servo.analysis.figures import save_figure
+from drake_servo.analysis.linearization import linearize_at_goal
+from drake_servo.analysis.pools import map_in_pool
+from drake_servo.analysis.simulation import simulate
+from drake_servo.analysis.visibility import MAX_HIDDEN, visibility, workspace_sample
+from drake_servo.diagrams.scenario import Scenario, ScenarioError, check_pose, make_setup
+from drake_servo.features.limb_tracking import LegStatus
+from drake_servo.features.omni_limb_tracking import measure_sphere_limbs, predicted_sphere_limbs
+from drake_servo.robots.camera import camera_from_description
+from drake_servo.robots.description import load_robot_description
+from drake_servo.robots.model import ParallelRobotModel
+from drake_servo.systems.limb_extractor import grey_image
+from drake_servo.systems.rendered_omni_camera import build_rendered_omni_camera
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+import limb_noise_study  # noqa: E402  (the noise runs of docs/noise.md, by the same function)
+
+DOCS = HERE.parent / "docs"
+PAIRS = (("gough-stewart", "gough-stewart-omni"), ("par4", "par4-omni"))
+# The workspace sample: the box goal ± these (m, rad; ours), larger than the joint ranges allow.
+HALF_BOX = {"gough-stewart": (0.35, 0.35, 0.3, 0.8, 0.8, 0.8), "par4": (0.8, 0.8, 0.6, 1.2)}
+SEED = 19
+LAWS = ("limbs", "directions", "pose")
+STARTS = 5
+# Random starts: reachable, regular, every leg seen, in the box goal ± these (m, rad; ours).
+START_BOX = (0.06, 0.18)
+GAIN = 1.0
+DURATION = 15.0
+TOLERANCE = 1e-6  # the loops' final pose error (m, rad): the analytic camera's default
+# Rendered images: poses about the goal (± m, ± rad; ours), in chunks (one diagram each).
+RENDERED_POSES = 100
+RENDERED_BOX = (0.05, 0.15)
+RENDERED_CHUNKS = 4
+SUPERSAMPLING = 2  # the rendered camera's default
+# The rendered loops: as the rendered camera's page runs its loops (docs/rendering.md).
+RENDERED_GAIN = 2.5
+RENDERED_DURATION = 3.0
+
+
+def visibility_results(poses: int) -> list[dict]:
+    """Per robot file of PAIRS, what its camera sees over its pair's workspace sample."""
+    results = []
+    for base, _ in PAIRS:
+        d = load_robot_description(base)
+        sample, drawn = workspace_sample(ParallelRobotModel(d), d.goal, HALF_BOX[base], poses, SEED)
+        for robot in (base, *[omni for b, omni in PAIRS if b == base]):
+            summary = visibility(robot, sample).summary()
+            results.append({**summary, "workspace_of": base, "drawn": drawn})
+    return results
+
+
+def random_starts(robot: str, law: str) -> list[list[float]]:
+    """STARTS seeded starts about the goal at which the law's loop can start (check_pose)."""
+    setup = make_setup(Scenario(robot=robot, law=law))
+    model = setup.model
+    half = np.r_[np.full(3, START_BOX[0]), np.full(model.dof - 3, START_BOX[1])]
+    candidates, _ = workspace_sample(model, setup.goal, half, 10 * STARTS, SEED + len(law))
+    starts = []
+    for x in candidates:
+        try:
+            check_pose(setup, x, "start")
+        except ScenarioError:
+            continue
+        starts.append(x.tolist())
+        if len(starts) == STARTS:
+            return starts
+    raise RuntimeError(f"{robot} {law}: fewer than {STARTS} starts")
+
+
+def loop_cases() -> list[tuple]:
+    return [
+        (omni, law, start)
+        for _, omni in PAIRS
+        for law in LAWS
+        for start in [None, *random_starts(omni, law)]
+    ]
+
+
+def run_loop(case: tuple) -> dict:
+    """One omni loop (built inside the worker: diagrams cannot be pickled)."""
+    robot, law, start = case
+    scenario = Scenario(robot=robot, law=law, gain=GAIN, duration=DURATION, start=start or [])
+    s = simulate(scenario).summary
+    return {
+        "robot": robot,
+        "law": law,
+        "start": start,
+        "failure": s["failure"],
+        "final_translation_error_m": s["final_translation_error_m"],
+        "final_rotation_error_rad": s["final_rotation_error_rad"],
+        "converged": bool(s["converged"]),
+    }
+
+
+def linearizations() -> list[dict]:
+    """Drake's linearization of each omni loop at its goal (λ = GAIN)."""
+    rows = []
+    for _, omni in PAIRS:
+        for law in LAWS:
+            result = linearize_at_goal(make_setup(Scenario(robot=omni, law=law, gain=GAIN)))
+            rows.append(
+                {
+                    "robot": omni,
+                    "law": law,
+                    "state_dimension": int(result.state_dimension),
+                    "largest_deviation": float(np.max(np.abs(result.eigenvalues + GAIN))),
+                }
+            )
+    return rows
+
+
+def rendered_poses(robot: str) -> np.ndarray:
+    d = load_robot_description(robot)
+    model = ParallelRobotModel(d)
+    half = np.r_[np.full(3, RENDERED_BOX[0]), np.full(model.dof - 3, RENDERED_BOX[1])]
+    return workspace_sample(model, d.goal, half, RENDERED_POSES, SEED)[0]
+
+
+def measure_rendered(case: tuple) -> dict:
+    """The limbs measured in rendered images at a chunk of a robot's poses, from the true
+    prediction: per pose, leg and limb the angle to the true normal (deg; None where the leg is
+    not measured). Built inside the worker."""
+    robot, chunk = case
+    d = load_robot_description(robot)
+    model, camera = ParallelRobotModel(d), camera_from_description(d.camera)
+    diagram = build_rendered_omni_camera(model, camera, supersampling=SUPERSAMPLING)
+    context = diagram.CreateDefaultContext()
+    errors, statuses = [], []
+    for x in np.array_split(rendered_poses(robot), RENDERED_CHUNKS)[chunk]:
+        diagram.GetInputPort("platform_pose").FixValue(context, x)
+        grey = grey_image(diagram.GetOutputPort("color_image").Eval(context))
+        predicted, ends, axes = predicted_sphere_limbs(model, camera, x)
+        normals, status = measure_sphere_limbs(
+            grey, camera, predicted, ends, axes, model.leg_radius
+        )
+        cosines = np.clip(np.sum(normals * predicted, axis=-1), -1.0, 1.0)
+        angles = np.degrees(np.arccos(cosines))
+        errors.append(
+            [a.tolist() if ok else None for a, ok in zip(angles, status == 0, strict=True)]
+        )
+        statuses.append([LegStatus(int(k)).name for k in status])
+    return {"robot": robot, "chunk": chunk, "errors_deg": errors, "status": statuses}
+
+
+def run_rendered_loop(case: tuple) -> dict:
+    """A leg law through rendered omni images (built inside the worker)."""
+    robot, law = case
+    scenario = Scenario(
+        robot=robot,
+        law=law,
+        gain=RENDERED_GAIN,
+        duration=RENDERED_DURATION,
+        camera="rendered",
+        supersampling=SUPERSAMPLING,
+    )
+    result = simulate(scenario)
+    s = result.summary
+    return {
+        "robot": robot,
+        "law": law,
+        "failure": s["failure"],
+        "final_translation_error_m": s["final_translation_error_m"],
+        "final_rotation_error_rad": s["final_rotation_error_rad"],
+        "legs_always_measured": bool(result.logs["visibility_log"].values.min() == 1.0),
+        "wall_time_s": s["wall_time_s"],
+    }
+
+
+def apparent_widths_px(robot: str) -> np.ndarray:
+    """Per leg, the distance (px) between its two limbs' images at the middle of the leg, at
+    the robot file's goal."""
+    d = load_robot_description(robot)
+    model, camera = ParallelRobotModel(d), camera_from_description(d.camera)
+    _, ends, _ = predicted_sphere_limbs(model, camera, np.asarray(d.goal, dtype=float))
+    middles = camera.pixels(ends.mean(axis=-2))  # (legs, 2 limbs, 2)
+    return np.linalg.norm(middles[:, 0] - middles[:, 1], axis=-1)
+
+
+def rendered_rows(measured: list[dict], loops: list[dict]) -> list[str]:
+    lines = [
+        "| robot file | poses | legs measured | normal error, ° (median / p95 / max) |",
+        "| --- | --- | --- | --- |",
+    ]
+    for _, omni in PAIRS:
+        chunks = [m for m in measured if m["robot"] == omni]
+        per_leg = [leg for m in chunks for pose in m["errors_deg"] for leg in pose]
+        errors = np.array([a for leg in per_leg if leg is not None for a in leg])
+        poses = sum(len(m["errors_deg"]) for m in chunks)
+        share = sum(leg is not None for leg in per_leg) / len(per_leg)
+        lines.append(
+            f"| {omni} | {poses} | {_percent(share)} | {np.median(errors):.3f} / "
+            f"{np.percentile(errors, 95):.3f} / {errors.max():.3f} |"
+        )
+    lines += [
+        "",
+        "| robot file | law | final error (mm / °) | every leg measured at every frame | "
+        "wall time (s) |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    for r in loops:
+        outcome = (
+            f"{1e3 * r['final_translation_error_m']:.3f} / "
+            f"{np.degrees(r['final_rotation_error_rad']):.3f}"
+            if r["failure"] is None
+            else f"failed: {r['failure']}"
+        )
+        lines.append(
+            f"| {r['robot']} | {r['law']} | {outcome} | "
+            f"{'yes' if r['legs_always_measured'] else 'no'} | {r['wall_time_s']:.0f} |"
+        )
+    return lines
+
+
+def noise_cases(seeds: int) -> list[tuple]:
+    return [
+        (omni, law, seed)
+        for _, omni in PAIRS
+        for law in limb_noise_study.LAWS
+        for seed in range(seeds)
+    ]
+
+
+def _percent(value: float) -> str:
+    return f"{100.0 * value:.1f} %"
+
+
+def camera_rows() -> list[str]:
+    lines = [
+        "| robot file | camera | ξ | field of view | focal α (px) | image (px) | optical centre "
+        "in B (m) |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for pair in PAIRS:
+        for robot in pair:
+            c = load_robot_description(robot).camera
+            fov = "its image"
+            if c.model == "unified":
+                fov = f"{c.field_of_view_deg[0]:g}–{c.field_of_view_deg[1]:g}° from its axis"
+            lines.append(
+                f"| {robot} | {c.model} | {c.xi:g} | {fov} | "
+                f"{c.alpha_u:g} | {c.width}×{c.height} | {c.position_B} |"
+            )
+    return lines
+
+
+def visibility_rows(results: list[dict]) -> list[str]:
+    lines = [
+        "| robot file | camera | poses (drawn) | legs in view | legs seen | poses with every leg "
+        "seen | least seen leg |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for r in results:
+        lines.append(
+            f"| {r['robot']} | {r['camera_model']} | {r['poses']} ({r['drawn']}) | "
+            f"{_percent(r['in_view'])} | {_percent(r['seen'])} | {_percent(r['every_leg_seen'])} | "
+            f"{_percent(r['worst_leg_seen'])} |"
+        )
+    lines += ["", "Per leg, the fraction of the sample where it is seen:", ""]
+    width = max(len(r["seen_per_leg"]) for r in results)
+    lines.append("| robot file | " + " | ".join(f"leg {i + 1}" for i in range(width)) + " |")
+    lines.append("| --- |" + " --- |" * width)
+    for r in results:
+        cells = [_percent(v) for v in r["seen_per_leg"]] + [""] * (width - len(r["seen_per_leg"]))
+        lines.append(f"| {r['robot']} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def loop_rows(loops: list[dict], linear: list[dict]) -> list[str]:
+    lines = [
+        "| robot file | law | runs | converged | worst final error (m / rad) | linearized: "
+        "states, max \\|λᵢ + λ\\| |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    for row in linear:
+        runs = [r for r in loops if r["robot"] == row["robot"] and r["law"] == row["law"]]
+        converged = sum(r["converged"] and r["failure"] is None for r in runs)
+        t = max(r["final_translation_error_m"] for r in runs)
+        w = max(r["final_rotation_error_rad"] for r in runs)
+        lines.append(
+            f"| {row['robot']} | {row['law']} | {len(runs)} | {converged} | {t:.2g} / {w:.2g} | "
+            f"{row['state_dimension']}, {row['largest_deviation']:.1g} |"
+        )
+    return lines
+
+
+def noise_rows(noise: list[dict], perspective: list[dict]) -> list[str]:
+    lines = [
+        "| robot file | law | runs | failed | translation error, mm (mean / p95 / max) | "
+        "rotation error, ° (mean / p95 / max) |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    for base, omni in PAIRS:
+        for law in limb_noise_study.LAWS:
+            for robot, rows in ((base, perspective), (omni, noise)):
+                runs = [r for r in rows if r["robot"] == robot and r["law"] == law]
+                if not runs:
+                    continue
+                ok = [r for r in runs if r["failure"] is None]
+                t = limb_noise_study.statistics([1e3 * r["final_translation_error_m"] for r in ok])
+                w = limb_noise_study.statistics(
+                    [np.degrees(r["final_rotation_error_rad"]) for r in ok]
+                )
+                lines.append(
+                    f"| {robot} | {law} | {len(runs)} | {len(runs) - len(ok)} | {t} | {w} |"
+                )
+    return lines
+
+
+def figure(results: list[dict], folder: Path) -> list[Path]:
+    """Per pair, the fraction of the workspace sample where each leg is seen, by camera."""
+    fig, axes = plt.subplots(1, len(PAIRS), figsize=(9, 3.4), layout="constrained")
+    for ax, (base, _) in zip(axes, PAIRS, strict=True):
+        rows = [r for r in results if r["workspace_of"] == base]
+        legs = np.arange(1, len(rows[0]["seen_per_leg"]) + 1)
+        width = 0.8 / len(rows)
+        for k, r in enumerate(rows):
+            ax.bar(
+                legs + (k - 0.5 * (len(rows) - 1)) * width,
+                100 * np.array(r["seen_per_leg"]),
+                width,
+                label=f"{r['robot']} ({r['camera_model']})",
+            )
+        ax.set_xticks(legs)
+        ax.set_xlabel("leg")
+        ax.set_ylabel("poses where the leg is seen (%)")
+        ax.set_ylim(0, 105)
+        ax.set_title(f"{base}: {rows[0]['poses']} poses of its workspace", fontsize="medium")
+        ax.legend(fontsize="small", loc="lower left")
+    return save_figure(fig, folder, "visibility")
+
+
+def page(data: dict) -> str:
+    vis, loops, linear, noise = (
+        data[k] for k in ("visibility", "loops", "linearizations", "noise")
+    )
+    perspective = json.loads((DOCS / "noise.json").read_text())
+    gs = {r["robot"]: r for r in vis if r["workspace_of"] == "gough-stewart"}
+    par4 = {r["robot"]: r for r in vis if r["workspace_of"] == "par4"}
+    widths = {robot: apparent_widths_px(robot) for pair in PAIRS for robot in pair}
+    lines = [
+        "# The omnidirectional camera",
+        "",
+        "<!-- Generated by analysis/omni_study.py from docs/omni.json; do not edit. -->",
+        "",
+        "The thesis closes on an omnidirectional camera (T. Dallej, doctoral thesis, LASMEA, "
+        "§Perspectives, « Apport d'une caméra omnidirectionnelle »): a perspective camera sees "
+        "legs hide one another and sees the far legs as nearly parallel lines, an "
+        "omnidirectional one sees all around the robot. drake_servo models the central ones "
+        "with the unified (sphere) model of Geyer and Daniilidis, Barreto, and Mei and Rives "
+        "(`drake_servo.math.unified`, docs/conventions.md §Camera): a point goes to the unit "
+        "sphere, then through a pinhole shifted by ξ along the axis.",
+        "",
+        "A robot file selects it in its camera section (`model: unified`, `xi`, "
+        "`field_of_view_deg`), and the two shipped variants `gough-stewart-omni` and "
+        "`par4-omni` take everything but the camera (and the Par4's trials, run with the "
+        "thesis's perspective camera) from their parents (`extends`). On such a camera a limb's "
+        "feature is the unit normal ᶜn of its great circle on the sphere, measured from the "
+        "limb's image; the limb law is eᵢʲ = ᶜnᵢʲ × ᶜnᵢʲ* with ė = −[ᶜnᵢʲ*]× ᶜLᵢʲ τ, the "
+        "(3.51–3.52) rates without the pinhole's image Jacobian (3.69) (ours: one formulation "
+        "for any central camera; the pinhole keeps the thesis's image lines, (3.55), (3.72)); "
+        "the direction law reads the directions (3.10) of those normals, the pose law the "
+        "target's pose. A leg is visible when both ends are in the mirror's field of view and "
+        "in the image. The cameras are proposed: the thesis describes none.",
+        "",
+        *camera_rows(),
+        "",
+        "`--camera rendered` renders an omni file's images (the section below); its pose law "
+        "is not there yet (the target's pose is not measured through the omni model).",
+        "",
+        "## Visibility over the workspace",
+        "",
+        f"For each robot, {vis[0]['poses']} poses drawn uniformly (seed {SEED}) in the box goal ± "
+        f"{list(HALF_BOX['gough-stewart'])} (Gough-Stewart) and ± {list(HALF_BOX['par4'])} "
+        "(Par4; m, rad, ours) and kept where reachable and regular; each file's camera then "
+        "looks at the same poses. A leg is *in view* when both ends of its observed element are "
+        "in the field of view and the image, *seen* when it is in view and at most "
+        f"{MAX_HIDDEN:.0%} of its axis hides behind the other legs' cylinders as seen from the "
+        "optical centre (ours; `drake_servo.analysis.visibility`).",
+        "",
+        *visibility_rows(vis),
+        "",
+        "![Legs seen over the workspace](figures/omni/visibility.png)",
+        "",
+        f"The Gough-Stewart's perspective camera keeps every leg in view but sees all six "
+        f"unhidden at {_percent(gs['gough-stewart']['every_leg_seen'])} of the poses; its "
+        f"least seen leg at {_percent(gs['gough-stewart']['worst_leg_seen'])}. The omni "
+        f"variant sees every leg at {_percent(gs['gough-stewart-omni']['worst_leg_seen'])} of "
+        "the poses or more.",
+        "",
+        "The Par4's perspective camera, above the base, sees "
+        f"every forearm unhidden at {_percent(par4['par4']['every_leg_seen'])} of the poses, "
+        f"its omni variant at {_percent(par4['par4-omni']['every_leg_seen'])}: from above, "
+        "the forearms do not hide one another, and the perspective camera is high enough to "
+        "keep them in its image (its file's choice, par4.yaml).",
+        "",
+        "## The omni loops",
+        "",
+        f"Each law from the file's default start and {STARTS} seeded random starts (reachable, "
+        f"regular, every observed leg seen, within ± {START_BOX[0]} m and ± {START_BOX[1]} rad "
+        f"of the goal), λ = {GAIN:g}, {DURATION:g} s, with exact geometry; converged means "
+        f"within {TOLERANCE:g} m and rad of the goal. The last column is Drake's linearization "
+        "of the whole loop at the goal: its state dimension and how far its eigenvalues are "
+        "from −λ.",
+        "",
+        *loop_rows(loops, linear),
+        "",
+        "## Rendered omni images",
+        "",
+        "Drake renders perspective views: the omni image is made from the renders of pinhole "
+        "cameras at the optical centre along the faces of a cube, each omni pixel lifted to the "
+        "sphere and looked up in its face (`cv2.remap`, bilinear), at twice the resolution and "
+        "area-averaged (supersampling 2), under two lights fixed in the base "
+        "(`drake_servo.systems.rendered_omni_camera`; ours). A limb's great circle is measured "
+        "from a predicted one: edge sites along its predicted arc searched along the arc's "
+        "image normal (the pinhole tracker's edge search), lifted to the sphere and fitted with "
+        "a plane through its centre (Tukey IRLS; `drake_servo.features.omni_limb_tracking`).",
+        "",
+        f"Below, {RENDERED_POSES} poses drawn (seed {SEED}) within ± {RENDERED_BOX[0]} m and "
+        f"± {RENDERED_BOX[1]} rad of the goal, each limb measured from the true prediction and "
+        "compared with the true normal; then the leg laws through the rendered images, the "
+        "limbs predicted at each frame from the joint sensors by the estimated model, from the "
+        f"file's start, λ = {RENDERED_GAIN:g}, {RENDERED_DURATION:g} s at the file's frame "
+        "rate, the desired limbs measured in a rendered goal image.",
+        "",
+        *rendered_rows(data["rendered_measurements"], data["rendered_loops"]),
+        "",
+        f"At the goal the Par4's forearms are {widths['par4-omni'].min():.1f} to "
+        f"{widths['par4-omni'].max():.1f} px wide in its omni image (the perspective file's "
+        f"camera sees them {widths['par4'].min():.0f} to {widths['par4'].max():.0f} px wide; "
+        f"the Gough-Stewart's legs are {widths['gough-stewart-omni'].min():.0f} to "
+        f"{widths['gough-stewart-omni'].max():.0f} px wide in its omni image): their edges are "
+        "measured less well.",
+        "",
+        "## Limb noise",
+        "",
+        "The thesis's noise, each limb normal rotated by a random angle of amplitude 0.2° at "
+        "each 30 Hz frame (§4.3.3; the distribution is ours, docs/conventions.md §Camera), "
+        "from the default start, λ = 1, 15 s; the perspective files' rows are those of "
+        "docs/noise.md.",
+        "",
+        *noise_rows(noise, perspective),
+        "",
+        "Not yet studied on the omni files: the stability maps of calibration errors, the "
+        "identification of the base points from rendered omni limbs, and the pose law through "
+        "rendered omni images.",
+        "",
+        "Made by `python analysis/omni_study.py --workers 2`.",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def write_page(data: dict) -> None:
+    """docs/omni.md and its figure from the study's data."""
+    figure(data["visibility"], DOCS / "figures" / "omni")
+    (DOCS / "omni.md").write_text(page(data))
+
+
+def main() -> None:
+    arguments = argparse.ArgumentParser(description=__doc__)
+    arguments.add_argument("--poses", type=int, default=1000)
+    arguments.add_argument("--seeds", type=int, default=20)
+    arguments.add_argument("--workers", type=int, default=2)
+    args = arguments.parse_args()
+    data = {
+        "visibility": visibility_results(args.poses),
+        "linearizations": linearizations(),
+        "loops": map_in_pool(run_loop, loop_cases(), args.workers, "runs", "omni loops"),
+        "noise": map_in_pool(
+            limb_noise_study.run, noise_cases(args.seeds), args.workers, "runs", "omni noise"
+        ),
+        "rendered_measurements": map_in_pool(
+            measure_rendered,
+            [(omni, k) for _, omni in PAIRS for k in range(RENDERED_CHUNKS)],
+            args.workers,
+            "chunks",
+            "rendered omni images",
+        ),
+        "rendered_loops": map_in_pool(
+            run_rendered_loop,
+            [(omni, law) for _, omni in PAIRS for law in limb_noise_study.LAWS],
+            args.workers,
+            "runs",
+            "rendered omni loops",
+        ),
+    }
+    (DOCS / "omni.json").write_text(json.dumps(data, indent=1) + "\n")
+    write_page(data)
+    print("wrote docs/omni.md, docs/omni.json, docs/figures/omni/visibility.png")
+
+
+if __name__ == "__main__":
+    main()
