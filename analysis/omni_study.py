@@ -208,6 +208,12 @@ def apparent_widths_px(robot: str) -> np.ndarray:
     return np.linalg.norm(middles[:, 0] - middles[:, 1], axis=-1)
 
 
+def _px(widths: np.ndarray) -> str:
+    """A range of widths in pixels, "a to b px" (or "a px" when they round alike)."""
+    low, high = f"{widths.min():.1f}", f"{widths.max():.1f}"
+    return f"{low} px" if low == high else f"{low} to {high} px"
+
+
 def rendered_rows(measured: list[dict], loops: list[dict]) -> list[str]:
     lines = [
         "| robot file | poses | legs measured | normal error, ° (median / p95 / max) |",
@@ -369,6 +375,10 @@ def page(data: dict) -> str:
     gs = {r["robot"]: r for r in vis if r["workspace_of"] == "gough-stewart"}
     par4 = {r["robot"]: r for r in vis if r["workspace_of"] == "par4"}
     widths = {robot: apparent_widths_px(robot) for pair in PAIRS for robot in pair}
+    par4_directions, par4_limbs = (
+        next(r for r in data["rendered_loops"] if r["robot"] == "par4-omni" and r["law"] == law)
+        for law in ("directions", "limbs")
+    )
     lines = [
         "# The omnidirectional camera",
         "",
@@ -456,12 +466,15 @@ def page(data: dict) -> str:
         "",
         *rendered_rows(data["rendered_measurements"], data["rendered_loops"]),
         "",
-        f"At the goal the Par4's forearms are {widths['par4-omni'].min():.1f} to "
-        f"{widths['par4-omni'].max():.1f} px wide in its omni image (the perspective file's "
-        f"camera sees them {widths['par4'].min():.0f} to {widths['par4'].max():.0f} px wide; "
-        f"the Gough-Stewart's legs are {widths['gough-stewart-omni'].min():.0f} to "
-        f"{widths['gough-stewart-omni'].max():.0f} px wide in its omni image): their edges are "
-        "measured less well.",
+        f"At the goal the Par4's forearms are {_px(widths['par4-omni'])} wide in its omni "
+        f"image (the perspective file's camera sees them {_px(widths['par4'])} wide; the "
+        f"Gough-Stewart's legs are {_px(widths['gough-stewart-omni'])} wide in its omni image): "
+        "their edges are measured less well. The direction (3.10) of so thin a leg comes from "
+        "two nearly equal limb planes and amplifies their errors: the Par4's direction law "
+        f"through the rendered images ends {1e3 * par4_directions['final_translation_error_m']:.1f}"
+        f" mm and {np.degrees(par4_directions['final_rotation_error_rad']):.1f}° from the goal, "
+        f"its limb law {1e3 * par4_limbs['final_translation_error_m']:.2f} mm and "
+        f"{np.degrees(par4_limbs['final_rotation_error_rad']):.2f}°.",
         "",
         "## Limb noise",
         "",
