@@ -47,7 +47,9 @@ nav:
       - Friction and the gain: friction.md
       - How fast a robot can be servoed: servo_speed.md
   - Rendered camera: rendering.md
-  - Omnidirectional camera: omni.md
+  - Omnidirectional camera:
+      - omni.md
+      - Stability maps of the omni files: stability_omni.md
   - Watching a run: visualization.md
   - Command line: cli.md
 markdown_extensions:

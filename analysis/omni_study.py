@@ -9,11 +9,16 @@ the Par4 (docs/omni.md, docs/omni.json, docs/figures/omni/visibility.png).
 - Rendered images: the limbs' great circles measured in rendered omni images
   (drake_servo.systems.rendered_omni_camera, drake_servo.features.omni_limb_tracking) at 100
   seeded poses about the goal, against the true ones; and the leg laws' loops through them.
+- Identification: the Gough-Stewart's base points by the joint invariants (3.75–3.77) from the
+  limbs measured in rendered images, omni against perspective (as the thesis's [DHAAM06] did
+  with an omnidirectional camera, §Perspectives).
 - Noise: the thesis's limb noise (0.2° per limb and frame, §4.3.3) on the omni files' leg laws,
   as analysis/limb_noise_study.py runs it on the thesis's robots (docs/noise.md), beside the
   perspective files' runs stored in docs/noise.json.
 
-    python analysis/omni_study.py [--poses 1000] [--seeds 20] [--workers 2]
+    python analysis/omni_study.py [--poses 1000] [--seeds 20] [--workers 2] [--parts ...]
+
+``--parts`` recomputes only the parts named (the others are kept from docs/omni.json).
 """
 
 from __future__ import annotations
@@ -30,6 +35,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from drake_servo.analysis.figures import save_figure
+from drake_servo.analysis.identification import calibrate
 from drake_servo.analysis.linearization import linearize_at_goal
 from drake_servo.analysis.pools import map_in_pool
 from drake_servo.analysis.simulation import simulate
@@ -67,6 +73,17 @@ SUPERSAMPLING = 2  # the rendered camera's default
 # The rendered loops: as the rendered camera's page runs its loops (docs/rendering.md).
 RENDERED_GAIN = 2.5
 RENDERED_DURATION = 3.0
+
+
+PARTS = (
+    "visibility",
+    "linearizations",
+    "loops",
+    "noise",
+    "rendered_measurements",
+    "rendered_loops",
+    "identification",
+)
 
 
 def visibility_results(poses: int) -> list[dict]:
@@ -139,6 +156,33 @@ def linearizations() -> list[dict]:
                 }
             )
     return rows
+
+
+def identify_rendered(robot: str) -> dict:
+    """The joint-invariant identification of the base points from limbs measured in rendered
+    images (``calibrate --camera rendered``, its default 64 configurations, supersampling 2)."""
+    _, report = calibrate(robot, "joint-invariant", camera_kind="rendered")
+    return {
+        "robot": robot,
+        "configurations": report.configurations,
+        "configurations_used": report.configurations_used,
+        "rms_residual_m": report.rms_residual,
+        "max_parameter_error_m": report.max_parameter_error_m,
+    }
+
+
+def identification_rows(rows: list[dict]) -> list[str]:
+    lines = [
+        "| robot file | configurations (measured) | rms residual (mm) | largest base-point "
+        "error (mm) |",
+        "| --- | --- | --- | --- |",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['robot']} | {r['configurations']} ({r['configurations_used']}) | "
+            f"{1e3 * r['rms_residual_m']:.3f} | {1e3 * r['max_parameter_error_m']:.3f} |"
+        )
+    return lines
 
 
 def rendered_poses(robot: str) -> np.ndarray:
@@ -476,6 +520,17 @@ def page(data: dict) -> str:
         f"its limb law {1e3 * par4_limbs['final_translation_error_m']:.2f} mm and "
         f"{np.degrees(par4_limbs['final_rotation_error_rad']):.2f}°.",
         "",
+        "## Identification from rendered omni limbs",
+        "",
+        "The thesis's perspectives report the base points cA1i of the Gough-Stewart identified "
+        "with an omnidirectional camera from conics and the joint invariants ([DHAAM06], "
+        "Fig. 4.38; its numbers are not given). Here: the joint-invariant identification "
+        "(3.75–3.77) from the limbs measured in rendered images at the configurations "
+        "`drake-servo calibrate --camera rendered` designs, the omni file against the "
+        "perspective one (docs/identification_rendered.md).",
+        "",
+        *identification_rows(data["identification"]),
+        "",
         "## Limb noise",
         "",
         "The thesis's noise, each limb normal rotated by a random angle of amplitude 0.2° at "
@@ -485,9 +540,9 @@ def page(data: dict) -> str:
         "",
         *noise_rows(noise, perspective),
         "",
-        "Not yet studied on the omni files: the stability maps of calibration errors, the "
-        "identification of the base points from rendered omni limbs, and the pose law through "
-        "rendered omni images.",
+        "The stability maps of the omni files' calibration errors: "
+        "[stability_omni.md](stability_omni.md). Not there yet: the pose law through rendered "
+        "omni images.",
         "",
         "Made by `python analysis/omni_study.py --workers 2`.",
         "",
@@ -506,29 +561,48 @@ def main() -> None:
     arguments.add_argument("--poses", type=int, default=1000)
     arguments.add_argument("--seeds", type=int, default=20)
     arguments.add_argument("--workers", type=int, default=2)
+    arguments.add_argument("--parts", default=",".join(PARTS), help="comma-separated")
     args = arguments.parse_args()
-    data = {
-        "visibility": visibility_results(args.poses),
-        "linearizations": linearizations(),
-        "loops": map_in_pool(run_loop, loop_cases(), args.workers, "runs", "omni loops"),
-        "noise": map_in_pool(
+    parts = {
+        "visibility": lambda: visibility_results(args.poses),
+        "linearizations": linearizations,
+        "loops": lambda: map_in_pool(run_loop, loop_cases(), args.workers, "runs", "omni loops"),
+        "noise": lambda: map_in_pool(
             limb_noise_study.run, noise_cases(args.seeds), args.workers, "runs", "omni noise"
         ),
-        "rendered_measurements": map_in_pool(
+        "rendered_measurements": lambda: map_in_pool(
             measure_rendered,
             [(omni, k) for _, omni in PAIRS for k in range(RENDERED_CHUNKS)],
             args.workers,
             "chunks",
             "rendered omni images",
         ),
-        "rendered_loops": map_in_pool(
+        "rendered_loops": lambda: map_in_pool(
             run_rendered_loop,
             [(omni, law) for _, omni in PAIRS for law in limb_noise_study.LAWS],
             args.workers,
             "runs",
             "rendered omni loops",
         ),
+        "identification": lambda: map_in_pool(
+            identify_rendered,
+            ["gough-stewart-omni", "gough-stewart"],
+            args.workers,
+            "runs",
+            "identification",
+        ),
     }
+    chosen = args.parts.split(",")
+    if unknown := set(chosen) - set(PARTS):
+        arguments.error(f"--parts: unknown {sorted(unknown)}; available: {', '.join(PARTS)}")
+    stored = DOCS / "omni.json"
+    data = json.loads(stored.read_text()) if stored.exists() else {}
+    for part in PARTS:
+        if part in chosen:
+            data[part] = parts[part]()
+        elif part not in data:
+            arguments.error(f"docs/omni.json has no {part!r}: compute it (--parts {part})")
+    data = {part: data[part] for part in PARTS}
     (DOCS / "omni.json").write_text(json.dumps(data, indent=1) + "\n")
     write_page(data)
     print("wrote docs/omni.md, docs/omni.json, docs/figures/omni/visibility.png")

@@ -98,8 +98,9 @@ def family_table(studies: list[Study], index: int, seed: int) -> str:
                 f"{_size(stability.critical[i], family)} at {np.degrees(stability.angles[i]):.0f}°"
             )
         discrepancy = stability.model_discrepancy()
+        measured = "directions" if study.law == "directions" else "limbs"
         check = (
-            "n/a (directions measured with K̂)" if np.isnan(discrepancy) else f"{discrepancy:.1e}"
+            f"n/a ({measured} measured with K̂)" if np.isnan(discrepancy) else f"{discrepancy:.1e}"
         )
         stopped = int(stability.stopped().sum())
         check += f" ({stopped} stopped)" if stopped else ""
@@ -155,6 +156,7 @@ def main() -> None:
         + ("" if args.robots == ",".join(available_robots()) else f" --robots {args.robots}")
         + ("" if args.laws == ",".join(LAWS) else f" --laws {args.laws}")
         + f" --directions {args.directions} --sizes {args.sizes} --seed {args.seed}"
+        + ("" if args.out == "docs/stability.md" else f" --out {args.out}")
     )
     out.write_text(page(command, args, tables, pictures, time.perf_counter() - start))
     print("\n\n".join(tables), file=sys.stdout)

@@ -202,14 +202,16 @@ def test_calibrate_nacelle_writes_a_robot_file_the_loop_runs_on(tmp_path, capsys
         ("gough-stewart", "joint-invariant", 5e-3),
         ("gough-stewart", "pose-joint", 2e-2),
         ("par4", "nacelle", 1e-1),
+        ("gough-stewart-omni", "joint-invariant", 1e-3),
     ],
 )
 def test_identification_from_rendered_images(robot, method, bound_m, tmp_path, capsys):
     """``calibrate --camera rendered``: limbs and target poses measured in rendered images (no
     added noise) identify the geometry — the Gough-Stewart's to millimetres, the Par4's nacelle
     offsets to centimetres from its camera 2.3 m away, where 0.2° of limb noise leaves them a
-    metre off (docs/identification_rendered.md) — and the identified file is one the loop runs
-    on."""
+    metre off (docs/identification_rendered.md), the Gough-Stewart's base points from the
+    great circles of its omni variant's rendered images (the joint invariants (3.75–3.77) of
+    [DHAAM06]) to a millimetre — and the identified file is one the loop runs on."""
     out = tmp_path / "identified.yaml"
     argv = ["calibrate", "--robot", robot, "--method", method, "--camera", "rendered"]
     assert main([*argv, "--configurations", "24", "--out", str(out), "--json"]) == 0

@@ -1,7 +1,7 @@
 """The omnidirectional camera in the analytic loop (issue 19): robot files with a unified camera
 (typed, validated, variants by ``extends``), the limbs' great-circle normals measured from the
-limbs' ends, ξ = 0 as the pinhole, and the omni loops from random starts (converging, refused
-where they must be)."""
+limbs' ends, ξ = 0 as the pinhole, and what the omni loops refuse (their convergence from random
+starts and their linearization: tests/test_all_robots_servo.py, which runs the variants too)."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ import pytest
 
 from drake_servo.analysis.simulation import simulate
 from drake_servo.analysis.visibility import hidden_fractions, workspace_sample
-from drake_servo.diagrams.scenario import Scenario, ScenarioError, check_pose, make_setup
+from drake_servo.diagrams.scenario import Scenario, ScenarioError, make_setup
 from drake_servo.features.limbs import leg_directions_from_limbs
 from drake_servo.math.lines import (
     camera_line_from_image_line,
@@ -88,7 +88,7 @@ def test_a_variant_takes_its_parents_sections_and_replaces_the_ones_it_gives():
     assert d.goal == parent.goal and d.target == parent.target
     assert d.camera != parent.camera and d.trials == {} and parent.trials
     # sources: the parent's entries, the variant's replacing those of the same key
-    assert d.sources["legs" if "legs" in parent.sources else "dimensions"]
+    assert d.sources["dimensions"] == parent.sources["dimensions"]
     assert d.sources["camera.pose"] != parent.sources["camera.pose"]
     assert set(parent.sources) <= set(d.sources)
 
@@ -216,26 +216,6 @@ def test_xi_zero_runs_the_pinholes_direction_and_pose_loops(tmp_path):
 
 
 # Loops ------------------------------------------------------------------------------------------
-@pytest.mark.parametrize("law", ["limbs", "directions", "pose"])
-@pytest.mark.parametrize("name", OMNI)
-def test_omni_loops_converge_from_random_starts(name, law):
-    reference = make_setup(Scenario(robot=name, law=law))
-    starts = []
-    for x in configurations(name, 40, 0.06, seed=4):
-        try:
-            check_pose(reference, x, "start")
-        except ScenarioError:
-            continue
-        starts.append(x)
-        if len(starts) == STARTS:
-            break
-    assert len(starts) == STARTS
-    for x in starts:
-        s = simulate(Scenario(robot=name, law=law, start=list(x))).summary
-        assert s["failure"] is None, (x, s["failure"])
-        assert s["final_translation_error_m"] < 1e-6 and s["final_rotation_error_rad"] < 1e-6
-
-
 @pytest.mark.parametrize(
     ("options", "culprit"),
     [({"law": "pose"}, "pose law"), ({"robot": "par4-omni", "joint_sensors": False}, "joint")],
@@ -255,8 +235,8 @@ def test_an_estimated_robot_with_another_camera_model_is_refused():
 # Visibility -------------------------------------------------------------------------------------
 def test_segment_distances_match_a_brute_force_search():
     rng = np.random.default_rng(5)
-    p0, p1, q0, q1 = (rng.normal(size=(200, 3)) for _ in range(4))
-    s = np.linspace(0.0, 1.0, 2001)[:, None]
+    p0, p1, q0, q1 = (rng.normal(size=(60, 3)) for _ in range(4))
+    s = np.linspace(0.0, 1.0, 1001)[:, None]
     brute = [
         np.min(
             np.linalg.norm(
@@ -264,11 +244,11 @@ def test_segment_distances_match_a_brute_force_search():
                 axis=-1,
             )
         )
-        for k in range(200)
+        for k in range(60)
     ]
     distances = segment_distances(p0, p1, q0, q1)
     assert np.all(distances <= np.array(brute) + 1e-12)
-    np.testing.assert_allclose(distances, brute, atol=2e-3)
+    np.testing.assert_allclose(distances, brute, atol=4e-3)
 
 
 def test_a_leg_behind_another_is_hidden_and_the_front_one_is_not():

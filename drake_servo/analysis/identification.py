@@ -39,13 +39,16 @@ from drake_servo.diagrams.scenario import (
 )
 from drake_servo.features.limb_tracking import LegStatus
 from drake_servo.features.limbs import limb_noise_rotations
+from drake_servo.features.omni_limb_tracking import measure_sphere_limbs, predicted_sphere_limbs
 from drake_servo.features.target_detection import TargetStatus
 from drake_servo.math.lines import camera_line_from_image_line, cylinder_limbs
 from drake_servo.math.rotation import rotation_from_theta_u
+from drake_servo.robots.camera import UnifiedCamera
 from drake_servo.robots.description import RobotDescription, load_robot_description
 from drake_servo.systems.camera import analytic_target_pose
 from drake_servo.systems.limb_extractor import grey_image
 from drake_servo.systems.rendered_camera import build_rendered_camera
+from drake_servo.systems.rendered_omni_camera import build_rendered_omni_camera
 
 METHODS = ("pose-joint", "joint-invariant", "nacelle")
 OFFSET_MODELS = ("thesis", "free")
@@ -398,19 +401,34 @@ def rendered_measurements(
     diagrams.rendered.measure_in_image),
     the target poses R_CP (N, 3, 3), p_CP (N, 3) by PnP, and which legs (N, legs) and targets
     (N,) were measured. Pixels only: the renderer's labels are not read. ``progress`` is called
-    with the number of images measured so far."""
-    diagram = build_rendered_camera(model, camera, supersampling=supersampling)
+    with the number of images measured so far.
+
+    An omnidirectional camera (robots.camera.UnifiedCamera) renders through a cube of views and
+    its limbs' great circles are measured from the model's prediction
+    (features.omni_limb_tracking); it measures no target (every target invalid)."""
+    omni = isinstance(camera, UnifiedCamera)
+    build = build_rendered_omni_camera if omni else build_rendered_camera
+    diagram = build(model, camera, supersampling=supersampling)
     context = diagram.CreateDefaultContext()
     normals, legs_valid, R_CP, p_CP, target_valid = [], [], [], [], []
     for x in xs:
         diagram.GetInputPort("platform_pose").FixValue(context, x)
         grey = grey_image(diagram.GetOutputPort("color_image").Eval(context))
-        tracks, target = measure_in_image(grey, model, camera, x)
-        normals.append(camera_line_from_image_line(tracks.limbs, camera.K))
-        legs_valid.append(tracks.status == LegStatus.VALID)
-        R_CP.append(target.R_CP)
-        p_CP.append(target.p_CP)
-        target_valid.append(target.status == TargetStatus.VALID)
+        if omni:
+            predicted, ends, axes = predicted_sphere_limbs(model, camera, x)
+            n_C, status = measure_sphere_limbs(
+                grey, camera, predicted, ends, axes, model.leg_radius
+            )
+            R, p, seen = np.eye(3), np.zeros(3), False
+        else:
+            tracks, target = measure_in_image(grey, model, camera, x)
+            n_C, status = camera_line_from_image_line(tracks.limbs, camera.K), tracks.status
+            R, p, seen = target.R_CP, target.p_CP, target.status == TargetStatus.VALID
+        normals.append(n_C)
+        legs_valid.append(status == LegStatus.VALID)
+        R_CP.append(R)
+        p_CP.append(p)
+        target_valid.append(seen)
         if progress is not None:
             progress(len(target_valid))
     return (
@@ -563,10 +581,10 @@ def calibrate(
     if rendered and (noise_deg > 0.0 or pose_noise_m > 0.0 or pose_noise_rad > 0.0):
         raise ScenarioError("a rendered camera's noise comes from its pixels: no added noise")
     description = load_robot_description(robot)
-    if rendered and description.camera.model != "pinhole":
+    if rendered and method == "pose-joint" and description.camera.model != "pinhole":
         raise ScenarioError(
-            f"identification from rendered {description.camera.model!r} images is not there "
-            "yet: identify with the analytic camera"
+            "pose-and-joint identification needs the target's pose, which a rendered "
+            f"{description.camera.model!r} camera does not measure yet: use joint-invariant"
         )
     xs = design_configurations(setup, configurations, spread_m, spread_rad, seed)
     poses = normals = None

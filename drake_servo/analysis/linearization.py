@@ -158,7 +158,8 @@ def predicted_closed_loop_matrix(setup: ServoSetup) -> np.ndarray:
     the true camera frame); D̂_inv and L̂ are what the IK and controller blocks evaluate at the
     goal from the measured features and the estimated geometry. The eigenvalues of this matrix
     are those of the linearized loop, for camera pose and focal errors too (for the direction
-    law, when K̂ = K: its measured directions depend on K̂ themselves).
+    law, and for an omnidirectional camera's limbs, when K̂ = K: those measured features depend
+    on K̂ themselves).
     """
     D = setup.model.kinematics(setup.goal, setup.camera.X_CB, TWIST_ORIGIN_C)[4]
     L = true_interaction_matrix(setup)

@@ -45,8 +45,8 @@ class ErrorFamily:
         plane_names: their names, for the map's axes.
         named: directions of the curves and of the critical-error table.
         apply: the perturbation.
-        model_check: whether the model prediction holds for the law (False where the measured
-            features depend on the erroneous estimate itself).
+        model_check: whether the model prediction holds for the set-up (False where the
+            measured features depend on the erroneous estimate itself).
     """
 
     name: str
@@ -58,7 +58,7 @@ class ErrorFamily:
     plane_names: tuple[str, str]
     named: dict[str, np.ndarray]
     apply: Callable[[ServoSetup, np.ndarray, float], ServoSetup]
-    model_check: Callable[[str], bool] = lambda law: True
+    model_check: Callable[[ServoSetup], bool] = lambda setup: True
 
     def direction(self, angle: float) -> np.ndarray:
         """The unit direction at ``angle`` (rad) in the map's plane."""
@@ -123,7 +123,9 @@ def focal_family() -> ErrorFamily:
         "focal", "focal lengths scaled (direction in the α_u–α_v plane)", "%", 100.0, 0.5,
         (u, v), ("α_u", "α_v"), {"both +": both, "both -": -both, "α_u": u, "α_v": v},
         lambda setup, d, size: with_focal_scaled(setup, 1.0 + size * d[0], 1.0 + size * d[1]),
-        model_check=lambda law: law != "directions",
+        # The directions are measured with K̂ (3.7), and an omni camera's limbs too (lifted
+        # with K̂): the prediction, which takes the features as the true camera's, does not hold.
+        model_check=lambda setup: setup.law != "directions" and setup.camera_model == "pinhole",
     )  # fmt: skip
 
 
@@ -223,7 +225,7 @@ def stability_map(
     critical size along each direction, bisected to ``tolerance`` (default largest/500)."""
     angles = np.linspace(0.0, 2.0 * np.pi, directions, endpoint=False)
     grid = np.linspace(0.0, family.largest, sizes + 1)
-    with_model = family.model_check(setup.law)
+    with_model = family.model_check(setup)
     drake, model = np.empty((directions, sizes + 1)), np.empty((directions, sizes + 1))
     drake[:, 0], model[:, 0] = margins(setup, with_model)
     critical = np.full(directions, np.nan)
@@ -253,7 +255,7 @@ def margin_curves(
 ) -> list[MarginCurve]:
     """The margin vs the error size along each of the family's named directions."""
     grid = np.linspace(0.0, family.largest, sizes + 1)
-    with_model = family.model_check(setup.law)
+    with_model = family.model_check(setup)
     curves = []
     for name, direction in family.named.items():
         perturb = family.along(direction)

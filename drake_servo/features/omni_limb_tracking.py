@@ -131,13 +131,11 @@ def measure_sphere_limb(gray, camera: UnifiedCamera, n_predicted, ends, axis, ot
     sites, nu, tau, points = arc
     height, width = gray.shape
     margin = p.search_range + 2.0 + p.image_margin
-    window_ends = np.concatenate([sites + margin * nu, sites - margin * nu])
-    inside = np.all(np.isfinite(sites), axis=1) & np.all(
-        (np.nan_to_num(sites, nan=-1e9) >= margin)
-        & (np.nan_to_num(sites, nan=1e9) <= np.array([width, height]) - 1.0 - margin),
-        axis=1,
+    finite = np.nan_to_num(sites, nan=-1.0)  # a site outside the field of view is not inside
+    finite[~np.all(np.isfinite(nu), axis=1)] = -1.0  # nor one whose arc leaves it there
+    inside = np.all(
+        (finite >= margin) & (finite <= np.array([width, height]) - 1.0 - margin), axis=1
     )
-    inside &= np.all(np.isfinite(window_ends.reshape(2, -1, 2)), axis=(0, 2))
     if inside.mean() < p.min_visible_fraction:
         return LegStatus.OUT_OF_IMAGE, None
     clear = inside.copy()
