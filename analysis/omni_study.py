@@ -430,8 +430,9 @@ def page(data: dict) -> str:
         "",
         "The thesis closes on an omnidirectional camera (T. Dallej, doctoral thesis, LASMEA, "
         "§Perspectives, « Apport d'une caméra omnidirectionnelle »): a perspective camera sees "
-        "legs hide one another and sees the far legs as nearly parallel lines, an "
-        "omnidirectional one sees all around the robot. drake_servo models the central ones "
+        "legs hide one another, and a leg at the back of its image projects as two parallel "
+        "lines, which spoils the direction reconstructed from them; an omnidirectional one "
+        "sees all around the robot. drake_servo models the central ones "
         "with the unified (sphere) model of Geyer and Daniilidis, Barreto, and Mei and Rives "
         "(`drake_servo.math.unified`, docs/conventions.md §Camera): a point goes to the unit "
         "sphere, then through a pinhole shifted by ξ along the axis.",
