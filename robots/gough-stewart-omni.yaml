@@ -1,7 +1,8 @@
 # The Gough-Stewart platform of gough-stewart.yaml seen by a central omnidirectional camera on
-# the base's axis looking up at the legs, as in the leg servoing with an omnidirectional camera
-# the thesis's perspectives cite (§Perspectives, [TMAM07]; docs/omni.md). Everything but the
-# camera is the Gough-Stewart file's.
+# the base's axis looking up at the legs (proposed). The thesis's perspectives cite leg servoing
+# of the Gough-Stewart with an omnidirectional camera ([TMAM07]) and identification of its base
+# points with one ([DHAAM06], Fig. 4.38) without describing the set-up (§Perspectives;
+# docs/omni.md). Everything but the camera and the target is the Gough-Stewart file's.
 name: gough-stewart-omni
 extends: gough-stewart
 
@@ -29,4 +30,4 @@ target: {position_E: [0.0, 0.0, -0.02], rpy_E: [3.141593, 0.0, 0.0], pitch: 0.05
 sources:
   camera.intrinsics: proposed (a central omnidirectional camera, ξ = 0.8, 0–105° from its axis)
   target: "proposed: the parent's pattern under the platform, facing the camera"
-  camera.pose: "proposed: on the base's axis looking up at the legs, as in the omnidirectional leg servoing the thesis's perspectives cite ([TMAM07])"
+  camera.pose: "proposed: on the base's axis looking up at the legs (the thesis's perspectives cite omnidirectional leg servoing of the Gough-Stewart, [TMAM07], without its set-up)"
