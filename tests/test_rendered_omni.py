@@ -13,7 +13,6 @@ from drake_servo.analysis.visibility import workspace_sample
 from drake_servo.diagrams.scenario import Scenario
 from drake_servo.features.limb_tracking import LegStatus
 from drake_servo.features.omni_limb_tracking import (
-    lifted,
     measure_sphere_limbs,
     predicted_sphere_limbs,
     robust_great_circle,
@@ -128,7 +127,9 @@ def test_edge_points_of_a_rendered_limb_lie_on_its_great_circle(omni_images):
     predicted, ends, axes = predicted_sphere_limbs(model, camera, x)
     normals, _ = measure_sphere_limbs(grey, camera, predicted, ends, axes, model.leg_radius)
     pixel_angle = 1.0 / camera.K[0, 0]
-    points = lifted(camera, image_limbs_of_normals(camera, normals, ends).reshape(-1, 2))
+    points = camera.limb_features.lifted(
+        image_limbs_of_normals(camera, normals, ends).reshape(-1, 2)
+    )
     assert np.max(np.abs(np.sum(points.reshape(-1, 2, 3) * predicted.reshape(-1, 1, 3), -1))) < (
         pixel_angle
     )

@@ -140,18 +140,9 @@ def rendered_goal_features(setup: ServoSetup) -> TaughtFeatures:
     return TaughtFeatures(limbs, target.R_CP, target.p_CP, measured)
 
 
-def _add_rendered_omni_front_end(
-    builder: DiagramBuilder, setup: ServoSetup, platform_pose, joint_positions
+def _add_omni_limb_extractor(
+    builder: DiagramBuilder, setup: ServoSetup, camera: RenderedOmniCamera, joint_positions
 ) -> RenderedFrontEnd:
-    camera = add_rendered_omni_camera(
-        builder,
-        setup.model,
-        setup.camera,
-        platform_pose,
-        name="camera",
-        supersampling=setup.supersampling,
-        renderer=setup.renderer,
-    )
     extractor = builder.AddNamedSystem(
         "limb_extractor",
         OmniLimbExtractor(
@@ -182,11 +173,8 @@ def add_rendered_front_end(
     from those the estimated model predicts at the joint values (systems.omni_limb_extractor);
     it measures no target (diagrams.scenario.check_rendered_omni).
     """
-    if setup.camera_model == "unified":
-        return _add_rendered_omni_front_end(builder, setup, platform_pose, joint_positions)
-    period = 1.0 / setup.frame_rate_hz
-    model_hat, camera_hat = setup.estimated_model, setup.estimated_camera
-    camera = add_rendered_camera(
+    omni = setup.camera_model == "unified"
+    camera = (add_rendered_omni_camera if omni else add_rendered_camera)(
         builder,
         setup.model,
         setup.camera,
@@ -195,6 +183,10 @@ def add_rendered_front_end(
         supersampling=setup.supersampling,
         renderer=setup.renderer,
     )
+    if omni:
+        return _add_omni_limb_extractor(builder, setup, camera, joint_positions)
+    period = 1.0 / setup.frame_rate_hz
+    model_hat, camera_hat = setup.estimated_model, setup.estimated_camera
     x0 = estimated_start(setup)
     extractor = builder.AddNamedSystem(
         "limb_extractor",

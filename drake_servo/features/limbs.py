@@ -148,12 +148,16 @@ class SphereLimbs:
     def measured(self, image: np.ndarray) -> np.ndarray:
         """ᶜn (..., legs, 2, 3) of the limbs whose ends' pixels are ``image``: n¹ ∥ s(A1) × s(A2)
         and n² ∥ s(A2) × s(A1) for the ends lifted to the sphere (the order of §Limb signs)."""
-        pixels = np.concatenate([image, np.ones_like(image[..., :1])], axis=-1)
-        m = row_times(pixels, transposed(intrinsic_matrix_inverse(self.K)))
-        s = lifted_to_sphere(m, self.xi)
+        s = self.lifted(image)
         plane = cross(s[..., 0, :], s[..., 1, :])
         sign = np.array([1.0, -1.0])[:, None]
         return normalized(plane * sign)
+
+    def lifted(self, pixels: np.ndarray) -> np.ndarray:
+        """The sphere points (..., 3) of pixels (..., 2): K⁻¹, then the unified lifting."""
+        homogeneous = np.concatenate([pixels, np.ones_like(pixels[..., :1])], axis=-1)
+        m = row_times(homogeneous, transposed(intrinsic_matrix_inverse(self.K)))
+        return lifted_to_sphere(m, self.xi)
 
     def camera_normals(self, features: np.ndarray) -> np.ndarray:
         """ᶜn: the features themselves."""

@@ -35,8 +35,7 @@ from drake_servo.features.limb_tracking import (
     edge_points,
 )
 from drake_servo.features.limbs import LIMBS_PER_LEG, limb_ends
-from drake_servo.math.lines import cylinder_limbs, intrinsic_matrix_inverse, segment_distances
-from drake_servo.math.unified import lifted_to_sphere
+from drake_servo.math.lines import cylinder_limbs, segment_distances
 from drake_servo.robots.camera import UnifiedCamera
 
 # Points per arc where its image length and its sites are computed.
@@ -54,15 +53,6 @@ def predicted_sphere_limbs(model, camera: UnifiedCamera, x):
     n_C = cylinder_limbs(legs.p_FA1, legs.u_F, model.leg_radius)
     ends = limb_ends(legs.p_FA1, legs.p_FA2, n_C, model.leg_radius)
     return n_C, ends, np.stack([legs.p_FA1, legs.p_FA2], axis=1)
-
-
-def lifted(camera: UnifiedCamera, pixels: np.ndarray) -> np.ndarray:
-    """Sphere points (N, 3) of pixels (N, 2): K⁻¹ then the unified lifting."""
-    m = (
-        np.concatenate([pixels, np.ones((len(pixels), 1))], axis=1)
-        @ intrinsic_matrix_inverse(camera.K).T
-    )
-    return lifted_to_sphere(m, camera.xi)
 
 
 def _plane_through_centre(points: np.ndarray, weights: np.ndarray) -> np.ndarray:
@@ -100,9 +90,7 @@ def _arc_sites(camera: UnifiedCamera, ends: np.ndarray, axis: np.ndarray, p):
     their points in space (N, 3)), or None when the arc is too short for ``min_sites``."""
     t = np.linspace(0.0, 1.0, ARC_SAMPLES)[:, None]
     pixels = camera.pixels(ends[0] + t * (ends[1] - ends[0]))
-    steps = np.linalg.norm(np.diff(pixels, axis=0), axis=1)
-    if not np.all(np.isfinite(steps)):
-        steps = np.nan_to_num(steps, nan=0.0)
+    steps = np.nan_to_num(np.linalg.norm(np.diff(pixels, axis=0), axis=1), nan=0.0)
     arc = np.concatenate([[0.0], np.cumsum(steps)])
     length = arc[-1] - 2.0 * p.end_margin
     if length < p.min_sites * p.sample_step:
@@ -149,7 +137,7 @@ def measure_sphere_limb(gray, camera: UnifiedCamera, n_predicted, ends, axis, ot
     edges, found = edge_points(gray, sites[clear], nu[clear], tau[clear], p)
     if found.sum() < max(p.min_sites, 2):
         return LegStatus.LOST, None
-    s = lifted(camera, edges[found])
+    s = camera.limb_features.lifted(edges[found])
     normal, _, inliers = robust_great_circle(s)
     if normal @ n_predicted < 0.0:
         normal = -normal

@@ -46,7 +46,7 @@ class PinholeCamera:
             X_BC=camera_pose_looking_at(d.position_B, d.look_at_B, d.up_B),
         )
 
-    @property
+    @functools.cached_property
     def limb_features(self) -> ImageLineLimbs:
         """What the laws use of a limb seen by this camera: its image line ⁱᵐn (3.7)."""
         return ImageLineLimbs(self.K)
@@ -107,7 +107,7 @@ class UnifiedCamera(PinholeCamera):
             field_of_view_rad=tuple(float(a) for a in np.deg2rad(d.field_of_view_deg)),
         )
 
-    @property
+    @functools.cached_property
     def limb_features(self) -> SphereLimbs:
         """What the laws use of a limb seen by this camera: its great circle's normal ᶜn."""
         return SphereLimbs(self.K, self.xi)

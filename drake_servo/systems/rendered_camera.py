@@ -187,6 +187,45 @@ class AreaSampler(LeafSystem):
         )
 
 
+def add_robot_scene(
+    builder: DiagramBuilder,
+    model,
+    camera: PinholeCamera,
+    platform_pose: OutputPort | None,
+    appearance: SceneAppearance,
+    name: str,
+    supersampling: int,
+) -> tuple[SceneGraph, RobotGeometry, RobotScenePoses]:
+    """The robot's scene (TRUE geometry) for a camera at ``camera``'s pose: a SceneGraph, its
+    registered geometry and the RobotScenePoses system posing it (from ``platform_pose`` when
+    given), named after ``name``; ``supersampling`` checked for the sensors to come."""
+    if not (isinstance(supersampling, int) and supersampling >= 1):
+        raise ValueError(f"supersampling must be a positive integer, got {supersampling!r}")
+    scene_graph = builder.AddNamedSystem(f"{name}_scene_graph", SceneGraph())
+    geometry = register_robot_geometry(scene_graph, model, appearance, camera.X_BC.translation())
+    poses = builder.AddNamedSystem(f"{name}_poses", RobotScenePoses(model, geometry))
+    if platform_pose is not None:
+        builder.Connect(platform_pose, poses.GetInputPort("platform_pose"))
+    builder.Connect(
+        poses.GetOutputPort("geometry_pose"), scene_graph.get_source_pose_port(geometry.source_id)
+    )
+    return scene_graph, geometry, poses
+
+
+def area_sampled(
+    builder: DiagramBuilder, image: OutputPort, camera: PinholeCamera, supersampling: int, name: str
+) -> OutputPort:
+    """``image``, rendered ``supersampling`` times finer than ``camera``, averaged to its size by
+    an :class:`AreaSampler` (``image`` itself for supersampling 1)."""
+    if supersampling == 1:
+        return image
+    sampler = builder.AddNamedSystem(
+        f"{name}_area_sampler", AreaSampler(camera.width, camera.height, supersampling)
+    )
+    builder.Connect(image, sampler.get_input_port())
+    return sampler.get_output_port()
+
+
 def add_rendered_camera(
     builder: DiagramBuilder,
     model,
@@ -210,24 +249,13 @@ def add_rendered_camera(
         supersampling: render this many times finer and average (module docstring).
         renderer: Drake's render engine, "vtk" or "gl" (module docstring).
     """
-    scene_graph = builder.AddNamedSystem(f"{name}_scene_graph", SceneGraph())
-    geometry = register_robot_geometry(scene_graph, model, appearance, camera.X_BC.translation())
-    poses = builder.AddNamedSystem(f"{name}_poses", RobotScenePoses(model, geometry))
-    if not (isinstance(supersampling, int) and supersampling >= 1):
-        raise ValueError(f"supersampling must be a positive integer, got {supersampling!r}")
+    scene_graph, geometry, poses = add_robot_scene(
+        builder, model, camera, platform_pose, appearance, name, supersampling
+    )
     fine = camera.scaled(supersampling) if supersampling > 1 else camera
     sensor = add_camera_sensor(builder, scene_graph, fine, appearance.background, name, renderer)
-    color_image = sensor.color_image_output_port()
-    if supersampling > 1:
-        sampler = builder.AddNamedSystem(
-            f"{name}_area_sampler", AreaSampler(camera.width, camera.height, supersampling)
-        )
-        builder.Connect(color_image, sampler.get_input_port())
-        color_image = sampler.get_output_port()
-    if platform_pose is not None:
-        builder.Connect(platform_pose, poses.GetInputPort("platform_pose"))
-    builder.Connect(
-        poses.GetOutputPort("geometry_pose"), scene_graph.get_source_pose_port(geometry.source_id)
+    color_image = area_sampled(
+        builder, sensor.color_image_output_port(), camera, supersampling, name
     )
     return RenderedCamera(
         sensor,

@@ -37,10 +37,14 @@ from drake_servo.rendering.scene import (
     RobotGeometry,
     RobotScenePoses,
     SceneAppearance,
-    register_robot_geometry,
 )
 from drake_servo.robots.camera import PinholeCamera, UnifiedCamera
-from drake_servo.systems.rendered_camera import AreaSampler, add_renderer, add_sensor
+from drake_servo.systems.rendered_camera import (
+    add_renderer,
+    add_robot_scene,
+    add_sensor,
+    area_sampled,
+)
 
 # Two directional lights fixed in the base, shining down and up (ours; module docstring).
 OMNI_LIGHTS = [
@@ -203,11 +207,9 @@ def add_rendered_omni_camera(
     """Add the robot's scene (TRUE geometry), a renderer, the cube faces' sensors at the TRUE
     camera's centre and the remap to its image; the arguments are those of
     systems.rendered_camera.add_rendered_camera."""
-    if not (isinstance(supersampling, int) and supersampling >= 1):
-        raise ValueError(f"supersampling must be a positive integer, got {supersampling!r}")
-    scene_graph = builder.AddNamedSystem(f"{name}_scene_graph", SceneGraph())
-    geometry = register_robot_geometry(scene_graph, model, appearance, camera.X_BC.translation())
-    poses = builder.AddNamedSystem(f"{name}_poses", RobotScenePoses(model, geometry))
+    scene_graph, geometry, poses = add_robot_scene(
+        builder, model, camera, platform_pose, appearance, name, supersampling
+    )
     add_renderer(scene_graph, appearance.background, renderer, OMNI_LIGHTS)
     fine = camera.scaled(supersampling) if supersampling > 1 else camera
     cubes = cube_map(fine)
@@ -221,18 +223,7 @@ def add_rendered_omni_camera(
         )
         builder.Connect(sensor.color_image_output_port(), remap.GetInputPort(f"{face}_image"))
         sensors[face] = sensor
-    color_image = remap.get_output_port()
-    if supersampling > 1:
-        sampler = builder.AddNamedSystem(
-            f"{name}_area_sampler", AreaSampler(camera.width, camera.height, supersampling)
-        )
-        builder.Connect(color_image, sampler.get_input_port())
-        color_image = sampler.get_output_port()
-    if platform_pose is not None:
-        builder.Connect(platform_pose, poses.GetInputPort("platform_pose"))
-    builder.Connect(
-        poses.GetOutputPort("geometry_pose"), scene_graph.get_source_pose_port(geometry.source_id)
-    )
+    color_image = area_sampled(builder, remap.get_output_port(), camera, supersampling, name)
     return RenderedOmniCamera(sensors, scene_graph, poses, geometry, cubes, color_image)
 
 
