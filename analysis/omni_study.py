@@ -6,9 +6,10 @@ the Par4 (docs/omni.md, docs/omni.json, docs/figures/omni/visibility.png).
   other legs (drake_servo.analysis.visibility), the perspective file against its omni variant.
 - Loops: each omni file's limb, direction and pose laws from its default start and 5 seeded
   random starts (λ = 1, 15 s), and Drake's linearization at the goal (λ = 1).
-- Rendered images: the limbs' great circles measured in rendered omni images
-  (drake_servo.systems.rendered_omni_camera, drake_servo.features.omni_limb_tracking) at 100
-  seeded poses about the goal, against the true ones; and the leg laws' loops through them.
+- Rendered images: the limbs' great circles and the target's pose measured in rendered omni
+  images (drake_servo.systems.rendered_omni_camera, drake_servo.features.omni_limb_tracking,
+  drake_servo.features.target_detection) at 100 seeded poses about the goal, against the true
+  ones (and the Par4's at its first, coarser camera); and the three laws' loops through them.
 - Identification: the Gough-Stewart's base points by the joint invariants (3.75–3.77) from the
   limbs measured in rendered images, omni against perspective (as the thesis's [DHAAM06] did
   with an omnidirectional camera, §Perspectives).
@@ -40,12 +41,16 @@ from drake_servo.analysis.linearization import linearize_at_goal
 from drake_servo.analysis.pools import map_in_pool
 from drake_servo.analysis.simulation import simulate
 from drake_servo.analysis.visibility import MAX_HIDDEN, visibility, workspace_sample
+from drake_servo.diagrams.rendered import measure_target
 from drake_servo.diagrams.scenario import Scenario, ScenarioError, check_pose, make_setup
 from drake_servo.features.limb_tracking import LegStatus
 from drake_servo.features.omni_limb_tracking import measure_sphere_limbs, predicted_sphere_limbs
+from drake_servo.features.target_detection import TargetStatus, predicted_dot_ellipses
+from drake_servo.math.rotation import theta_u_from_rotation
 from drake_servo.robots.camera import camera_from_description
 from drake_servo.robots.description import load_robot_description
 from drake_servo.robots.model import ParallelRobotModel
+from drake_servo.systems.camera import analytic_target_pose
 from drake_servo.systems.limb_extractor import grey_image
 from drake_servo.systems.rendered_omni_camera import build_rendered_omni_camera
 
@@ -70,6 +75,9 @@ RENDERED_POSES = 100
 RENDERED_BOX = (0.05, 0.15)
 RENDERED_CHUNKS = 4
 SUPERSAMPLING = 2  # the rendered camera's default
+# par4-omni's camera at the resolution of its first version (1024×768, f = 180 px): the scale
+# whose limb errors made its file's resolution what it is.
+RESOLUTION_CHECK = ("par4-omni", 2.0 / 3.0)
 # The rendered loops: as the rendered camera's page runs its loops (docs/rendering.md).
 RENDERED_GAIN = 2.5
 RENDERED_DURATION = 3.0
@@ -158,12 +166,15 @@ def linearizations() -> list[dict]:
     return rows
 
 
-def identify_rendered(robot: str) -> dict:
-    """The joint-invariant identification of the base points from limbs measured in rendered
-    images (``calibrate --camera rendered``, its default 64 configurations, supersampling 2)."""
-    _, report = calibrate(robot, "joint-invariant", camera_kind="rendered")
+def identify_rendered(case: tuple) -> dict:
+    """An identification from what rendered images measure (``calibrate --camera rendered``,
+    its default 64 configurations, supersampling 2): the base points by the joint invariants
+    from the limbs, or the base and platform points from the target's poses and the joints."""
+    robot, method = case
+    _, report = calibrate(robot, method, camera_kind="rendered")
     return {
         "robot": robot,
+        "method": method,
         "configurations": report.configurations,
         "configurations_used": report.configurations_used,
         "rms_residual_m": report.rms_residual,
@@ -173,13 +184,14 @@ def identify_rendered(robot: str) -> dict:
 
 def identification_rows(rows: list[dict]) -> list[str]:
     lines = [
-        "| robot file | configurations (measured) | rms residual (mm) | largest base-point "
-        "error (mm) |",
-        "| --- | --- | --- | --- |",
+        "| robot file | method | configurations (measured) | rms residual (mm) | largest "
+        "point error (mm) |",
+        "| --- | --- | --- | --- | --- |",
     ]
     for r in rows:
         lines.append(
-            f"| {r['robot']} | {r['configurations']} ({r['configurations_used']}) | "
+            f"| {r['robot']} | {r['method']} | {r['configurations']} "
+            f"({r['configurations_used']}) | "
             f"{1e3 * r['rms_residual_m']:.3f} | {1e3 * r['max_parameter_error_m']:.3f} |"
         )
     return lines
@@ -193,15 +205,17 @@ def rendered_poses(robot: str) -> np.ndarray:
 
 
 def measure_rendered(case: tuple) -> dict:
-    """The limbs measured in rendered images at a chunk of a robot's poses, from the true
-    prediction: per pose, leg and limb the angle to the true normal (deg; None where the leg is
-    not measured). Built inside the worker."""
-    robot, chunk = case
+    """The limbs and the target measured in rendered images at a chunk of a robot's poses,
+    from the true prediction, by the file's camera scaled by ``scale`` (its pixels ``scale``
+    times smaller): per pose, leg and limb the angle to the true normal (deg; None where the
+    leg is not measured), and the target pose's errors (mm, deg; None where not measured) and
+    status. Built inside the worker."""
+    robot, chunk, scale = case
     d = load_robot_description(robot)
-    model, camera = ParallelRobotModel(d), camera_from_description(d.camera)
+    model, camera = ParallelRobotModel(d), camera_from_description(d.camera).scaled(scale)
     diagram = build_rendered_omni_camera(model, camera, supersampling=SUPERSAMPLING)
     context = diagram.CreateDefaultContext()
-    errors, statuses = [], []
+    errors, statuses, target = [], [], []
     for x in np.array_split(rendered_poses(robot), RENDERED_CHUNKS)[chunk]:
         diagram.GetInputPort("platform_pose").FixValue(context, x)
         grey = grey_image(diagram.GetOutputPort("color_image").Eval(context))
@@ -215,11 +229,33 @@ def measure_rendered(case: tuple) -> dict:
             [a.tolist() if ok else None for a, ok in zip(angles, status == 0, strict=True)]
         )
         statuses.append([LegStatus(int(k)).name for k in status])
-    return {"robot": robot, "chunk": chunk, "errors_deg": errors, "status": statuses}
+        estimate = measure_target(grey, model, camera, x)
+        R_CP, p_CP = analytic_target_pose(model, camera, x)
+        valid = estimate.status == TargetStatus.VALID
+        target.append(
+            {
+                "status": estimate.status.name,
+                "position_mm": 1e3 * float(np.linalg.norm(estimate.p_CP - p_CP)) if valid else None,
+                "rotation_deg": float(
+                    np.degrees(np.linalg.norm(theta_u_from_rotation(estimate.R_CP.T @ R_CP)))
+                )
+                if valid
+                else None,
+            }
+        )
+    return {
+        "robot": robot,
+        "scale": scale,
+        "chunk": chunk,
+        "errors_deg": errors,
+        "status": statuses,
+        "target": target,
+    }
 
 
 def run_rendered_loop(case: tuple) -> dict:
-    """A leg law through rendered omni images (built inside the worker)."""
+    """A law through rendered omni images (built inside the worker); a law the set-up refuses
+    is recorded with its one-line reason."""
     robot, law = case
     scenario = Scenario(
         robot=robot,
@@ -229,7 +265,10 @@ def run_rendered_loop(case: tuple) -> dict:
         camera="rendered",
         supersampling=SUPERSAMPLING,
     )
-    result = simulate(scenario)
+    try:
+        result = simulate(scenario)
+    except ScenarioError as error:
+        return {"robot": robot, "law": law, "refused": str(error)}
     s = result.summary
     return {
         "robot": robot,
@@ -242,14 +281,34 @@ def run_rendered_loop(case: tuple) -> dict:
     }
 
 
-def apparent_widths_px(robot: str) -> np.ndarray:
+def rendered_measurement_cases() -> list[tuple]:
+    """(robot, chunk, scale): each omni file's camera, and the Par4's at the 1024×768 of its
+    first version (RESOLUTION_CHECK), whose forearms were too thin for the limbs' accuracy."""
+    cases = [(omni, k, 1.0) for _, omni in PAIRS for k in range(RENDERED_CHUNKS)]
+    return cases + [(RESOLUTION_CHECK[0], k, RESOLUTION_CHECK[1]) for k in range(RENDERED_CHUNKS)]
+
+
+def apparent_widths_px(robot: str, scale: float = 1.0) -> np.ndarray:
     """Per leg, the distance (px) between its two limbs' images at the middle of the leg, at
-    the robot file's goal."""
+    the robot file's goal (its camera scaled by ``scale``)."""
     d = load_robot_description(robot)
-    model, camera = ParallelRobotModel(d), camera_from_description(d.camera)
+    model, camera = ParallelRobotModel(d), camera_from_description(d.camera).scaled(scale)
     _, ends, _ = predicted_sphere_limbs(model, camera, np.asarray(d.goal, dtype=float))
     middles = camera.pixels(ends.mean(axis=-2))  # (legs, 2 limbs, 2)
     return np.linalg.norm(middles[:, 0] - middles[:, 1], axis=-1)
+
+
+def target_at_goal(robot: str) -> tuple[float, float]:
+    """(the smallest radius (px) of the target's dots in the file's image at its goal, as the
+    dot detection predicts it (features.target_detection), the target's distance (m))."""
+    d = load_robot_description(robot)
+    model, camera = ParallelRobotModel(d), camera_from_description(d.camera)
+    R_CP, p_CP = analytic_target_pose(model, camera, np.asarray(d.goal, dtype=float))
+    _, depths = predicted_dot_ellipses(
+        camera.K, R_CP, p_CP, model.target_points_P, model.target_dot_radius, camera.xi
+    )
+    radius = float(np.min(camera.K[0, 0] * model.target_dot_radius / depths))
+    return radius, float(np.linalg.norm(p_CP))
 
 
 def _px(widths: np.ndarray) -> str:
@@ -258,20 +317,50 @@ def _px(widths: np.ndarray) -> str:
     return f"{low} px" if low == high else f"{low} to {high} px"
 
 
+def _measured_at(measured: list[dict], robot: str, scale: float) -> dict:
+    """The rendered measurements of one robot file's camera at one scale, chunks joined."""
+    chunks = [m for m in measured if m["robot"] == robot and m["scale"] == scale]
+    per_leg = [leg for m in chunks for pose in m["errors_deg"] for leg in pose]
+    target = [t for m in chunks for t in m["target"]]
+    return {
+        "poses": sum(len(m["errors_deg"]) for m in chunks),
+        "share": sum(leg is not None for leg in per_leg) / len(per_leg),
+        "errors": np.array([a for leg in per_leg if leg is not None for a in leg]),
+        "target": target,
+    }
+
+
+def _statistics(values: np.ndarray, digits: int) -> str:
+    return " / ".join(
+        f"{v:.{digits}f}" for v in (np.median(values), np.percentile(values, 95), values.max())
+    )
+
+
 def rendered_rows(measured: list[dict], loops: list[dict]) -> list[str]:
     lines = [
-        "| robot file | poses | legs measured | normal error, ° (median / p95 / max) |",
-        "| --- | --- | --- | --- |",
+        "| robot file | image | poses | legs measured | normal error, ° (median / p95 / max) | "
+        "target measured | target error, mm (median / p95 / max) | target error, ° "
+        "(median / p95 / max) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
-    for _, omni in PAIRS:
-        chunks = [m for m in measured if m["robot"] == omni]
-        per_leg = [leg for m in chunks for pose in m["errors_deg"] for leg in pose]
-        errors = np.array([a for leg in per_leg if leg is not None for a in leg])
-        poses = sum(len(m["errors_deg"]) for m in chunks)
-        share = sum(leg is not None for leg in per_leg) / len(per_leg)
+    cases = [(omni, 1.0) for _, omni in PAIRS] + [RESOLUTION_CHECK]
+    for robot, scale in cases:
+        m = _measured_at(measured, robot, scale)
+        camera = camera_from_description(load_robot_description(robot).camera).scaled(scale)
+        seen = [t for t in m["target"] if t["status"] == "VALID"]
+        statuses = sorted({t["status"] for t in m["target"]} - {"VALID"})
+        target_cells = (
+            f"{_statistics(np.array([t['position_mm'] for t in seen]), 2)} | "
+            f"{_statistics(np.array([t['rotation_deg'] for t in seen]), 3)}"
+            if seen
+            else "– | –"
+        )
+        share = len(seen) / len(m["target"])
         lines.append(
-            f"| {omni} | {poses} | {_percent(share)} | {np.median(errors):.3f} / "
-            f"{np.percentile(errors, 95):.3f} / {errors.max():.3f} |"
+            f"| {robot} | {camera.width}×{camera.height}, f = {camera.K[0, 0]:.0f} px | "
+            f"{m['poses']} | {_percent(m['share'])} | {_statistics(m['errors'], 3)} | "
+            f"{_percent(share)}{' (' + ', '.join(statuses) + ')' if statuses else ''} | "
+            f"{target_cells} |"
         )
     lines += [
         "",
@@ -280,6 +369,9 @@ def rendered_rows(measured: list[dict], loops: list[dict]) -> list[str]:
         "| --- | --- | --- | --- | --- |",
     ]
     for r in loops:
+        if "refused" in r:
+            lines.append(f"| {r['robot']} | {r['law']} | refused: {r['refused']} | | |")
+            continue
         outcome = (
             f"{1e3 * r['final_translation_error_m']:.3f} / "
             f"{np.degrees(r['final_rotation_error_rad']):.3f}"
@@ -419,10 +511,13 @@ def page(data: dict) -> str:
     gs = {r["robot"]: r for r in vis if r["workspace_of"] == "gough-stewart"}
     par4 = {r["robot"]: r for r in vis if r["workspace_of"] == "par4"}
     widths = {robot: apparent_widths_px(robot) for pair in PAIRS for robot in pair}
-    par4_directions, par4_limbs = (
-        next(r for r in data["rendered_loops"] if r["robot"] == "par4-omni" and r["law"] == law)
-        for law in ("directions", "limbs")
-    )
+    first_widths = apparent_widths_px(*RESOLUTION_CHECK)
+    first_par4 = _measured_at(data["rendered_measurements"], *RESOLUTION_CHECK)["errors"]
+    first_camera = camera_from_description(
+        load_robot_description(RESOLUTION_CHECK[0]).camera
+    ).scaled(RESOLUTION_CHECK[1])
+    par4_camera = camera_from_description(load_robot_description("par4-omni").camera)
+    dots = {robot: target_at_goal(robot) for robot in ("gough-stewart-omni", "par4-omni")}
     lines = [
         "# The omnidirectional camera",
         "",
@@ -451,8 +546,8 @@ def page(data: dict) -> str:
         "",
         *camera_rows(),
         "",
-        "`--camera rendered` renders an omni file's images (the section below); its pose law "
-        "is not there yet (the target's pose is not measured through the omni model).",
+        "`--camera rendered` renders an omni file's images and measures its limbs and its "
+        "target in them (the section below).",
         "",
         "## Visibility over the workspace",
         "",
@@ -500,35 +595,52 @@ def page(data: dict) -> str:
         "(`drake_servo.systems.rendered_omni_camera`; ours). A limb's great circle is measured "
         "from a predicted one: edge sites along its predicted arc searched along the arc's "
         "image normal (the pinhole tracker's edge search), lifted to the sphere and fitted with "
-        "a plane through its centre (Tukey IRLS; `drake_servo.features.omni_limb_tracking`).",
+        "a plane through its centre (Tukey IRLS; `drake_servo.features.omni_limb_tracking`). "
+        "The target's dots are searched for as in perspective images, in windows about their "
+        "predicted rims projected through the unified model; their centres are lifted to the "
+        "sphere and seen by the camera's tangent pinhole at its axis (K with its focal lengths "
+        "divided by 1 + ξ) for OpenCV's PnP (IPPE, then Levenberg–Marquardt), whose "
+        "reprojection error is checked in the omni image (ours: OpenCV's unified-model tools "
+        "are in its contrib modules; `drake_servo.features.target_detection`).",
         "",
         f"Below, {RENDERED_POSES} poses drawn (seed {SEED}) within ± {RENDERED_BOX[0]} m and "
-        f"± {RENDERED_BOX[1]} rad of the goal, each limb measured from the true prediction and "
-        "compared with the true normal; then the leg laws through the rendered images, the "
-        "limbs predicted at each frame from the joint sensors by the estimated model, from the "
-        f"file's start, λ = {RENDERED_GAIN:g}, {RENDERED_DURATION:g} s at the file's frame "
-        "rate, the desired limbs measured in a rendered goal image.",
+        f"± {RENDERED_BOX[1]} rad of the goal, each limb and the target measured from the true "
+        "prediction and compared with the true ones; then the three laws through the rendered "
+        "images, the limbs predicted at each frame from the joint sensors by the estimated "
+        f"model, from the file's start, λ = {RENDERED_GAIN:g}, {RENDERED_DURATION:g} s at the "
+        "file's frame rate, the desired features measured in a rendered goal image.",
         "",
         *rendered_rows(data["rendered_measurements"], data["rendered_loops"]),
         "",
-        f"At the goal the Par4's forearms are {_px(widths['par4-omni'])} wide in its omni "
-        f"image (the perspective file's camera sees them {_px(widths['par4'])} wide; the "
-        f"Gough-Stewart's legs are {_px(widths['gough-stewart-omni'])} wide in its omni image): "
-        "their edges are measured less well. The direction (3.10) of so thin a leg comes from "
-        "two nearly equal limb planes and amplifies their errors: the Par4's direction law "
-        f"through the rendered images ends {1e3 * par4_directions['final_translation_error_m']:.1f}"
-        f" mm and {np.degrees(par4_directions['final_rotation_error_rad']):.1f}° from the goal, "
-        f"its limb law {1e3 * par4_limbs['final_translation_error_m']:.2f} mm and "
-        f"{np.degrees(par4_limbs['final_rotation_error_rad']):.2f}°.",
+        "The Par4's forearms are thin. With the camera of the file's first version "
+        f"({first_camera.width}×{first_camera.height}, f = {first_camera.K[0, 0]:.0f} px, the "
+        f"table's last row) they were {_px(first_widths)} wide at the goal, and their limbs "
+        f"were measured to {np.median(first_par4):.3f}° (median), above the 0.05° asked of "
+        "the omni images (ours); the direction (3.10) of so thin a leg comes from two nearly "
+        "equal limb planes and amplifies those errors. par4-omni's camera is therefore "
+        f"{par4_camera.width}×{par4_camera.height} (f = {par4_camera.K[0, 0]:.0f} px): the "
+        f"forearms are {_px(widths['par4-omni'])} wide there (the perspective file's camera "
+        f"sees them {_px(widths['par4'])} wide; the Gough-Stewart's legs are "
+        f"{_px(widths['gough-stewart-omni'])} wide in its omni image).",
         "",
-        "## Identification from rendered omni limbs",
+        "The target: the Gough-Stewart omni file's pattern, under the platform, has dots of "
+        f"{dots['gough-stewart-omni'][0]:.1f} px in radius at the goal (its file's proposal). "
+        f"The Par4's nacelle target, {dots['par4-omni'][1]:.2f} m from the omni camera, has "
+        f"dots of {dots['par4-omni'][0]:.1f} px, too small to be located: its pose law "
+        "through rendered "
+        "omni images is refused in one line (a larger pattern, or a camera nearer the nacelle, "
+        "would be needed).",
+        "",
+        "## Identification from rendered omni images",
         "",
         "The thesis's perspectives report the base points cA1i of the Gough-Stewart identified "
         "with an omnidirectional camera from conics and the joint invariants ([DHAAM06], "
         "Fig. 4.38; its numbers are not given). Here: the joint-invariant identification "
-        "(3.75–3.77) from the limbs measured in rendered images at the configurations "
-        "`drake-servo calibrate --camera rendered` designs, the omni file against the "
-        "perspective one (docs/identification_rendered.md).",
+        "(3.75–3.77) from the limbs measured in rendered images, and the pose-and-joint one "
+        "(2.44, docs/identification_pose_joint.md) of the base and platform points from the "
+        "target's poses measured in them, at the configurations `drake-servo calibrate "
+        "--camera rendered` designs, each omni file against the perspective one "
+        "(docs/identification_rendered.md).",
         "",
         *identification_rows(data["identification"]),
         "",
@@ -542,8 +654,7 @@ def page(data: dict) -> str:
         *noise_rows(noise, perspective),
         "",
         "The stability maps of the omni files' calibration errors: "
-        "[stability_omni.md](stability_omni.md). Not there yet: the pose law through rendered "
-        "omni images.",
+        "[stability_omni.md](stability_omni.md).",
         "",
         "Made by `python analysis/omni_study.py --workers 2`.",
         "",
@@ -573,21 +684,25 @@ def main() -> None:
         ),
         "rendered_measurements": lambda: map_in_pool(
             measure_rendered,
-            [(omni, k) for _, omni in PAIRS for k in range(RENDERED_CHUNKS)],
+            rendered_measurement_cases(),
             args.workers,
             "chunks",
             "rendered omni images",
         ),
         "rendered_loops": lambda: map_in_pool(
             run_rendered_loop,
-            [(omni, law) for _, omni in PAIRS for law in limb_noise_study.LAWS],
+            [(omni, law) for _, omni in PAIRS for law in LAWS],
             args.workers,
             "runs",
             "rendered omni loops",
         ),
         "identification": lambda: map_in_pool(
             identify_rendered,
-            ["gough-stewart-omni", "gough-stewart"],
+            [
+                (robot, method)
+                for method in ("joint-invariant", "pose-joint")
+                for robot in ("gough-stewart-omni", "gough-stewart")
+            ],
             args.workers,
             "runs",
             "identification",

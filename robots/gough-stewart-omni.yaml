@@ -25,7 +25,7 @@ camera:
   up_B: [0.0, -1.0, 0.0]
 
 # The dot target under the platform, facing the camera below it (proposed).
-target: {position_E: [0.0, 0.0, -0.02], rpy_E: [3.141593, 0.0, 0.0], pitch: 0.05, dot_radius: 0.0075}
+target: {position_E: [0.0, 0.0, -0.02], rpy_E: [3.141593, 0.0, 0.0], pitch: 0.06, dot_radius: 0.02}
 
 sources:
   camera.intrinsics: proposed (a central omnidirectional camera, ξ = 0.8, 0–105° from its axis)

@@ -7,17 +7,19 @@ extends: par4
 
 camera:
   # The unified (sphere) model, docs/conventions.md §Camera: ξ = 0.8, seeing from its axis to
-  # 110° (20° above its horizon, where the raised arms' ends go), the image disc of radius 369 px at
-  # 110° inside a 1024×768 image (proposed: the thesis describes no such camera).
+  # 110° (20° above its horizon, where the raised arms' ends go), the image disc of radius 553 px at
+  # 110° inside a 1536×1152 image (proposed: the thesis describes no such camera). The forearms
+  # are thin: at 1024×768 (f = 180 px) they were 2.4 px wide and their limbs measured to 0.18°
+  # (docs/omni.md).
   model: unified
   xi: 0.8
   field_of_view_deg: [0.0, 110.0]
-  width: 1024
-  height: 768
-  alpha_u: 180.0
-  alpha_v: 180.0
-  u0: 512.0
-  v0: 384.0
+  width: 1536
+  height: 1152
+  alpha_u: 270.0
+  alpha_v: 270.0
+  u0: 768.0
+  v0: 576.0
   # Pose: on the base's axis 15 cm above its plane, looking down between the motors (x_c = x_b,
   # y_c = −y_b, z_c = −z_b, as par4.yaml's); lower, the raised arms' ends leave its field of view.
   position_B: [0.0, 0.0, 0.15]

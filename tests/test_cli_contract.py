@@ -128,19 +128,7 @@ BAD_INVOCATIONS = [
     ([*SIMULATE, "--adaptive-gain=-1,1,1"], "adaptive_gain"),
     ([*SIMULATE, "--adaptive-gain", "1,inf,3"], "--adaptive-gain"),
     ([*SIMULATE, "--robot", "no-such-robot"], "no-such-robot"),
-    ([*SIMULATE, "--robot", "gough-stewart-omni", "--camera", "rendered", "--law", "pose"], "pose"),
-    (
-        [
-            *CALIBRATE,
-            "--robot",
-            "gough-stewart-omni",
-            "--camera",
-            "rendered",
-            "--method",
-            "pose-joint",
-        ],
-        "target",
-    ),
+    ([*SIMULATE, "--robot", "par4-omni", "--camera", "rendered", "--law", "pose"], "too small"),
     (
         [*SIMULATE, "--robot", "gough-stewart-omni", "--camera", "rendered", "--video", "a.mp4"],
         "--video",

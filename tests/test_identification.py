@@ -203,6 +203,7 @@ def test_calibrate_nacelle_writes_a_robot_file_the_loop_runs_on(tmp_path, capsys
         ("gough-stewart", "pose-joint", 2e-2),
         ("par4", "nacelle", 1e-1),
         ("gough-stewart-omni", "joint-invariant", 1e-3),
+        ("gough-stewart-omni", "pose-joint", 2e-2),
     ],
 )
 def test_identification_from_rendered_images(robot, method, bound_m, tmp_path, capsys):
@@ -211,7 +212,8 @@ def test_identification_from_rendered_images(robot, method, bound_m, tmp_path, c
     offsets to centimetres from its camera 2.3 m away, where 0.2° of limb noise leaves them a
     metre off (docs/identification_rendered.md), the Gough-Stewart's base points from the
     great circles of its omni variant's rendered images (the joint invariants (3.75–3.77) of
-    [DHAAM06]) to a millimetre — and the identified file is one the loop runs on."""
+    [DHAAM06]) to a millimetre, its base and platform points from the target poses measured
+    through the omni model — and the identified file is one the loop runs on."""
     out = tmp_path / "identified.yaml"
     argv = ["calibrate", "--robot", robot, "--method", method, "--camera", "rendered"]
     assert main([*argv, "--configurations", "24", "--out", str(out), "--json"]) == 0

@@ -16,11 +16,20 @@ from drake_servo.analysis.simulation import simulate
 from drake_servo.analysis.visibility import hidden_fractions, workspace_sample
 from drake_servo.diagrams.scenario import Scenario, ScenarioError, make_setup
 from drake_servo.features.limbs import leg_directions_from_limbs
+from drake_servo.features.target_detection import (
+    TargetStatus,
+    estimate_target_pose,
+    polygon_centroids,
+    predicted_dot_ellipses,
+    project,
+    solve_target_pose,
+)
 from drake_servo.math.lines import (
     camera_line_from_image_line,
     cylinder_limbs,
     segment_distances,
 )
+from drake_servo.math.rotation import rotation_from_theta_u
 from drake_servo.robots.camera import PinholeCamera, UnifiedCamera, camera_from_description
 from drake_servo.robots.description import (
     RobotFileError,
@@ -28,7 +37,11 @@ from drake_servo.robots.description import (
     load_robot_description,
 )
 from drake_servo.robots.model import ParallelRobotModel
-from drake_servo.systems.camera import analytic_image_limbs, analytic_leg_visibility
+from drake_servo.systems.camera import (
+    analytic_image_limbs,
+    analytic_leg_visibility,
+    analytic_target_pose,
+)
 
 OMNI = ("gough-stewart-omni", "par4-omni")
 CONFIGURATIONS = 50
@@ -215,14 +228,88 @@ def test_xi_zero_runs_the_pinholes_direction_and_pose_loops(tmp_path):
         np.testing.assert_allclose(mine, theirs, rtol=0, atol=1e-12)
 
 
+# The target through the omni camera ------------------------------------------------------------
+def _target_in_view(name: str, seed: int):
+    d = load_robot_description(name)
+    model, camera = ParallelRobotModel(d), camera_from_description(d.camera)
+    half = np.r_[np.full(3, 0.05), np.full(model.dof - 3, 0.15)]
+    for x in workspace_sample(model, d.goal, half, 5, seed)[0]:
+        yield model, camera, *analytic_target_pose(model, camera, x)
+
+
+def test_the_dots_pixels_at_xi_zero_are_the_pinholes_exactly():
+    for model, camera, R_CP, p_CP in _target_in_view("gough-stewart", 3):
+        pinhole = model.target_points_P @ R_CP.T + p_CP
+        pixels, depth = project(camera.K, R_CP, p_CP, model.target_points_P, 0.0)
+        uvw = pinhole @ camera.K.T
+        np.testing.assert_array_equal(pixels, uvw[:, :2] / uvw[:, 2:])
+        np.testing.assert_array_equal(depth, pinhole[:, 2])
+
+
+def test_the_omni_pnp_finds_the_pose_of_exactly_projected_dots():
+    """The dots' pixels through the unified model, lifted and solved in the tangent pinhole:
+    the true pose to 1e-9, reprojected to 1e-6 px, from a guess 2 cm and 3° off."""
+    for model, camera, R_CP, p_CP in _target_in_view("gough-stewart-omni", 4):
+        centres = camera.pixels(model.target_points_P @ R_CP.T + p_CP)
+        np.testing.assert_allclose(
+            project(camera.K, R_CP, p_CP, model.target_points_P, camera.xi)[0], centres, atol=1e-9
+        )
+        R_guess = R_CP @ rotation_from_theta_u(np.radians([3.0, 0.0, 0.0]))
+        R, p, rms = solve_target_pose(
+            centres, model.target_points_P, camera.K, R_guess, p_CP + 0.02, camera.xi
+        )
+        np.testing.assert_allclose(R, R_CP, atol=1e-9)
+        np.testing.assert_allclose(p, p_CP, atol=1e-9)
+        assert rms < 1e-6
+
+
+def test_the_omni_cameras_dot_centroids_are_off_their_centres_more_than_the_pinholes():
+    """The predicted offsets the omni estimation corrects (features.target_detection's
+    docstring): up to 0.02–0.05 px at gough-stewart-omni's goal, under 0.015 px on the
+    pinhole's."""
+    offsets = {}
+    for name in ("gough-stewart-omni", "gough-stewart"):
+        d = load_robot_description(name)
+        model, camera = ParallelRobotModel(d), camera_from_description(d.camera)
+        R_CP, p_CP = analytic_target_pose(model, camera, np.asarray(d.goal))
+        rims, _ = predicted_dot_ellipses(
+            camera.K, R_CP, p_CP, model.target_points_P, model.target_dot_radius, camera.xi
+        )
+        centres = project(camera.K, R_CP, p_CP, model.target_points_P, camera.xi)[0]
+        offsets[name] = np.max(np.linalg.norm(polygon_centroids(rims) - centres, axis=-1))
+    assert 0.02 < offsets["gough-stewart-omni"] < 0.05
+    assert offsets["gough-stewart"] < 0.015
+
+
+def test_polygon_centroids_are_the_discs_centres_and_a_triangles_mean():
+    angles = np.linspace(0.0, 2 * np.pi, 24, endpoint=False)
+    disc = np.column_stack([3.0 + 2.0 * np.cos(angles), -1.0 + 0.5 * np.sin(angles)])
+    triangle = np.array([[0.0, 0.0], [4.0, 0.0], [1.0, 3.0]])
+    np.testing.assert_allclose(polygon_centroids(disc), [3.0, -1.0], atol=1e-12)
+    np.testing.assert_allclose(polygon_centroids(triangle), triangle.mean(axis=0), atol=1e-12)
+
+
+def test_dots_too_small_for_the_omni_camera_are_said_so():
+    """par4-omni's nacelle target is under a pixel in radius: not searched for."""
+    for model, camera, R_CP, p_CP in _target_in_view("par4-omni", 5):
+        grey = np.zeros((camera.height, camera.width), np.uint8)
+        estimate = estimate_target_pose(
+            grey,
+            camera.K,
+            model.target_points_P,
+            model.target_dot_radius,
+            R_CP,
+            p_CP,
+            xi=camera.xi,
+        )
+        assert estimate.status == TargetStatus.DOTS_TOO_SMALL
+        assert "too small" in estimate.status.reason()
+
+
 # Loops ------------------------------------------------------------------------------------------
-@pytest.mark.parametrize(
-    ("options", "culprit"),
-    [({"law": "pose"}, "pose law"), ({"robot": "par4-omni", "joint_sensors": False}, "joint")],
-)
-def test_what_a_rendered_omni_camera_cannot_do_is_refused_in_one_line(options, culprit):
-    scenario = Scenario(**{"robot": "gough-stewart-omni", "camera": "rendered", **options})
-    with pytest.raises(ScenarioError, match=culprit) as refused:
+def test_what_a_rendered_omni_camera_cannot_do_is_refused_in_one_line():
+    scenario = Scenario(robot="par4-omni", camera="rendered", joint_sensors=False)
+    with pytest.raises(ScenarioError, match="joint") as refused:
         make_setup(scenario)
     assert "\n" not in str(refused.value)
 

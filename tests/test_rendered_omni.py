@@ -10,6 +10,7 @@ import pytest
 
 from drake_servo.analysis.simulation import simulate
 from drake_servo.analysis.visibility import workspace_sample
+from drake_servo.diagrams.rendered import measure_target
 from drake_servo.diagrams.scenario import Scenario
 from drake_servo.features.limb_tracking import LegStatus
 from drake_servo.features.omni_limb_tracking import (
@@ -17,9 +18,12 @@ from drake_servo.features.omni_limb_tracking import (
     predicted_sphere_limbs,
     robust_great_circle,
 )
+from drake_servo.features.target_detection import TargetStatus
+from drake_servo.math.rotation import theta_u_from_rotation
 from drake_servo.robots.camera import camera_from_description
 from drake_servo.robots.description import load_robot_description
 from drake_servo.robots.model import ParallelRobotModel
+from drake_servo.systems.camera import analytic_target_pose
 from drake_servo.systems.limb_extractor import grey_image
 from drake_servo.systems.omni_limb_extractor import image_limbs_of_normals
 from drake_servo.systems.rendered_omni_camera import (
@@ -135,16 +139,31 @@ def test_edge_points_of_a_rendered_limb_lie_on_its_great_circle(omni_images):
     )
 
 
-def test_the_rendered_omni_limb_loop_converges():
-    """The limb law through rendered omni images: within 1 mm and 0.1° (issue 19's acceptance),
-    every leg measured at every frame."""
+def test_the_target_pose_is_measured_in_rendered_omni_images(omni_images):
+    """The dots found, their centroids corrected and their PnP solved through the unified model:
+    within 1 mm and 0.5° of the true pose (supersampling 1), reprojected within 0.1 px
+    (docs/omni.md measures 100 poses at supersampling 2)."""
+    _, model, camera = robot()
+    for x, grey in omni_images:
+        estimate = measure_target(grey, model, camera, x)
+        R_CP, p_CP = analytic_target_pose(model, camera, x)
+        assert estimate.status == TargetStatus.VALID
+        assert np.linalg.norm(estimate.p_CP - p_CP) < 1e-3
+        assert np.degrees(np.linalg.norm(theta_u_from_rotation(estimate.R_CP.T @ R_CP))) < 0.5
+        assert estimate.reprojection_rms < 0.1
+
+
+@pytest.mark.parametrize("law", ["limbs", "pose"])
+def test_the_rendered_omni_loops_converge(law):
+    """The limb and pose laws through rendered omni images: within 1 mm and 0.1° (issue 19's
+    acceptance), every leg and the target measured at every frame."""
     result = simulate(
-        Scenario(
-            robot=ROBOT, law="limbs", gain=2.5, duration=3.0, camera="rendered", supersampling=1
-        )
+        Scenario(robot=ROBOT, law=law, gain=2.5, duration=3.0, camera="rendered", supersampling=1)
     )
     s = result.summary
     assert s["failure"] is None
     assert s["final_translation_error_m"] < 1e-3
     assert np.degrees(s["final_rotation_error_rad"]) < 0.1
     assert result.logs["visibility_log"].values.min() == 1.0
+    # the pose law stops the robot at a frame whose target is not measured
+    assert result.logs["status_log"].values.min() > 0.5

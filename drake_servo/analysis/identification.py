@@ -29,7 +29,7 @@ import json
 import numpy as np
 from scipy.optimize import least_squares
 
-from drake_servo.diagrams.rendered import measure_in_image
+from drake_servo.diagrams.rendered import measure_in_image, measure_target
 from drake_servo.diagrams.scenario import (
     CAMERAS,
     Scenario,
@@ -405,7 +405,8 @@ def rendered_measurements(
 
     An omnidirectional camera (robots.camera.UnifiedCamera) renders through a cube of views and
     its limbs' great circles are measured from the model's prediction
-    (features.omni_limb_tracking); it measures no target (every target invalid)."""
+    (features.omni_limb_tracking), its target through the unified model
+    (features.target_detection)."""
     omni = isinstance(camera, UnifiedCamera)
     build = build_rendered_omni_camera if omni else build_rendered_camera
     diagram = build(model, camera, supersampling=supersampling)
@@ -419,16 +420,15 @@ def rendered_measurements(
             n_C, status = measure_sphere_limbs(
                 grey, camera, predicted, ends, axes, model.leg_radius
             )
-            R, p, seen = np.eye(3), np.zeros(3), False
+            target = measure_target(grey, model, camera, x)
         else:
             tracks, target = measure_in_image(grey, model, camera, x)
             n_C, status = camera_line_from_image_line(tracks.limbs, camera.K), tracks.status
-            R, p, seen = target.R_CP, target.p_CP, target.status == TargetStatus.VALID
         normals.append(n_C)
         legs_valid.append(status == LegStatus.VALID)
-        R_CP.append(R)
-        p_CP.append(p)
-        target_valid.append(seen)
+        R_CP.append(target.R_CP)
+        p_CP.append(target.p_CP)
+        target_valid.append(target.status == TargetStatus.VALID)
         if progress is not None:
             progress(len(target_valid))
     return (
@@ -581,11 +581,6 @@ def calibrate(
     if rendered and (noise_deg > 0.0 or pose_noise_m > 0.0 or pose_noise_rad > 0.0):
         raise ScenarioError("a rendered camera's noise comes from its pixels: no added noise")
     description = load_robot_description(robot)
-    if rendered and method == "pose-joint" and description.camera.model != "pinhole":
-        raise ScenarioError(
-            "pose-and-joint identification needs the target's pose, which a rendered "
-            f"{description.camera.model!r} camera does not measure yet: use joint-invariant"
-        )
     xs = design_configurations(setup, configurations, spread_m, spread_rad, seed)
     poses = normals = None
     if rendered:

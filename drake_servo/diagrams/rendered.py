@@ -19,7 +19,11 @@ from pydrake.systems.framework import DiagramBuilder, OutputPort
 from drake_servo.diagrams.scenario import ScenarioError, ServoSetup
 from drake_servo.features.limb_tracking import LegStatus, track_limbs
 from drake_servo.features.omni_limb_tracking import measure_sphere_limbs, predicted_sphere_limbs
-from drake_servo.features.target_detection import TargetStatus, estimate_target_pose
+from drake_servo.features.target_detection import (
+    TargetPoseEstimate,
+    TargetStatus,
+    estimate_target_pose,
+)
 from drake_servo.robots.model import SingularConfigurationError, UnreachablePoseError
 from drake_servo.systems.camera import analytic_target_pose
 from drake_servo.systems.limb_extractor import (
@@ -65,12 +69,11 @@ class TaughtFeatures:
 
 @dc.dataclass(frozen=True)
 class RenderedFrontEnd:
-    """The systems :func:`add_rendered_front_end` added (an omni camera's: no target
-    estimator)."""
+    """The systems :func:`add_rendered_front_end` added."""
 
     camera: RenderedCamera | RenderedOmniCamera
     limb_extractor: LimbExtractor | OmniLimbExtractor
-    target_estimator: TargetPoseEstimator | None
+    target_estimator: TargetPoseEstimator
 
 
 def estimated_start(setup: ServoSetup) -> np.ndarray:
@@ -85,18 +88,29 @@ def estimated_start(setup: ServoSetup) -> np.ndarray:
         ) from None
 
 
+def measure_target(grey: np.ndarray, model, camera, x) -> TargetPoseEstimate:
+    """The target's pose measured in a still image of the robot at x, from the pose predicted
+    there, by estimation that believes in ``model`` and ``camera`` (a pinhole or an omni one)."""
+    R_CP, p_CP = analytic_target_pose(model, camera, x)
+    return estimate_target_pose(
+        grey,
+        camera.K,
+        model.target_points_P,
+        model.target_dot_radius,
+        R_CP,
+        p_CP,
+        xi=camera.xi,
+    )
+
+
 def measure_in_image(grey: np.ndarray, model, camera, x) -> tuple:
-    """(limb tracks, target pose estimate) measured in a still image of the robot at x by
-    extraction that believes in ``model`` and ``camera``: the limbs tracked from the predicted
-    ones (TEACHING_PASSES passes), the target from its predicted pose."""
+    """(limb tracks, target pose estimate) measured in a still image of the robot at x by a
+    pinhole camera's extraction that believes in ``model`` and ``camera``: the limbs tracked
+    from the predicted ones (TEACHING_PASSES passes), the target from its predicted pose."""
     tracks = predicted_limb_tracks(model, camera, x)
     for _ in range(TEACHING_PASSES):
         tracks = track_limbs(grey, tracks)
-    R_CP, p_CP = analytic_target_pose(model, camera, x)
-    target = estimate_target_pose(
-        grey, camera.K, model.target_points_P, model.target_dot_radius, R_CP, p_CP
-    )
-    return tracks, target
+    return tracks, measure_target(grey, model, camera, x)
 
 
 def rendered_goal_features(setup: ServoSetup) -> TaughtFeatures:
@@ -118,31 +132,29 @@ def rendered_goal_features(setup: ServoSetup) -> TaughtFeatures:
     model_hat, camera_hat = setup.estimated_model, setup.estimated_camera
     if setup.camera_model == "unified":
         predicted, ends, axes = predicted_sphere_limbs(model_hat, camera_hat, setup.goal)
-        normals, status = measure_sphere_limbs(
+        limbs, status = measure_sphere_limbs(
             grey, camera_hat, predicted, ends, axes, model_hat.leg_radius
         )
-        measured = status == LegStatus.VALID
-        if not np.any(measured):
-            raise ScenarioError("no leg is measured in the goal image: the law cannot be taught")
-        R_CP, p_CP = analytic_target_pose(model_hat, camera_hat, setup.goal)  # not read
-        return TaughtFeatures(normals, R_CP, p_CP, measured)
-    tracks, target = measure_in_image(grey, model_hat, camera_hat, setup.goal)
-    measured = tracks.status == LegStatus.VALID
+        target = measure_target(grey, model_hat, camera_hat, setup.goal)
+    else:
+        tracks, target = measure_in_image(grey, model_hat, camera_hat, setup.goal)
+        prediction = predicted_limb_tracks(model_hat, camera_hat, setup.goal)
+        status = tracks.status
+        limbs = np.where((status == LegStatus.VALID)[:, None, None], tracks.limbs, prediction.limbs)
+    measured = status == LegStatus.VALID
     if setup.law == "pose" and target.status != TargetStatus.VALID:
         raise ScenarioError(
-            f"the target is not measured in the goal image ({target.status.name}): the pose "
-            "law cannot be taught there"
+            f"the target is not measured in the goal image ({target.status.reason()}): the "
+            "pose law cannot be taught there"
         )
     if setup.law != "pose" and not np.any(measured):
         raise ScenarioError("no leg is measured in the goal image: the law cannot be taught")
-    prediction = predicted_limb_tracks(model_hat, camera_hat, setup.goal)
-    limbs = np.where(measured[:, None, None], tracks.limbs, prediction.limbs)
     return TaughtFeatures(limbs, target.R_CP, target.p_CP, measured)
 
 
 def _add_omni_limb_extractor(
     builder: DiagramBuilder, setup: ServoSetup, camera: RenderedOmniCamera, joint_positions
-) -> RenderedFrontEnd:
+) -> OmniLimbExtractor:
     extractor = builder.AddNamedSystem(
         "limb_extractor",
         OmniLimbExtractor(
@@ -154,7 +166,29 @@ def _add_omni_limb_extractor(
     )
     builder.Connect(camera.color_image, extractor.GetInputPort("color_image"))
     builder.Connect(joint_positions, extractor.GetInputPort("joint_positions"))
-    return RenderedFrontEnd(camera, extractor, None)
+    return extractor
+
+
+def _add_limb_extractor(
+    builder: DiagramBuilder, setup: ServoSetup, camera: RenderedCamera, joint_positions
+) -> LimbExtractor:
+    model_hat, camera_hat = setup.estimated_model, setup.estimated_camera
+    extractor = builder.AddNamedSystem(
+        "limb_extractor",
+        LimbExtractor(
+            predicted_limb_tracks(model_hat, camera_hat, estimated_start(setup)),
+            1.0 / setup.frame_rate_hz,
+        ),
+    )
+    builder.Connect(camera.color_image, extractor.GetInputPort("color_image"))
+    if setup.joint_sensors:
+        predictor = builder.AddNamedSystem(
+            "limb_predictor", LimbPredictor(model_hat, camera_hat, from_joints=True)
+        )
+        builder.Connect(joint_positions, predictor.GetInputPort("joint_positions"))
+        for port in ("predicted_limbs", "predicted_segments"):
+            builder.Connect(predictor.GetOutputPort(port), extractor.GetInputPort(port))
+    return extractor
 
 
 def add_rendered_front_end(
@@ -170,8 +204,9 @@ def add_rendered_front_end(
     the limbs the estimated model predicts at the joint values (forward kinematics). An omni
     camera (robots.camera.UnifiedCamera) renders through a cube of views
     (systems.rendered_omni_camera) and its ``limb_extractor`` measures the limbs' great circles
-    from those the estimated model predicts at the joint values (systems.omni_limb_extractor);
-    it measures no target (diagrams.scenario.check_rendered_omni).
+    from those the estimated model predicts at the joint values (systems.omni_limb_extractor),
+    and its ``target_estimator`` solves the dots' PnP through the unified model
+    (features.target_detection).
     """
     omni = setup.camera_model == "unified"
     camera = (add_rendered_omni_camera if omni else add_rendered_camera)(
@@ -183,24 +218,10 @@ def add_rendered_front_end(
         supersampling=setup.supersampling,
         renderer=setup.renderer,
     )
-    if omni:
-        return _add_omni_limb_extractor(builder, setup, camera, joint_positions)
-    period = 1.0 / setup.frame_rate_hz
+    add_extractor = _add_omni_limb_extractor if omni else _add_limb_extractor
+    extractor = add_extractor(builder, setup, camera, joint_positions)
     model_hat, camera_hat = setup.estimated_model, setup.estimated_camera
-    x0 = estimated_start(setup)
-    extractor = builder.AddNamedSystem(
-        "limb_extractor",
-        LimbExtractor(predicted_limb_tracks(model_hat, camera_hat, x0), period),
-    )
-    builder.Connect(camera.color_image, extractor.GetInputPort("color_image"))
-    if setup.joint_sensors:
-        predictor = builder.AddNamedSystem(
-            "limb_predictor", LimbPredictor(model_hat, camera_hat, from_joints=True)
-        )
-        builder.Connect(joint_positions, predictor.GetInputPort("joint_positions"))
-        for port in ("predicted_limbs", "predicted_segments"):
-            builder.Connect(predictor.GetOutputPort(port), extractor.GetInputPort(port))
-    R_CP, p_CP = analytic_target_pose(model_hat, camera_hat, x0)
+    R_CP, p_CP = analytic_target_pose(model_hat, camera_hat, estimated_start(setup))
     estimator = builder.AddNamedSystem(
         "target_estimator",
         TargetPoseEstimator(
@@ -209,7 +230,8 @@ def add_rendered_front_end(
             model_hat.target_dot_radius,
             R_CP,
             p_CP,
-            period,
+            1.0 / setup.frame_rate_hz,
+            xi=camera_hat.xi,
         ),
     )
     builder.Connect(camera.color_image, estimator.GetInputPort("color_image"))

@@ -86,7 +86,7 @@ class Scenario:
         camera: "analytic", the exact projection of the leg cylinders (differentiable, can be
             linearized); "rendered", images rendered by Drake (RenderEngineVtk) from which
             OpenCV measures the limbs and the target's pose, once per frame (diagrams.rendered;
-            an omnidirectional camera's from a cube of perspective views, its leg laws only).
+            an omnidirectional camera's from a cube of perspective views).
         supersampling: a rendered camera's subpixels per pixel side: each pixel is the mean of
             s × s rendered samples (area integration, as a real sensor; 1 = point sampling, whose
             staircase edges double the PnP errors; the cost grows as s²).
@@ -242,12 +242,7 @@ def stacked_setup(setups: list[ServoSetup]) -> ServoSetup:
 
 
 def check_rendered_omni(law: str, joint_sensors: bool) -> None:
-    """What a rendered omnidirectional camera cannot do yet, refused in one line."""
-    if law == "pose":
-        raise ScenarioError(
-            "the pose law with a rendered omnidirectional camera is not there yet (its target's "
-            "pose is not measured): use a leg law, or the analytic camera"
-        )
+    """What a rendered omnidirectional camera cannot do, refused in one line."""
     if not joint_sensors:
         raise ScenarioError(
             "a rendered omnidirectional camera predicts the limbs from the joint sensors: "

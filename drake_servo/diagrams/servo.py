@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder, TriggerType
-from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+from pydrake.systems.primitives import LogVectorOutput
 
 from drake_servo.diagrams.rendered import (
     TaughtFeatures,
@@ -211,22 +211,14 @@ def build_servo_diagram(
         builder.Connect(
             limbs.GetOutputPort("leg_validity"), controller.GetInputPort("leg_validity")
         )
-        if target is None:  # an omni camera's leg laws: the target is not measured, nor read
-            unmeasured = builder.AddNamedSystem(
-                "target_unmeasured",
-                ConstantVectorSource(np.concatenate([taught.p_CP, taught.R_CP.reshape(-1)])),
-            )
-            builder.Connect(unmeasured.get_output_port(), extraction.GetInputPort("target_pose"))
-        else:
-            builder.Connect(
-                target.GetOutputPort("target_pose_C"), extraction.GetInputPort("target_pose")
-            )
-            builder.Connect(
-                target.GetOutputPort("target_validity"),
-                controller.GetInputPort("target_validity"),
-            )
+        builder.Connect(
+            target.GetOutputPort("target_pose_C"), extraction.GetInputPort("target_pose")
+        )
+        builder.Connect(
+            target.GetOutputPort("target_validity"), controller.GetInputPort("target_validity")
+        )
         if recording is not None:
-            if target is None:
+            if setup.camera_model == "unified":
                 raise ScenarioError("the frames of a rendered omni camera are not recorded yet")
             _add_frame_recorder(builder, setup, front, taught, recording)
     else:

@@ -17,6 +17,16 @@ estimation, from a prediction of the target's pose (the previous frame's estimat
    Levenberg–Marquardt (``cv2.solvePnPRefineLM``), and accepts it if the RMS reprojection error
    is small.
 
+An omnidirectional camera (the unified model of math.unified, ξ > 0) is handled by the same
+steps: the rims are projected through it; as its image scale varies across a dot, a dot's
+centroid is farther from the image of its centre (0.02–0.05 px at gough-stewart-omni's goal,
+under 0.015 px at the pinhole gough-stewart's, tests/test_omni_camera.py), and each found
+centre is corrected by the predicted offset, the centroid of its predicted rim polygon less the
+projection of its centre (ours; the pinhole's centres are kept as found); and the centres are
+lifted to the sphere and seen through the camera's tangent pinhole (:func:`perspective_view`)
+for the PnP, whose reprojection error is then checked in the omni image (ours: OpenCV's
+unified-model tools are in its contrib modules, which the project does not install).
+
 The target is reported not seen (and its previous pose kept) as soon as one dot is not found:
 the pattern must be fully seen (issue 4), and a partial pattern of the 3×3 grid is ambiguous.
 """
@@ -30,9 +40,14 @@ import cv2
 import numpy as np
 
 from drake_servo.math.rotation import theta_u_from_rotation
+from drake_servo.math.unified import lifted_to_sphere
 
 # Points on a dot's rim used to predict its image ellipse.
 RIM_POINTS = 24
+# An omni camera's PnP: the smallest cosine of a dot's angle to the optical axis (78°) that its
+# tangent pinhole (:func:`perspective_view`) takes; farther off axis, it would see the pattern
+# stretched without bound.
+MIN_AXIS_COSINE = 0.2
 
 
 class TargetStatus(enum.IntEnum):
@@ -42,6 +57,17 @@ class TargetStatus(enum.IntEnum):
     OUT_OF_IMAGE = 1  # a dot's search window leaves the image, or the target is behind
     DOT_NOT_FOUND = 2  # no light blob of the right size where a dot is expected
     POSE_FAILED = 3  # the found dots do not fit one pose of the pattern
+    DOTS_TOO_SMALL = 4  # the predicted dots are too small in the image to be located
+
+    def reason(self) -> str:
+        """Why the target's pose was not measured, in words."""
+        return {
+            TargetStatus.VALID: "measured",
+            TargetStatus.OUT_OF_IMAGE: "a dot leaves the image",
+            TargetStatus.DOT_NOT_FOUND: "a dot is not found where expected",
+            TargetStatus.POSE_FAILED: "the dots found fit no pose of the pattern",
+            TargetStatus.DOTS_TOO_SMALL: "its dots are too small in the image to be located",
+        }[self]
 
 
 @dc.dataclass(frozen=True)
@@ -87,22 +113,52 @@ class TargetPoseEstimate:
     reprojection_rms: float = float("nan")
 
 
-def project(K: np.ndarray, R_CP: np.ndarray, p_CP: np.ndarray, points_P: np.ndarray):
-    """Pixels (…, 2) of points of P and their depths in C."""
+def project(
+    K: np.ndarray, R_CP: np.ndarray, p_CP: np.ndarray, points_P: np.ndarray, xi: float = 0.0
+):
+    """Pixels (…, 2) of points of P and their depths d = P_z + ξ‖P‖ in C (the unified model of
+    math.unified; ξ = 0, the pinhole, gives the depth P_z): d > 0 where the model sees them."""
     p_C = points_P @ R_CP.T + p_CP
-    z = p_C[..., 2]
-    uvw = p_C @ K.T
-    return uvw[..., :2] / uvw[..., 2:], z
+    depth = p_C[..., 2] + xi * np.linalg.norm(p_C, axis=-1)
+    uvw = np.concatenate([p_C[..., :2], depth[..., None]], axis=-1) @ K.T
+    return uvw[..., :2] / uvw[..., 2:], depth
 
 
 def predicted_dot_ellipses(
-    K: np.ndarray, R_CP: np.ndarray, p_CP: np.ndarray, points_P: np.ndarray, radius: float
+    K: np.ndarray,
+    R_CP: np.ndarray,
+    p_CP: np.ndarray,
+    points_P: np.ndarray,
+    radius: float,
+    xi: float = 0.0,
 ):
-    """Per dot: the image of its rim (dots, RIM_POINTS, 2) and its smallest depth."""
+    """Per dot: the image of its rim (dots, RIM_POINTS, 2) and its smallest depth d
+    (:func:`project`; the image scale at the dot is K/d)."""
     angles = np.linspace(0.0, 2 * np.pi, RIM_POINTS, endpoint=False)
     rim = radius * np.column_stack([np.cos(angles), np.sin(angles), np.zeros(RIM_POINTS)])
-    pixels, z = project(K, R_CP, p_CP, points_P[:, None, :] + rim[None])
-    return pixels, np.min(z, axis=1)
+    pixels, depth = project(K, R_CP, p_CP, points_P[:, None, :] + rim[None], xi)
+    return pixels, np.min(depth, axis=1)
+
+
+def tangent_pinhole(K: np.ndarray, xi: float) -> np.ndarray:
+    """The intrinsics of the pinhole tangent to the unified camera (K, ξ) at its optical axis:
+    K with its focal lengths divided by 1 + ξ (the omni image's scale there)."""
+    K_t = np.array(K, dtype=float)
+    K_t[:2, :2] /= 1.0 + xi
+    return K_t
+
+
+def perspective_view(
+    centres: np.ndarray, K: np.ndarray, xi: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """(pixels (N, 2), K_t, cosines (N,)): the unified camera's (K, ξ) image points ``centres``
+    lifted to the sphere (math.unified) and seen by its :func:`tangent_pinhole` K_t, and the
+    cosines of their angles to the optical axis (that pinhole sees those > 0)."""
+    m = np.linalg.solve(K, np.column_stack([centres, np.ones(len(centres))]).T).T
+    s = lifted_to_sphere(m, xi)
+    K_t = tangent_pinhole(K, xi)
+    uvw = s @ K_t.T
+    return uvw[:, :2] / uvw[:, 2:], K_t, s[:, 2]
 
 
 def dot_reach(
@@ -134,6 +190,18 @@ def dot_reach(
 def _polygon_area(polygon: np.ndarray) -> float:
     x, y = polygon[:, 0], polygon[:, 1]
     return 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+
+
+def polygon_centroids(polygons: np.ndarray) -> np.ndarray:
+    """The area centroids (…, 2) of closed polygons (…, vertices, 2)."""
+    x, y = polygons[..., 0], polygons[..., 1]
+    x_next, y_next = np.roll(x, -1, axis=-1), np.roll(y, -1, axis=-1)
+    cross = x * y_next - x_next * y
+    area6 = 3.0 * cross.sum(axis=-1)
+    return (
+        np.stack([((x + x_next) * cross).sum(-1), ((y + y_next) * cross).sum(-1)], -1)
+        / (area6[..., None])
+    )
 
 
 def find_dot(grey: np.ndarray, rim: np.ndarray, parameters: DotDetectionParameters):
@@ -186,13 +254,21 @@ def solve_target_pose(
     K: np.ndarray,
     R_guess: np.ndarray,
     p_guess: np.ndarray,
+    xi: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """(R_CP, p_CP, RMS reprojection error in px) of the planar pattern ``points_P`` (z = 0)
-    seen at ``centres``: IPPE's solution nearest the guess, refined by Levenberg–Marquardt."""
+    seen at ``centres``: IPPE's solution nearest the guess, refined by Levenberg–Marquardt. An
+    omni camera's (ξ > 0) are solved in its :func:`perspective_view`, where every dot must be
+    within MIN_AXIS_COSINE of the axis (else ValueError, as when PnP finds no pose)."""
     object_points = np.ascontiguousarray(points_P, dtype=np.float64)
-    image_points = np.ascontiguousarray(centres, dtype=np.float64)
+    image_points, K_pnp = centres, K
+    if xi != 0.0:
+        image_points, K_pnp, cosines = perspective_view(centres, K, xi)
+        if np.min(cosines) < MIN_AXIS_COSINE:
+            raise ValueError("a dot too far from the omni camera's axis for its PnP")
+    image_points = np.ascontiguousarray(image_points, dtype=np.float64)
     count, rvecs, tvecs, _ = cv2.solvePnPGeneric(
-        object_points, image_points, K, None, flags=cv2.SOLVEPNP_IPPE
+        object_points, image_points, K_pnp, None, flags=cv2.SOLVEPNP_IPPE
     )
     if count == 0:
         raise ValueError("solvePnP found no pose")
@@ -203,9 +279,9 @@ def solve_target_pose(
         return angle + np.linalg.norm(tvecs[k].ravel() - p_guess)
 
     k = min(range(count), key=distance)
-    rvec, tvec = cv2.solvePnPRefineLM(object_points, image_points, K, None, rvecs[k], tvecs[k])
+    rvec, tvec = cv2.solvePnPRefineLM(object_points, image_points, K_pnp, None, rvecs[k], tvecs[k])
     R_CP, p_CP = cv2.Rodrigues(rvec)[0], tvec.ravel()
-    residual = project(K, R_CP, p_CP, object_points)[0] - image_points
+    residual = project(K, R_CP, p_CP, object_points, xi)[0] - centres
     return R_CP, p_CP, float(np.sqrt(np.mean(np.sum(residual**2, axis=1))))
 
 
@@ -217,29 +293,37 @@ def estimate_target_pose(
     R_predicted: np.ndarray,
     p_predicted: np.ndarray,
     parameters: DotDetectionParameters = DEFAULT_DOT_PARAMETERS,
+    xi: float = 0.0,
 ) -> TargetPoseEstimate:
-    """One frame of the target's pose estimation (module docstring) from a predicted pose.
-    When the target is not measured, the estimate keeps the predicted pose."""
+    """One frame of the target's pose estimation (module docstring) from a predicted pose, by
+    a camera of intrinsics K (and ξ, an omni camera's). When the target is not measured, the
+    estimate keeps the predicted pose."""
     points_P = np.asarray(points_P, dtype=float)
     centres = np.full((len(points_P), 2), np.nan)
 
     def failed(status: TargetStatus) -> TargetPoseEstimate:
         return TargetPoseEstimate(R_predicted, p_predicted, status, centres)
 
-    rims, depths = predicted_dot_ellipses(K, R_predicted, p_predicted, points_P, dot_radius)
+    rims, depths = predicted_dot_ellipses(K, R_predicted, p_predicted, points_P, dot_radius, xi)
     if np.any(depths <= 0.0):
         return failed(TargetStatus.OUT_OF_IMAGE)
     if np.min(K[0, 0] * dot_radius / depths) < parameters.min_radius_px:
-        return failed(TargetStatus.DOT_NOT_FOUND)
+        return failed(TargetStatus.DOTS_TOO_SMALL)
     for k, rim in enumerate(rims):
         centre, status = find_dot(grey, rim, parameters)
         if centre is None:
             return failed(status)
         centres[k] = centre
+    if xi != 0.0:  # the omni image's centroid offsets (module docstring)
+        predicted = project(K, R_predicted, p_predicted, points_P, xi)[0]
+        centres -= polygon_centroids(rims) - predicted
     gaps = np.linalg.norm(centres[:, None] - centres[None], axis=2)
     if np.min(gaps[np.triu_indices(len(centres), 1)]) < 1.0:
         return failed(TargetStatus.POSE_FAILED)  # two windows found the same blob
-    R_CP, p_CP, rms = solve_target_pose(centres, points_P, K, R_predicted, p_predicted)
+    try:
+        R_CP, p_CP, rms = solve_target_pose(centres, points_P, K, R_predicted, p_predicted, xi)
+    except ValueError:
+        return failed(TargetStatus.POSE_FAILED)
     if not rms <= parameters.max_reprojection_rms:
         return TargetPoseEstimate(R_predicted, p_predicted, TargetStatus.POSE_FAILED, centres, rms)
     return TargetPoseEstimate(R_CP, p_CP, TargetStatus.VALID, centres, rms)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses as dc
 import functools
+from typing import ClassVar
 
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
@@ -36,6 +37,7 @@ class PinholeCamera:
     width: int
     height: int
     X_BC: RigidTransform
+    xi: ClassVar[float] = 0.0  # the unified model's ξ of a pinhole (UnifiedCamera's field)
 
     @classmethod
     def from_description(cls, d: CameraDescription) -> PinholeCamera:

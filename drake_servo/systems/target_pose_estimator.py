@@ -42,6 +42,8 @@ class TargetPoseEstimator(LeafSystem):
         initial_R_CP, initial_p_CP: the prediction the first frame starts from.
         period: the frame period, s.
         parameters: the detection's tuning.
+        xi: the unified model's ξ the estimation believes in (ξ̂; 0, the pinhole: a
+            robots.camera.UnifiedCamera's ``xi``).
     """
 
     def __init__(
@@ -53,9 +55,11 @@ class TargetPoseEstimator(LeafSystem):
         initial_p_CP: np.ndarray,
         period: float,
         parameters: DotDetectionParameters = DEFAULT_DOT_PARAMETERS,
+        xi: float = 0.0,
     ) -> None:
         super().__init__()
         self.K = np.asarray(K, dtype=float)
+        self.xi = float(xi)
         self.points_P = np.asarray(points_P, dtype=float)
         self.dot_radius = float(dot_radius)
         self.parameters = parameters
@@ -90,6 +94,7 @@ class TargetPoseEstimator(LeafSystem):
             R_CP,
             p_CP,
             self.parameters,
+            self.xi,
         )
         discrete_state.set_value(self._pose, target_pose_vector(estimate.R_CP, estimate.p_CP))
         discrete_state.set_value(self._status, [float(estimate.status)])
