@@ -406,12 +406,7 @@ def _run_simulate(args: argparse.Namespace) -> tuple[int, str]:
         meshcat = local_meshcat()
         print(f"Meshcat: {meshcat.web_url()}", file=sys.stderr)
     recording = None
-    omni = setup.camera_model != "pinhole"
-    if args.video and omni:
-        raise BadInputError(
-            "--video: the frames of a rendered omnidirectional camera are not recorded yet"
-        )
-    if scenario.camera == "rendered" and not omni and (args.out or args.video):
+    if scenario.camera == "rendered" and (args.out or args.video):
         from drake_servo.visualization.camera_frames import FrameRecording
 
         if args.out:

@@ -129,10 +129,6 @@ BAD_INVOCATIONS = [
     ([*SIMULATE, "--adaptive-gain", "1,inf,3"], "--adaptive-gain"),
     ([*SIMULATE, "--robot", "no-such-robot"], "no-such-robot"),
     ([*SIMULATE, "--robot", "par4-omni", "--camera", "rendered", "--law", "pose"], "too small"),
-    (
-        [*SIMULATE, "--robot", "gough-stewart-omni", "--camera", "rendered", "--video", "a.mp4"],
-        "--video",
-    ),
     ([*SIMULATE, "--robot", "infinite_radius.yaml"], "leg_radius"),
     ([*SIMULATE, "--robot", "misspelt.yaml"], "leg_radiuss"),
     ([*SIMULATE, "--robot", "tag.yaml"], "tag.yaml"),

@@ -14,11 +14,11 @@ import pytest
 
 from drake_servo.analysis.simulation import simulate
 from drake_servo.analysis.visibility import hidden_fractions, workspace_sample
+from drake_servo.diagrams.rendered import measure_target
 from drake_servo.diagrams.scenario import Scenario, ScenarioError, make_setup
 from drake_servo.features.limbs import leg_directions_from_limbs
 from drake_servo.features.target_detection import (
     TargetStatus,
-    estimate_target_pose,
     polygon_centroids,
     predicted_dot_ellipses,
     project,
@@ -291,17 +291,11 @@ def test_polygon_centroids_are_the_discs_centres_and_a_triangles_mean():
 
 def test_dots_too_small_for_the_omni_camera_are_said_so():
     """par4-omni's nacelle target is under a pixel in radius: not searched for."""
-    for model, camera, R_CP, p_CP in _target_in_view("par4-omni", 5):
-        grey = np.zeros((camera.height, camera.width), np.uint8)
-        estimate = estimate_target_pose(
-            grey,
-            camera.K,
-            model.target_points_P,
-            model.target_dot_radius,
-            R_CP,
-            p_CP,
-            xi=camera.xi,
-        )
+    d = load_robot_description("par4-omni")
+    model, camera = ParallelRobotModel(d), camera_from_description(d.camera)
+    grey = np.zeros((camera.height, camera.width), np.uint8)
+    for x in workspace_sample(model, d.goal, np.r_[np.full(3, 0.05), 0.15], 5, 5)[0]:
+        estimate = measure_target(grey, model, camera, x)
         assert estimate.status == TargetStatus.DOTS_TOO_SMALL
         assert "too small" in estimate.status.reason()
 

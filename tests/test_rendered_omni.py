@@ -33,6 +33,12 @@ from drake_servo.systems.rendered_omni_camera import (
     cube_map,
     face_camera,
 )
+from drake_servo.visualization.camera_frames import (
+    ARC_POINTS,
+    FrameRecording,
+    desired_curves,
+    limb_curves,
+)
 
 ROBOT = "gough-stewart-omni"
 
@@ -153,13 +159,37 @@ def test_the_target_pose_is_measured_in_rendered_omni_images(omni_images):
         assert estimate.reprojection_rms < 0.1
 
 
+def test_an_omni_cameras_limbs_and_desired_limbs_are_drawn_along_their_great_circles():
+    d, model, camera = robot()
+    normals, ends, _ = predicted_sphere_limbs(model, camera, np.asarray(d.start))
+    curves = limb_curves(camera, image_limbs_of_normals(camera, normals, ends))
+    assert curves.shape == (6, 2, ARC_POINTS, 2) and np.all(np.isfinite(curves))
+    lifted = camera.limb_features.lifted(curves)
+    assert np.max(np.abs(np.sum(lifted * normals[:, :, None, :], axis=-1))) < 1e-12
+    desired = desired_curves(camera, normals)
+    assert len(desired) == 12
+    for n, curve in zip(normals.reshape(-1, 3), desired, strict=True):
+        seen = curve[np.all(np.isfinite(curve), axis=-1)]
+        assert len(seen) > 10  # each circle partly in the field of view
+        assert np.max(np.abs(camera.limb_features.lifted(seen) @ n)) < 1e-12
+
+
 @pytest.mark.parametrize("law", ["limbs", "pose"])
-def test_the_rendered_omni_loops_converge(law):
+def test_the_rendered_omni_loops_converge(law, tmp_path):
     """The limb and pose laws through rendered omni images: within 1 mm and 0.1° (issue 19's
-    acceptance), every leg and the target measured at every frame."""
+    acceptance), every leg and the target measured at every frame; the pose law's run records
+    its frames (the limbs' arcs, the desired circles and the dots drawn) and a video."""
+    recording = None
+    if law == "pose":
+        recording = FrameRecording(tmp_path, (0.0, 3.0), tmp_path / "run.avi")
     result = simulate(
-        Scenario(robot=ROBOT, law=law, gain=2.5, duration=3.0, camera="rendered", supersampling=1)
+        Scenario(robot=ROBOT, law=law, gain=2.5, duration=3.0, camera="rendered", supersampling=1),
+        recording=recording,
     )
+    if recording is not None:
+        frames = sorted(tmp_path.glob("camera_frame_*.png"))
+        assert len(frames) == 2 and all(f.stat().st_size > 10_000 for f in frames)
+        assert (tmp_path / "run.avi").stat().st_size > 100_000
     s = result.summary
     assert s["failure"] is None
     assert s["final_translation_error_m"] < 1e-3

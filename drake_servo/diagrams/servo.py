@@ -113,14 +113,17 @@ def _add_frame_recorder(
             recording,
             1.0 / setup.frame_rate_hz,
             taught.limbs,
-            setup.estimated_camera.K,
+            setup.estimated_camera,
             setup.estimated_model.target_points_P,
             draw_target=setup.law == "pose",
         ),
     )
     builder.Connect(front.camera.color_image, recorder.GetInputPort("color_image"))
-    for port in ("limb_segments", "leg_status"):
-        builder.Connect(front.limb_extractor.GetOutputPort(port), recorder.GetInputPort(port))
+    # An omni extractor's image limbs are two points of each measured great circle.
+    segments = "image_limbs" if setup.camera_model == "unified" else "limb_segments"
+    extractor = front.limb_extractor
+    builder.Connect(extractor.GetOutputPort(segments), recorder.GetInputPort("limb_segments"))
+    builder.Connect(extractor.GetOutputPort("leg_status"), recorder.GetInputPort("leg_status"))
     for port in ("target_pose_C", "target_validity"):
         builder.Connect(front.target_estimator.GetOutputPort(port), recorder.GetInputPort(port))
 
@@ -218,8 +221,6 @@ def build_servo_diagram(
             target.GetOutputPort("target_validity"), controller.GetInputPort("target_validity")
         )
         if recording is not None:
-            if setup.camera_model == "unified":
-                raise ScenarioError("the frames of a rendered omni camera are not recorded yet")
             _add_frame_recorder(builder, setup, front, taught, recording)
     else:
         camera = builder.AddNamedSystem(

@@ -4,6 +4,9 @@ as a video (OpenCV), recorded during a run of the rendered loop.
 Each frame shows the tracked limb segments (green for a measured leg, red with its LegStatus for
 a leg that is not), the desired limbs taught at the goal (thin blue lines), and the target's
 dots reprojected from the measured pose (green circles, red when the target is not measured).
+On an omnidirectional camera (robots.camera.UnifiedCamera) a limb is the arc of its great
+circle between its two measured points, and a desired limb the part of its great circle that
+the camera sees: conics, drawn as polylines of their projected points.
 """
 
 from __future__ import annotations
@@ -20,9 +23,12 @@ from pydrake.systems.sensors import ImageRgba8U
 from drake_servo.features.limb_tracking import LegStatus
 from drake_servo.features.limbs import LIMBS_PER_LEG
 from drake_servo.features.target_detection import project
+from drake_servo.robots.camera import PinholeCamera, UnifiedCamera
 
 # BGR colours.
 MEASURED, LOST, DESIRED, TEXT = (40, 170, 40), (30, 30, 220), (220, 120, 30), (20, 20, 20)
+# Points of a drawn arc of an omni camera's limb, and of a drawn whole great circle.
+ARC_POINTS, CIRCLE_POINTS = 48, 360
 
 
 @dc.dataclass(frozen=True)
@@ -61,11 +67,51 @@ def _point(p) -> tuple[int, int]:
     return round(float(p[0]) * 16), round(float(p[1]) * 16)  # 4 fractional bits (cv2 shift=4)
 
 
+def limb_curves(camera: PinholeCamera, segments: np.ndarray) -> np.ndarray:
+    """The image curves (legs, 2, points, 2) of limbs measured as two image points each
+    (legs, 2, 2, 2): the segments themselves on a pinhole; on an omni camera, the arcs of their
+    great circles between the two points (lifted to the sphere, interpolated along the chord and
+    normalised onto the circle, projected; NaN outside the field of view)."""
+    if not isinstance(camera, UnifiedCamera):
+        return segments
+    ends = camera.limb_features.lifted(segments)  # (legs, 2, 2, 3)
+    t = np.linspace(0.0, 1.0, ARC_POINTS)[:, None]
+    chords = (1.0 - t) * ends[..., :1, :] + t * ends[..., 1:, :]  # (legs, 2, points, 3)
+    return camera.pixels(chords / np.linalg.norm(chords, axis=-1, keepdims=True))
+
+
+def desired_curves(camera: PinholeCamera, desired_limbs: np.ndarray) -> list[np.ndarray]:
+    """The image curves (points, 2) of the desired limbs: a pinhole's image lines ⁱᵐn* between
+    the image's borders; an omni camera's great circles ᶜn* where it sees them."""
+    if not isinstance(camera, UnifiedCamera):
+        ends = (_image_line_ends(n, camera.width, camera.height) for n in desired_limbs)
+        return [np.array(e) for e in ends if e is not None]
+    normals = camera.limb_features.camera_normals(desired_limbs).reshape(-1, 3)
+    helper = np.where(np.abs(normals[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
+    first = np.cross(normals, helper)
+    first /= np.linalg.norm(first, axis=-1, keepdims=True)
+    second = np.cross(normals, first)
+    angles = np.linspace(0.0, 2.0 * np.pi, CIRCLE_POINTS)[:, None, None]
+    circles = np.cos(angles) * first + np.sin(angles) * second  # (points, limbs, 3)
+    return list(np.swapaxes(camera.pixels(circles), 0, 1))
+
+
+def _draw_curve(image: np.ndarray, points: np.ndarray, colour, thickness: int) -> None:
+    """A polyline through the finite points of ``points`` (points, 2), broken where they are
+    NaN (outside the field of view)."""
+    finite = np.all(np.isfinite(points), axis=-1)
+    breaks = np.flatnonzero(np.diff(finite.astype(np.int8))) + 1
+    for run, seen in zip(np.split(points, breaks), np.split(finite, breaks), strict=True):
+        if seen[0] and len(run) >= 2:
+            polyline = np.round(run * 16).astype(np.int32)  # 4 fractional bits (cv2 shift=4)
+            cv2.polylines(image, [polyline], False, colour, thickness, cv2.LINE_AA, 4)
+
+
 def draw_features(
     image_rgba: np.ndarray,
-    segments: np.ndarray,
+    limbs: np.ndarray,
     status: np.ndarray,
-    desired_limbs: np.ndarray,
+    desired: list[np.ndarray],
     target_pixels: np.ndarray | None,
     target_measured: bool,
     time_s: float,
@@ -74,24 +120,25 @@ def draw_features(
 
     Args:
         image_rgba: the rendered frame (height × width × 4).
-        segments: the tracked limb segments (legs × 2 × 2 × 2, px).
+        limbs: the tracked limbs' image curves (legs × 2 × points × 2, px; :func:`limb_curves`).
         status: a LegStatus per leg.
-        desired_limbs: ⁱᵐnᵢʲ* (legs × 2 × 3).
+        desired: the desired limbs' image curves (each points × 2; :func:`desired_curves`).
         target_pixels: the reprojected dots (dots × 2, px), or None to draw none.
         target_measured: whether the target's pose was measured in this frame.
         time_s: the frame's time, written in a corner.
     """
     image = cv2.cvtColor(np.ascontiguousarray(image_rgba[:, :, :3]), cv2.COLOR_RGB2BGR)
-    height, width = image.shape[:2]
-    for n in np.asarray(desired_limbs).reshape(-1, 3):
-        ends = _image_line_ends(n, width, height)
-        if ends is not None:
-            cv2.line(image, _point(ends[0]), _point(ends[1]), DESIRED, 1, cv2.LINE_AA, 4)
-    for i, (leg_segments, leg_status) in enumerate(zip(segments, status, strict=True)):
+    for curve in desired:
+        _draw_curve(image, curve, DESIRED, 1)
+    for i, (leg_curves, leg_status) in enumerate(zip(limbs, status, strict=True)):
         colour = MEASURED if leg_status == LegStatus.VALID else LOST
-        for a, b in leg_segments:
-            cv2.line(image, _point(a), _point(b), colour, 2, cv2.LINE_AA, 4)
-        middle = np.mean(leg_segments.reshape(-1, 2), axis=0)
+        for curve in leg_curves:
+            _draw_curve(image, curve, colour, 2)
+        points = leg_curves.reshape(-1, 2)
+        points = points[np.all(np.isfinite(points), axis=-1)]
+        if not len(points):
+            continue
+        middle = points.mean(axis=0)
         label = (
             str(i + 1) if leg_status == LegStatus.VALID else f"{i + 1} {LegStatus(leg_status).name}"
         )
@@ -121,14 +168,16 @@ class CameraFrameRecorder(LeafSystem):
     A periodic publish event at each frame time t_k draws the image of frame k − 1 with the
     features measured in it: the extractors update their state at the start of the step after
     t_k, so at t_k they hold what they measured in frame k − 1 (whose image this system kept).
-    :meth:`close` ends the video. Inputs: ``color_image``, ``limb_segments`` and ``leg_status``
-    (LimbExtractor), ``target_pose_C`` and ``target_validity`` (TargetPoseEstimator).
+    :meth:`close` ends the video. Inputs: ``color_image``, ``limb_segments`` (two image points
+    per limb: LimbExtractor's segments, OmniLimbExtractor's ``image_limbs``) and ``leg_status``,
+    ``target_pose_C`` and ``target_validity`` (TargetPoseEstimator).
 
     Args:
         recording: what to keep.
         period: the frame period, s.
-        desired_limbs: ⁱᵐnᵢʲ* (legs × 2 × 3), drawn in every frame.
-        K: the intrinsics the extraction believes in, to reproject the dots.
+        desired_limbs: the desired limb features (legs × 2 × 3: ⁱᵐnᵢʲ* on a pinhole, ᶜnᵢʲ* on
+            an omni camera), drawn in every frame.
+        camera: the camera the extraction believes in, to draw the limbs and reproject the dots.
         target_points_P: the dots (dots × 3) in the target frame.
         draw_target: whether to draw the dots (the pose law's feature).
     """
@@ -138,7 +187,7 @@ class CameraFrameRecorder(LeafSystem):
         recording: FrameRecording,
         period: float,
         desired_limbs: np.ndarray,
-        K: np.ndarray,
+        camera: PinholeCamera,
         target_points_P: np.ndarray,
         draw_target: bool,
     ) -> None:
@@ -146,7 +195,8 @@ class CameraFrameRecorder(LeafSystem):
         self.recording = recording
         self.period = period
         self.desired_limbs = np.asarray(desired_limbs, dtype=float)
-        self.K = np.asarray(K, dtype=float)
+        self.camera = camera
+        self._desired_curves = desired_curves(camera, self.desired_limbs.reshape(-1, 3))
         self.target_points_P = np.asarray(target_points_P, dtype=float)
         self.draw_target = draw_target
         n = len(self.desired_limbs)
@@ -176,12 +226,15 @@ class CameraFrameRecorder(LeafSystem):
         pose = self._target.Eval(context)
         pixels = None
         if self.draw_target:
-            pixels = project(self.K, pose[3:].reshape(3, 3), pose[:3], self.target_points_P)[0]
+            R_CP, p_CP = pose[3:].reshape(3, 3), pose[:3]
+            camera = self.camera
+            pixels = project(camera.K, R_CP, p_CP, self.target_points_P, camera.xi)[0]
+        segments = self._segments.Eval(context).reshape(n, LIMBS_PER_LEG, 2, 2)
         frame = draw_features(
             image,
-            self._segments.Eval(context).reshape(n, LIMBS_PER_LEG, 2, 2),
+            limb_curves(self.camera, segments),
             self._status.Eval(context).astype(int),
-            self.desired_limbs,
+            self._desired_curves,
             pixels,
             bool(self._target_validity.Eval(context)[0] > 0.5),
             time_s,
