@@ -298,9 +298,10 @@ def apparent_widths_px(robot: str, scale: float = 1.0) -> np.ndarray:
     return np.linalg.norm(middles[:, 0] - middles[:, 1], axis=-1)
 
 
-def target_at_goal(robot: str) -> tuple[float, float]:
+def target_at_goal(robot: str) -> tuple[float, float, float]:
     """(the smallest radius (px) of the target's dots in the file's image at its goal, as the
-    dot detection predicts it (features.target_detection), the target's distance (m))."""
+    dot detection predicts it (features.target_detection), the target's distance (m), the
+    largest distance between two dots' images (px))."""
     d = load_robot_description(robot)
     model, camera = ParallelRobotModel(d), camera_from_description(d.camera)
     R_CP, p_CP = analytic_target_pose(model, camera, np.asarray(d.goal, dtype=float))
@@ -308,7 +309,9 @@ def target_at_goal(robot: str) -> tuple[float, float]:
         camera.K, R_CP, p_CP, model.target_points_P, model.target_dot_radius, camera.xi
     )
     radius = float(np.min(camera.K[0, 0] * model.target_dot_radius / depths))
-    return radius, float(np.linalg.norm(p_CP))
+    centres = camera.pixels(model.target_points_P @ R_CP.T + p_CP)
+    spread = np.max(np.linalg.norm(centres[:, None] - centres[None], axis=-1))
+    return radius, float(np.linalg.norm(p_CP)), float(spread)
 
 
 def _px(widths: np.ndarray) -> str:
@@ -517,7 +520,7 @@ def page(data: dict) -> str:
         load_robot_description(RESOLUTION_CHECK[0]).camera
     ).scaled(RESOLUTION_CHECK[1])
     par4_camera = camera_from_description(load_robot_description("par4-omni").camera)
-    dots = {robot: target_at_goal(robot) for robot in ("gough-stewart-omni", "par4-omni")}
+    dots = {robot: target_at_goal(robot) for pair in PAIRS for robot in pair}
     lines = [
         "# The omnidirectional camera",
         "",
@@ -624,7 +627,10 @@ def page(data: dict) -> str:
         f"{_px(widths['gough-stewart-omni'])} wide in its omni image).",
         "",
         "The target: the Gough-Stewart omni file's pattern, under the platform, has dots of "
-        f"{dots['gough-stewart-omni'][0]:.1f} px in radius at the goal (its file's proposal). "
+        f"{dots['gough-stewart-omni'][0]:.1f} px in radius at the goal (its file's proposal) "
+        f"and spans {dots['gough-stewart-omni'][2]:.0f} px there, against "
+        f"{dots['gough-stewart'][2]:.0f} px for the perspective file's: its pose is measured "
+        "less well, and so is the pose-and-joint identification below. "
         f"The Par4's nacelle target, {dots['par4-omni'][1]:.2f} m from the omni camera, has "
         f"dots of {dots['par4-omni'][0]:.1f} px, too small to be located: its pose law "
         "through rendered "

@@ -203,7 +203,7 @@ def test_calibrate_nacelle_writes_a_robot_file_the_loop_runs_on(tmp_path, capsys
         ("gough-stewart", "pose-joint", 2e-2),
         ("par4", "nacelle", 1e-1),
         ("gough-stewart-omni", "joint-invariant", 1e-3),
-        ("gough-stewart-omni", "pose-joint", 2e-2),
+        ("gough-stewart-omni", "pose-joint", 3e-2),
     ],
 )
 def test_identification_from_rendered_images(robot, method, bound_m, tmp_path, capsys):
@@ -213,7 +213,8 @@ def test_identification_from_rendered_images(robot, method, bound_m, tmp_path, c
     metre off (docs/identification_rendered.md), the Gough-Stewart's base points from the
     great circles of its omni variant's rendered images (the joint invariants (3.75–3.77) of
     [DHAAM06]) to a millimetre, its base and platform points from the target poses measured
-    through the omni model — and the identified file is one the loop runs on."""
+    through the omni model less well (its camera sees the target about a third the size the
+    perspective one, docs/omni.md) — and the identified file is one the loop runs on."""
     out = tmp_path / "identified.yaml"
     argv = ["calibrate", "--robot", robot, "--method", method, "--camera", "rendered"]
     assert main([*argv, "--configurations", "24", "--out", str(out), "--json"]) == 0
