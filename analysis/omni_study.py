@@ -388,6 +388,36 @@ def rendered_rows(measured: list[dict], loops: list[dict]) -> list[str]:
     return lines
 
 
+# The rendered omni loop's acceptance bound (issue 19; ours): final error, m and degrees.
+LOOP_BOUND = (1e-3, 0.1)
+
+
+def loop_bound_sentence(loops: list[dict]) -> list[str]:
+    """Which rendered loops end within LOOP_BOUND, and which do not (a paragraph)."""
+    ran = [r for r in loops if "refused" not in r and r["failure"] is None]
+    within = [
+        r
+        for r in ran
+        if r["final_translation_error_m"] < LOOP_BOUND[0]
+        and np.degrees(r["final_rotation_error_rad"]) < LOOP_BOUND[1]
+    ]
+    outside = [r for r in ran if r not in within]
+    named = ", ".join(f"{r['robot']} {r['law']}" for r in within)
+    text = f"Within {1e3 * LOOP_BOUND[0]:g} mm and {LOOP_BOUND[1]:g}° of the goal (ours): {named}."
+    if outside:
+        text += " Not: " + ", ".join(
+            f"{r['robot']} {r['law']} ({1e3 * r['final_translation_error_m']:.2f} mm, "
+            f"{np.degrees(r['final_rotation_error_rad']):.3f}°)"
+            for r in outside
+        )
+        text += (
+            ". The pose law ends about as far as the target's pose is measured (the table "
+            "above); the direction law reads a leg's direction (3.10) from its two nearly "
+            "parallel limb planes, which amplifies their errors (our reading)."
+        )
+    return [text, ""]
+
+
 def noise_cases(seeds: int) -> list[tuple]:
     return [
         (omni, law, seed)
@@ -615,6 +645,7 @@ def page(data: dict) -> str:
         "",
         *rendered_rows(data["rendered_measurements"], data["rendered_loops"]),
         "",
+        *loop_bound_sentence(data["rendered_loops"]),
         "The Par4's forearms are thin. With the camera of the file's first version "
         f"({first_camera.width}×{first_camera.height}, f = {first_camera.K[0, 0]:.0f} px, the "
         f"table's last row) they were {_px(first_widths)} wide at the goal, and their limbs "

@@ -213,7 +213,7 @@ def test_identification_from_rendered_images(robot, method, bound_m, tmp_path, c
     metre off (docs/identification_rendered.md), the Gough-Stewart's base points from the
     great circles of its omni variant's rendered images (the joint invariants (3.75–3.77) of
     [DHAAM06]) to a millimetre, its base and platform points from the target poses measured
-    through the omni model less well (its camera sees the target about a third the size the
+    through the omni model less well (its camera sees the target at 40 % of the size the
     perspective one does, docs/omni.md) — and the identified file is one the loop runs on."""
     out = tmp_path / "identified.yaml"
     argv = ["calibrate", "--robot", robot, "--method", method, "--camera", "rendered"]
