@@ -45,7 +45,11 @@ from drake_servo.diagrams.rendered import measure_target
 from drake_servo.diagrams.scenario import Scenario, ScenarioError, check_pose, make_setup
 from drake_servo.features.limb_tracking import LegStatus
 from drake_servo.features.omni_limb_tracking import measure_sphere_limbs, predicted_sphere_limbs
-from drake_servo.features.target_detection import TargetStatus, predicted_dot_ellipses
+from drake_servo.features.target_detection import (
+    DEFAULT_DOT_PARAMETERS,
+    TargetStatus,
+    predicted_dot_radius_px,
+)
 from drake_servo.math.rotation import theta_u_from_rotation
 from drake_servo.robots.camera import camera_from_description
 from drake_servo.robots.description import load_robot_description
@@ -305,10 +309,9 @@ def target_at_goal(robot: str) -> tuple[float, float, float]:
     d = load_robot_description(robot)
     model, camera = ParallelRobotModel(d), camera_from_description(d.camera)
     R_CP, p_CP = analytic_target_pose(model, camera, np.asarray(d.goal, dtype=float))
-    _, depths = predicted_dot_ellipses(
+    radius = predicted_dot_radius_px(
         camera.K, R_CP, p_CP, model.target_points_P, model.target_dot_radius, camera.xi
     )
-    radius = float(np.min(camera.K[0, 0] * model.target_dot_radius / depths))
     centres = camera.pixels(model.target_points_P @ R_CP.T + p_CP)
     spread = np.max(np.linalg.norm(centres[:, None] - centres[None], axis=-1))
     return radius, float(np.linalg.norm(p_CP)), float(spread)
@@ -393,28 +396,46 @@ LOOP_BOUND = (1e-3, 0.1)
 
 
 def loop_bound_sentence(loops: list[dict]) -> list[str]:
-    """Which rendered loops end within LOOP_BOUND, and which do not (a paragraph)."""
-    ran = [r for r in loops if "refused" not in r and r["failure"] is None]
-    within = [
-        r
-        for r in ran
-        if r["final_translation_error_m"] < LOOP_BOUND[0]
-        and np.degrees(r["final_rotation_error_rad"]) < LOOP_BOUND[1]
-    ]
-    outside = [r for r in ran if r not in within]
-    named = ", ".join(f"{r['robot']} {r['law']}" for r in within)
-    text = f"Within {1e3 * LOOP_BOUND[0]:g} mm and {LOOP_BOUND[1]:g}° of the goal (ours): {named}."
-    if outside:
-        text += " Not: " + ", ".join(
+    """Which rendered loops end within LOOP_BOUND, which do not, and which the set-up refused
+    (a paragraph)."""
+
+    def within(r: dict) -> bool:
+        return (
+            r["failure"] is None
+            and r["final_translation_error_m"] < LOOP_BOUND[0]
+            and np.degrees(r["final_rotation_error_rad"]) < LOOP_BOUND[1]
+        )
+
+    def outcome(r: dict) -> str:
+        if r["failure"] is not None:
+            return f"{r['robot']} {r['law']} (failed: {r['failure']})"
+        return (
             f"{r['robot']} {r['law']} ({1e3 * r['final_translation_error_m']:.2f} mm, "
             f"{np.degrees(r['final_rotation_error_rad']):.3f}°)"
-            for r in outside
         )
+
+    ran = [r for r in loops if "refused" not in r]
+    inside = [f"{r['robot']} {r['law']}" for r in ran if within(r)]
+    outside = [r for r in ran if not within(r)]
+    text = (
+        f"Within {1e3 * LOOP_BOUND[0]:g} mm and {LOOP_BOUND[1]:g}° of the goal (ours): "
+        f"{', '.join(inside) or 'none'}."
+    )
+    if outside:
+        text += " Not: " + ", ".join(outcome(r) for r in outside) + "."
+    laws = {r["law"] for r in outside if r["failure"] is None}
+    if "pose" in laws:
         text += (
-            ". The pose law ends about as far as the target's pose is measured (the table "
-            "above); the direction law reads a leg's direction (3.10) from its two nearly "
-            "parallel limb planes, which amplifies their errors (our reading)."
+            " The pose law ends about as far as the target's pose is measured (the table above)."
         )
+    if "directions" in laws:
+        text += (
+            " The direction law reads a leg's direction (3.10) from its two nearly parallel "
+            "limb planes, which amplifies their errors (our reading)."
+        )
+    refused = [f"{r['robot']} {r['law']} ({r['refused']})" for r in loops if "refused" in r]
+    if refused:
+        text += " Refused: " + "; ".join(refused) + "."
     return [text, ""]
 
 
@@ -663,10 +684,14 @@ def page(data: dict) -> str:
         f"{dots['gough-stewart'][2]:.0f} px for the perspective file's: its pose is measured "
         "less well, and so is the pose-and-joint identification below. "
         f"The Par4's nacelle target, {dots['par4-omni'][1]:.2f} m from the omni camera, has "
-        f"dots of {dots['par4-omni'][0]:.1f} px, too small to be located: its pose law "
-        "through rendered "
-        "omni images is refused in one line (a larger pattern, or a camera nearer the nacelle, "
-        "would be needed).",
+        f"dots of {dots['par4-omni'][0]:.1f} px, under the "
+        f"{DEFAULT_DOT_PARAMETERS.min_radius_px:g} px the dot detection locates"
+        + (
+            ": its pose law through rendered omni images is refused (above); a larger pattern, "
+            "or a camera nearer the nacelle, would be needed."
+            if any(r["robot"] == "par4-omni" and "refused" in r for r in data["rendered_loops"])
+            else "."
+        ),
         "",
         "## Identification from rendered omni images",
         "",

@@ -7,7 +7,7 @@ extends: par4
 
 camera:
   # The unified (sphere) model, docs/conventions.md §Camera: ξ = 0.8, seeing from its axis to
-  # 110° (20° above its horizon, where the raised arms' ends go), the image disc of radius 553 px at
+  # 110° (20° above its horizon, where the raised arms' ends go), the image disc of radius 554 px at
   # 110° inside a 1536×1152 image (proposed: the thesis describes no such camera). The forearms
   # are thin: at 1024×768 (f = 180 px) they were 2.4 px wide and their limbs measured to 0.18°
   # (docs/omni.md).

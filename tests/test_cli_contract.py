@@ -128,7 +128,10 @@ BAD_INVOCATIONS = [
     ([*SIMULATE, "--adaptive-gain=-1,1,1"], "adaptive_gain"),
     ([*SIMULATE, "--adaptive-gain", "1,inf,3"], "--adaptive-gain"),
     ([*SIMULATE, "--robot", "no-such-robot"], "no-such-robot"),
-    ([*SIMULATE, "--robot", "par4-omni", "--camera", "rendered", "--law", "pose"], "too small"),
+    (
+        [*SIMULATE, "--robot", "par4-omni", "--camera", "rendered", "--law", "pose", "--out", "o"],
+        "target's dots",
+    ),
     ([*SIMULATE, "--robot", "infinite_radius.yaml"], "leg_radius"),
     ([*SIMULATE, "--robot", "misspelt.yaml"], "leg_radiuss"),
     ([*SIMULATE, "--robot", "tag.yaml"], "tag.yaml"),

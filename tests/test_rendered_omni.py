@@ -166,7 +166,7 @@ def test_an_omni_cameras_limbs_and_desired_limbs_are_drawn_along_their_great_cir
     assert curves.shape == (6, 2, ARC_POINTS, 2) and np.all(np.isfinite(curves))
     lifted = camera.limb_features.lifted(curves)
     assert np.max(np.abs(np.sum(lifted * normals[:, :, None, :], axis=-1))) < 1e-12
-    desired = desired_curves(camera, normals)
+    desired = desired_curves(camera, normals, camera.width, camera.height)
     assert len(desired) == 12
     for n, curve in zip(normals.reshape(-1, 3), desired, strict=True):
         seen = curve[np.all(np.isfinite(curve), axis=-1)]
@@ -195,5 +195,5 @@ def test_the_rendered_omni_loops_converge(law, tmp_path):
     assert s["final_translation_error_m"] < 1e-3
     assert np.degrees(s["final_rotation_error_rad"]) < 0.1
     assert result.logs["visibility_log"].values.min() == 1.0
-    # the pose law stops the robot at a frame whose target is not measured
+    # never stopped: the pose law would stop the robot at a frame whose target is not measured
     assert result.logs["status_log"].values.min() > 0.5

@@ -8,6 +8,7 @@ import warnings
 import numpy as np
 from pydrake.systems.analysis import SimulatorConfig
 
+from drake_servo.features.target_detection import DEFAULT_DOT_PARAMETERS, predicted_dot_radius_px
 from drake_servo.features.tasks import AdaptiveGain
 from drake_servo.math.pose import COORDINATE_NAMES
 from drake_servo.rendering.engines import check_render_engine
@@ -22,6 +23,7 @@ from drake_servo.robots.model import ParallelRobotModel
 from drake_servo.systems.camera import (
     analytic_image_limbs,
     analytic_leg_visibility,
+    analytic_target_pose,
     analytic_target_visibility,
 )
 
@@ -241,7 +243,7 @@ def stacked_setup(setups: list[ServoSetup]) -> ServoSetup:
     )
 
 
-def check_rendered_omni(law: str, joint_sensors: bool) -> None:
+def check_rendered_omni(joint_sensors: bool) -> None:
     """What a rendered omnidirectional camera cannot do, refused in one line."""
     if not joint_sensors:
         raise ScenarioError(
@@ -406,7 +408,7 @@ def make_setup(scenario: Scenario) -> ServoSetup:
         check_estimates(description, estimated, scenario.estimated_robot)
     dof = ParallelRobotModel(description).dof
     if rendered and description.camera.model != "pinhole":
-        check_rendered_omni(scenario.law, scenario.joint_sensors)
+        check_rendered_omni(scenario.joint_sensors)
     if scenario.plant == "dynamic" and description.dynamics is None:
         raise ScenarioError(
             f"the {description.name} robot file has no 'dynamics' section: it runs with the "
@@ -447,7 +449,27 @@ def make_setup(scenario: Scenario) -> ServoSetup:
     )
     check_pose(setup, setup.goal, "goal")
     check_pose(setup, setup.start, "start")
+    if rendered and setup.law == "pose":
+        check_target_resolved(setup)
     return setup
+
+
+def check_target_resolved(setup: ServoSetup) -> None:
+    """The rendered pose law's target large enough, at the goal where it is taught, for the
+    dot detection to locate its dots (as the estimation predicts them): else a clear error,
+    before anything is rendered."""
+    model, camera = setup.estimated_model, setup.estimated_camera
+    R_CP, p_CP = analytic_target_pose(model, camera, setup.goal)
+    size = predicted_dot_radius_px(
+        camera.K, R_CP, p_CP, model.target_points_P, model.target_dot_radius, camera.xi
+    )
+    smallest = DEFAULT_DOT_PARAMETERS.min_radius_px
+    if size < smallest:
+        raise ScenarioError(
+            f"{setup.robot}: the target's dots are {size:.2g} px in radius in the goal image, "
+            f"under the {smallest:g} px the dot detection locates: the pose law cannot run on "
+            "the rendered camera"
+        )
 
 
 def _observed_legs(scenario: Scenario, description: RobotDescription) -> tuple[int, ...]:

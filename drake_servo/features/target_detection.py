@@ -60,7 +60,7 @@ class TargetStatus(enum.IntEnum):
     DOTS_TOO_SMALL = 4  # the predicted dots are too small in the image to be located
 
     def reason(self) -> str:
-        """Why the target's pose was not measured, in words."""
+        """The status in words: why the target's pose was not measured (or that it was)."""
         return {
             TargetStatus.VALID: "measured",
             TargetStatus.OUT_OF_IMAGE: "a dot leaves the image",
@@ -140,6 +140,23 @@ def predicted_dot_ellipses(
     return pixels, np.min(depth, axis=1)
 
 
+def predicted_dot_radius_px(
+    K: np.ndarray,
+    R_CP: np.ndarray,
+    p_CP: np.ndarray,
+    points_P: np.ndarray,
+    radius: float,
+    xi: float = 0.0,
+) -> float:
+    """The smallest radius (px) of the dots in the image as predicted at a pose: the image scale
+    K/d at each dot's nearest rim point (:func:`predicted_dot_ellipses`) times their radius;
+    inf where a dot is behind the camera (d ≤ 0: not a size)."""
+    depths = predicted_dot_ellipses(K, R_CP, p_CP, points_P, radius, xi)[1]
+    if np.any(depths <= 0.0):
+        return float("inf")
+    return float(np.min(K[0, 0] * radius / depths))
+
+
 def tangent_pinhole(K: np.ndarray, xi: float) -> np.ndarray:
     """The intrinsics of the pinhole tangent to the unified camera (K, ξ) at its optical axis:
     K with its focal lengths divided by 1 + ξ (the omni image's scale there)."""
@@ -150,7 +167,7 @@ def tangent_pinhole(K: np.ndarray, xi: float) -> np.ndarray:
 
 def perspective_view(
     centres: np.ndarray, K: np.ndarray, xi: float
-) -> tuple[np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(pixels (N, 2), K_t, cosines (N,)): the unified camera's (K, ξ) image points ``centres``
     lifted to the sphere (math.unified) and seen by its :func:`tangent_pinhole` K_t, and the
     cosines of their angles to the optical axis (that pinhole sees those > 0)."""
@@ -258,8 +275,9 @@ def solve_target_pose(
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """(R_CP, p_CP, RMS reprojection error in px) of the planar pattern ``points_P`` (z = 0)
     seen at ``centres``: IPPE's solution nearest the guess, refined by Levenberg–Marquardt. An
-    omni camera's (ξ > 0) are solved in its :func:`perspective_view`, where every dot must be
-    within MIN_AXIS_COSINE of the axis (else ValueError, as when PnP finds no pose)."""
+    omni camera's (ξ > 0) are solved in its :func:`perspective_view`, where the cosine of every
+    dot's angle to the axis must be at least MIN_AXIS_COSINE (else ValueError, as when PnP finds
+    no pose)."""
     object_points = np.ascontiguousarray(points_P, dtype=np.float64)
     image_points, K_pnp = centres, K
     if xi != 0.0:
@@ -297,7 +315,8 @@ def estimate_target_pose(
 ) -> TargetPoseEstimate:
     """One frame of the target's pose estimation (module docstring) from a predicted pose, by
     a camera of intrinsics K (and ξ, an omni camera's). When the target is not measured, the
-    estimate keeps the predicted pose."""
+    estimate keeps the predicted pose: DOTS_TOO_SMALL where the predicted dots are under
+    ``parameters.min_radius_px`` in radius, POSE_FAILED also where PnP finds no pose."""
     points_P = np.asarray(points_P, dtype=float)
     centres = np.full((len(points_P), 2), np.nan)
 
@@ -307,7 +326,8 @@ def estimate_target_pose(
     rims, depths = predicted_dot_ellipses(K, R_predicted, p_predicted, points_P, dot_radius, xi)
     if np.any(depths <= 0.0):
         return failed(TargetStatus.OUT_OF_IMAGE)
-    if np.min(K[0, 0] * dot_radius / depths) < parameters.min_radius_px:
+    size = predicted_dot_radius_px(K, R_predicted, p_predicted, points_P, dot_radius, xi)
+    if size < parameters.min_radius_px:
         return failed(TargetStatus.DOTS_TOO_SMALL)
     for k, rim in enumerate(rims):
         centre, status = find_dot(grey, rim, parameters)

@@ -161,7 +161,7 @@ class CameraStack:
                 np.stack([X.translation() for X in poses]),
             )
 
-        if len({(type(camera), getattr(camera, "xi", None)) for camera in cameras}) > 1:
+        if len({(type(camera), camera.xi) for camera in cameras}) > 1:
             raise ValueError("a batch's cameras must be of one model (and share ξ)")
         K = np.stack([camera.K for camera in cameras])
         return cls(

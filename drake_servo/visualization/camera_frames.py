@@ -80,11 +80,14 @@ def limb_curves(camera: PinholeCamera, segments: np.ndarray) -> np.ndarray:
     return camera.pixels(chords / np.linalg.norm(chords, axis=-1, keepdims=True))
 
 
-def desired_curves(camera: PinholeCamera, desired_limbs: np.ndarray) -> list[np.ndarray]:
-    """The image curves (points, 2) of the desired limbs: a pinhole's image lines ⁱᵐn* between
-    the image's borders; an omni camera's great circles ᶜn* where it sees them."""
+def desired_curves(
+    camera: PinholeCamera, desired_limbs: np.ndarray, width: int, height: int
+) -> list[np.ndarray]:
+    """The image curves (points, 2) of the desired limbs in an image of ``width`` × ``height``:
+    a pinhole's image lines ⁱᵐn* between the image's borders; an omni camera's great circles
+    ᶜn* where it sees them."""
     if not isinstance(camera, UnifiedCamera):
-        ends = (_image_line_ends(n, camera.width, camera.height) for n in desired_limbs)
+        ends = (_image_line_ends(n, width, height) for n in desired_limbs)
         return [np.array(e) for e in ends if e is not None]
     normals = camera.limb_features.camera_normals(desired_limbs).reshape(-1, 3)
     helper = np.where(np.abs(normals[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
@@ -196,7 +199,7 @@ class CameraFrameRecorder(LeafSystem):
         self.period = period
         self.desired_limbs = np.asarray(desired_limbs, dtype=float)
         self.camera = camera
-        self._desired_curves = desired_curves(camera, self.desired_limbs.reshape(-1, 3))
+        self._desired_curves: list[np.ndarray] | None = None  # drawn in the first frame's size
         self.target_points_P = np.asarray(target_points_P, dtype=float)
         self.draw_target = draw_target
         n = len(self.desired_limbs)
@@ -230,6 +233,10 @@ class CameraFrameRecorder(LeafSystem):
             camera = self.camera
             pixels = project(camera.K, R_CP, p_CP, self.target_points_P, camera.xi)[0]
         segments = self._segments.Eval(context).reshape(n, LIMBS_PER_LEG, 2, 2)
+        if self._desired_curves is None:
+            height, width = image.shape[:2]
+            limbs = self.desired_limbs.reshape(-1, 3)
+            self._desired_curves = desired_curves(self.camera, limbs, width, height)
         frame = draw_features(
             image,
             limb_curves(self.camera, segments),
