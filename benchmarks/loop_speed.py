@@ -1,5 +1,6 @@
 """Benchmark of the Gough-Stewart limb-servo loop (not a test): simulation speed, the cost of
-each block per evaluation, the time of one Drake ``Linearize`` at the goal, and the framework's
+each block per evaluation (with the compiled float kernels, drake_servo.math.kernels, and with the
+NumPy formulas alone), the time of one Drake ``Linearize`` at the goal, and the framework's
 floor: one evaluation of the same diagram (blocks, ports, connections) whose blocks compute
 nothing.
 
@@ -22,6 +23,7 @@ from drake_servo.analysis.linearization import linearize_at_goal
 from drake_servo.analysis.simulation import simulate
 from drake_servo.diagrams.scenario import Scenario, make_setup
 from drake_servo.diagrams.servo import build_servo_diagram
+from drake_servo.math.scalar import kernels_disabled
 from drake_servo.systems.controller import TWIST_PORT
 
 
@@ -144,6 +146,8 @@ def main() -> None:
         1e3 * linearize_at_goal(setup).wall_time_s for _ in range(10 * args.repeats)
     )
     costs = block_costs(setup)
+    with kernels_disabled():
+        numpy_costs = block_costs(setup)
     report = {
         "machine": f"{platform.machine()}, Python {platform.python_version()}",
         "scenario": "gough-stewart limbs, default start, λ = 1, 15 s, RK5 accuracy 1e-8",
@@ -154,6 +158,8 @@ def main() -> None:
         "linearize_ms": linearize_ms,
         "microseconds_per_block_evaluation": costs,
         "microseconds_per_loop_evaluation": sum(costs.values()),
+        "microseconds_per_block_evaluation_numpy_only": numpy_costs,
+        "microseconds_per_loop_evaluation_numpy_only": sum(numpy_costs.values()),
         "microseconds_per_framework_evaluation": framework_floor_us(setup),
     }
     if args.json:
@@ -165,10 +171,14 @@ def main() -> None:
         f"({wall:.3f} s wall, {steps} steps, {report['microseconds_per_step']:.0f} µs/step)"
     )
     print(f"  Linearize at the goal: {linearize_ms:.1f} ms")
-    print("  one evaluation of each block (µs):")
+    print("  one evaluation of each block (µs), with the compiled kernels and NumPy only:")
     for name, cost in costs.items():
-        print(f"    {name:20s} {cost:7.1f}")
-    print(f"    {'whole loop':20s} {report['microseconds_per_loop_evaluation']:7.1f}")
+        print(f"    {name:20s} {cost:7.1f} {numpy_costs[name]:7.1f}")
+    whole, whole_numpy = (
+        report["microseconds_per_loop_evaluation"],
+        report["microseconds_per_loop_evaluation_numpy_only"],
+    )
+    print(f"    {'whole loop':20s} {whole:7.1f} {whole_numpy:7.1f} ({whole / whole_numpy:.2f}×)")
     floor = report["microseconds_per_framework_evaluation"]
     print(f"  the same diagram with blocks that compute nothing: {floor:.1f} µs per evaluation")
 

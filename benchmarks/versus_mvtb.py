@@ -1,8 +1,9 @@
 """Our loop against Peter Corke's Machine Vision Toolbox, alternated in one run (not a test).
 
 One evaluation of the six-block Gough-Stewart limb loop (camera, extraction, estimation,
-controller, IK, plant: ``EvalTimeDerivatives`` at a new state) and one integrator step of the
-default run, against one step of the toolbox's IBVS (4 points), IBVS_l (3 lines) and PBVS (4
+controller, IK, plant: ``EvalTimeDerivatives`` at a new state), with the compiled float kernels
+(drake_servo.math.kernels) and without them (the NumPy formulas alone), and one integrator step
+of the default run, against one step of the toolbox's IBVS (4 points), IBVS_l (3 lines) and PBVS (4
 points and a pose estimate), graphics off. Rounds alternate: ours in this process, then the
 toolbox's in its own virtual environment (``benchmarks/mvtb_steps.py``; its opencv-python and
 opencv-contrib-python clash with our opencv-python-headless), made on first use with the version
@@ -32,6 +33,7 @@ import numpy as np
 from drake_servo.analysis.simulation import simulate
 from drake_servo.diagrams.scenario import Scenario, make_setup
 from drake_servo.diagrams.servo import build_servo_diagram
+from drake_servo.math.scalar import kernels_disabled
 
 HERE = Path(__file__).resolve().parent
 # One per Python version: the toolbox runs on the same interpreter version as our loop.
@@ -115,6 +117,8 @@ def main() -> None:
     rounds = []
     for _ in range(args.rounds):
         ours = {"loop evaluation": loop_evaluation_us(diagram, context, states)}
+        with kernels_disabled():
+            ours["loop evaluation, NumPy only"] = loop_evaluation_us(diagram, context, states)
         summary = simulate(scenario, setup).summary
         ours["integrator step"] = 1e6 * summary["wall_time_s"] / summary["integrator_steps"]
         rounds.append({"ours": ours, "toolbox": toolbox_round(python)})

@@ -29,7 +29,15 @@ from drake_servo.math.lines import (
     intrinsic_matrix_inverse,
 )
 from drake_servo.math.rotation import rotation_from_theta_u, skew
-from drake_servo.math.scalar import cross, dot, normalized, outer, row_times, transposed
+from drake_servo.math.scalar import (
+    cross,
+    dot,
+    kernels_for,
+    normalized,
+    outer,
+    row_times,
+    transposed,
+)
 from drake_servo.math.unified import lifted_to_sphere, unified_normalized
 
 LIMBS_PER_LEG = 2
@@ -204,6 +212,14 @@ def limb_servo_matrix(
         G12: G^1_2i per leg, (legs, 3, dof).
         M: direction interaction M_i per leg (3.41), (legs, 3, dof).
     """
+    compiled = kernels_for(limbs, desired_limbs, ndim=3) and kernels_for(u_C, p_CA2, ndim=2)
+    if compiled and kernels_for(G12, M, ndim=3):
+        image_lines = isinstance(limb_features, ImageLineLimbs)
+        K = np.asarray(limb_features.K, dtype=float)
+        K_inverse = intrinsic_matrix_inverse(K) if image_lines else K
+        return compiled.limb_servo_matrix(
+            limbs, desired_limbs, K, K_inverse, image_lines, u_C, p_CA2, G12, M
+        )
     n_C, feature_rate = limb_features.camera_normals_and_rate(limbs)
     L_C = limb_velocity_matrix(
         n_C,

@@ -165,8 +165,10 @@ class AdaptiveGain:
 
     def __call__(self, error: np.ndarray):
         """λ of an error (size,), or of each sample's error (S..., size) of a float batch."""
+        if self.slope == 0.0:
+            return self.at_zero
         squared = dot(error, error)
-        if self.slope == 0.0 or (squared.ndim == 0 and value_of(squared) == 0.0):
+        if squared.ndim == 0 and value_of(squared) == 0.0:
             return self.at_zero
         return self.at_infinity + (self.at_zero - self.at_infinity) * np.exp(
             -self.slope * np.sqrt(squared)

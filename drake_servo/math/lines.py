@@ -16,6 +16,7 @@ from drake_servo.math.scalar import (
     IDENTITY_3,
     aligned,
     cross,
+    kernels_for,
     matrix_from_entries,
     norm,
     outer,
@@ -47,13 +48,12 @@ def cylinder_limbs(p_CA: np.ndarray, u_C: np.ndarray, radius) -> np.ndarray:
     docs/conventions.md §Limb signs), and n¹ × n² is anti-parallel to u. Returns shape
     (..., 2, 3): [n¹, n²].
     """
+    if compiled := kernels_for(p_CA, u_C, ndim=2):
+        limbs, distance = compiled.cylinder_limbs(p_CA, u_C, float(radius))
+        _check_limbs_exist(distance, radius)
+        return limbs
     n, distance = plucker_normal(p_CA, u_C)
-    clearance = values_of(distance) - values_of(radius)
-    if np.min(clearance) <= 0.0:
-        raise ValueError(
-            f"the optical centre is inside a cylinder (axis distance "
-            f"{np.min(values_of(distance)):.4g} m ≤ radius {values_of(radius)} m): it has no limbs"
-        )
+    _check_limbs_exist(distance, radius)
     sin_phi = np.asarray(radius / distance)[..., None]
     cos_phi = np.asarray(np.sqrt(distance * distance - radius * radius) / distance)[..., None]
     u_cross_n = cross(u_C, n)
@@ -62,17 +62,43 @@ def cylinder_limbs(p_CA: np.ndarray, u_C: np.ndarray, radius) -> np.ndarray:
     )
 
 
+def _check_limbs_exist(distance, radius) -> None:
+    """Raises unless every axis passes outside the optical centre by more than R."""
+    if (
+        isinstance(radius, float)
+        and distance.dtype == np.float64
+        and distance.min() > max(radius, 1e-12)
+    ):
+        return
+    if smallest_value(distance) < 1e-12:
+        raise ValueError("a line passes through the optical centre: its image is a point")
+    clearance = values_of(distance) - values_of(radius)
+    if np.min(clearance) <= 0.0:
+        raise ValueError(
+            f"the optical centre is inside a cylinder (axis distance "
+            f"{np.min(values_of(distance)):.4g} m ≤ radius {values_of(radius)} m): it has no limbs"
+        )
+
+
 def direction_from_limbs(n1_C: np.ndarray, n2_C: np.ndarray) -> np.ndarray:
     """Cylinder direction from its two limbs: u = −(n¹ × n²)/‖n¹ × n²‖.
 
     This is (3.10) with the sign that the limb convention (3.9) implies (the printed (3.10) has
     the opposite sign: docs/conventions.md §Print corrections).
     """
+    if compiled := kernels_for(n1_C, n2_C, ndim=2):
+        u, length = compiled.direction_from_limbs(n1_C, n2_C)
+        _check_direction_defined(length)
+        return u
     c = cross(n1_C, n2_C)
     length = norm(c)
+    _check_direction_defined(length)
+    return -c / length[..., None]
+
+
+def _check_direction_defined(length) -> None:
     if smallest_value(length) < 1e-12:
         raise ValueError("the two limbs are the same plane: the direction is undefined")
-    return -c / length[..., None]
 
 
 def intrinsic_matrix_inverse(K: np.ndarray) -> np.ndarray:
@@ -106,6 +132,10 @@ def _intrinsic_matrix_inverse(K: np.ndarray) -> np.ndarray:
 
 def image_line_from_camera_line(n_C: np.ndarray, K: np.ndarray) -> np.ndarray:
     """ⁱᵐn = K⁻ᵀ ᶜn / ‖K⁻ᵀ ᶜn‖ (3.7)."""
+    if (compiled := kernels_for(K, ndim=2)) and kernels_for(n_C, ndim=np.ndim(n_C)):
+        K_inverse = intrinsic_matrix_inverse(K)
+        lines = compiled.normalized_row_products(n_C.reshape(-1, 3), K_inverse)[0]
+        return lines.reshape(n_C.shape)
     m = row_times(n_C, intrinsic_matrix_inverse(K))  # row form of K⁻ᵀ n
     return m / norm(m)[..., None]
 
@@ -117,6 +147,9 @@ def camera_line_from_image_line(n_im: np.ndarray, K: np.ndarray) -> np.ndarray:
 
 def camera_line_and_scale(n_im: np.ndarray, K: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(ᶜn, ‖Kᵀ ⁱᵐn‖) of (3.7): the camera line and the scale of :func:`image_line_jacobian`."""
+    if (compiled := kernels_for(K, ndim=2)) and kernels_for(n_im, ndim=np.ndim(n_im)):
+        n_C, scale = compiled.normalized_row_products(n_im.reshape(-1, 3), K)
+        return n_C.reshape(n_im.shape), scale.reshape(n_im.shape[:-1])
     m = row_times(n_im, K)  # row form of Kᵀ n
     scale = norm(m)
     return m / scale[..., None], scale

@@ -12,7 +12,7 @@ from pydrake.autodiffutils import AutoDiffXd
 from pydrake.math import RigidTransform_, RollPitchYaw_, RotationMatrix_
 
 from drake_servo.math.rotation import theta_u_from_rotation
-from drake_servo.math.scalar import is_float_array, matrix_from_entries
+from drake_servo.math.scalar import is_float_array, kernels_for, matrix_from_entries
 
 # Drake's instantiations per scalar, looked up once: a template lookup costs more than the call.
 _RIGID_TRANSFORM = {T: RigidTransform_[T] for T in (float, AutoDiffXd)}
@@ -67,6 +67,8 @@ def rotation_from_rpy(rpy: np.ndarray) -> np.ndarray:
     """R = Rz(yaw) Ry(pitch) Rx(roll) (Drake's ``RollPitchYaw``) of (a stack of) roll-pitch-yaw
     vectors (..., 3): shape (..., 3, 3)."""
     rpy = np.asarray(rpy)
+    if compiled := kernels_for(rpy, ndim=1):
+        return compiled.rotation_from_rpy(rpy)
     cr, cp, cy = np.cos(rpy[..., 0]), np.cos(rpy[..., 1]), np.cos(rpy[..., 2])
     sr, sp, sy = np.sin(rpy[..., 0]), np.sin(rpy[..., 1]), np.sin(rpy[..., 2])
     return matrix_from_entries(
@@ -142,6 +144,8 @@ def coordinates_from_pose(X, dof: int) -> np.ndarray:
 def coordinate_rates(x: np.ndarray, V_E_B: np.ndarray, dof: int) -> np.ndarray:
     """ẋ from the reduced twist of E (at E, expressed in B): 6 dof uses d(rpy)/dt = E(rpy)⁻¹ω.
     Stacks (..., dof) too."""
+    if dof == 6 and (compiled := kernels_for(x, V_E_B, ndim=1)):
+        return compiled.coordinate_rates_6(x, V_E_B)
     if dof == 6:
         rates = rpy_rate_from_angular_velocity(x[..., 3:6], V_E_B[..., 3:])
         return np.concatenate([V_E_B[..., :3], rates], axis=-1)

@@ -9,6 +9,11 @@ of samples: leading sample axes before the leg axis (float only; diagrams.scenar
 
 from __future__ import annotations
 
+import contextlib
+import os
+from collections.abc import Iterator
+from types import ModuleType
+
 import numpy as np
 import pydrake.math as drake_math
 from pydrake.autodiffutils import AutoDiffXd
@@ -16,6 +21,36 @@ from pydrake.autodiffutils import AutoDiffXd
 # The 3×3 identity, read-only (shared by the formulas instead of a new np.eye(3) per call).
 IDENTITY_3 = np.eye(3)
 IDENTITY_3.flags.writeable = False
+
+
+_KERNELS = {"enabled": os.environ.get("DRAKE_SERVO_KERNELS", "1") != "0"}
+
+
+def kernels_for(*arrays: np.ndarray, ndim: int) -> ModuleType | None:
+    """The compiled float kernels (math.kernels, loaded on first use) when they apply to
+    ``arrays``: every one a float64 array of ``ndim`` axes (one loop's values, no sample axes)
+    and the kernels not turned off (:func:`kernels_disabled`); else None (the NumPy formula)."""
+    if not _KERNELS["enabled"]:
+        return None
+    for a in arrays:
+        if not isinstance(a, np.ndarray) or a.dtype != np.float64 or a.ndim != ndim:
+            return None
+    if "module" not in _KERNELS:
+        from drake_servo.math import kernels
+
+        _KERNELS["module"] = kernels
+    return _KERNELS["module"]
+
+
+@contextlib.contextmanager
+def kernels_disabled() -> Iterator[None]:
+    """Within the block, every formula takes its NumPy path (to compare the kernels with)."""
+    enabled = _KERNELS["enabled"]
+    _KERNELS["enabled"] = False
+    try:
+        yield
+    finally:
+        _KERNELS["enabled"] = enabled
 
 
 def is_float_array(a: np.ndarray) -> bool:
@@ -109,6 +144,11 @@ def smallest_value(a) -> float:
 
 def normalized(v: np.ndarray) -> np.ndarray:
     """``v / ‖v‖`` along the last axis; raises on a vector of (numerically) zero length."""
+    if np.ndim(v) > 1 and v.shape[-1] == 3 and (compiled := kernels_for(v, ndim=v.ndim)):
+        unit, length = compiled.normalized_row_products(v.reshape(-1, 3), IDENTITY_3)
+        if length.min() < 1e-300:
+            raise ValueError("cannot normalize a zero vector")
+        return unit.reshape(v.shape)
     length = norm(v)
     if smallest_value(length) < 1e-300:
         raise ValueError("cannot normalize a zero vector")
@@ -125,6 +165,8 @@ def inv(A: np.ndarray) -> np.ndarray:
 def solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     """x with A x = b, for a float matrix (LAPACK) or each matrix of a float stack (..., n, n)
     and vectors (..., n)."""
+    if (compiled := kernels_for(A, ndim=2)) and kernels_for(b, ndim=1):
+        return compiled.solve(A, b)
     if A.ndim == 2:
         return np.linalg.solve(A, b)
     return np.linalg.solve(A, b[..., None])[..., 0]
@@ -141,6 +183,8 @@ def least_squares_solution(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     """A⁺ b = (AᵀA)⁻¹(Aᵀb) for a matrix of full column rank (or each matrix of a float stack
     (..., m, n) and vectors (..., m)): :func:`left_pseudo_inverse` applied to b, without
     forming A⁺ (a third of the products)."""
+    if (compiled := kernels_for(A, ndim=2)) and kernels_for(b, ndim=1):
+        return compiled.least_squares_solution(A, b)
     At = transposed(A)
     if is_float_array(A):
         return solve(At @ A, matvec(At, b))
@@ -156,11 +200,22 @@ def singular_values(A: np.ndarray) -> np.ndarray:
 def condition_numbers(A: np.ndarray) -> np.ndarray:
     """2-norm condition number of the float values of each matrix of a stack (..., m, n) (inf
     where rank-deficient)."""
+    if compiled := kernels_for(A, ndim=2):
+        return np.asarray(compiled.condition_number(A))
     s = singular_values(A)
     smallest = s[..., -1]
     if smallest.ndim == 0:
         return np.asarray(s[0] / smallest if smallest > 0 else np.inf)
     return np.divide(s[..., 0], smallest, out=np.full(smallest.shape, np.inf), where=smallest > 0)
+
+
+def ill_conditioned(A: np.ndarray, limit: float) -> np.ndarray:
+    """Whether the condition number of (each matrix of) ``A`` exceeds ``limit``:
+    ``condition_numbers(A) > limit``, decided for one float matrix without an SVD where a cheap
+    bound shows it well under the limit (math.kernels.condition_number_exceeds)."""
+    if compiled := kernels_for(A, ndim=2):
+        return np.asarray(compiled.condition_number_exceeds(A, limit))
+    return condition_numbers(A) > limit
 
 
 def condition_number(A: np.ndarray) -> float:

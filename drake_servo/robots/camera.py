@@ -12,6 +12,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_servo.features.limbs import ImageLineLimbs, SphereLimbs
 from drake_servo.math.points import intrinsic_matrix
+from drake_servo.math.scalar import kernels_for
 from drake_servo.math.unified import unified_pixels
 from drake_servo.robots.description import CameraDescription
 
@@ -71,6 +72,14 @@ class PinholeCamera:
     def X_CB(self) -> RigidTransform:
         return self.X_BC.inverse()
 
+    @functools.cached_property
+    def X_CB_arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """X_CB as (R_CB, p_CB), read-only arrays computed once (what robots.model.frame_arrays
+        takes in place of the transform, without its two pydrake calls at each use)."""
+        R_CB, p_CB = self.X_CB.rotation().matrix(), self.X_CB.translation()
+        R_CB.flags.writeable = p_CB.flags.writeable = False
+        return R_CB, p_CB
+
     def pixels(self, p_CP: np.ndarray) -> np.ndarray:
         """Pixel coordinates of points (N×3, or any stack (..., 3), camera frame); NaN for
         points behind the camera."""
@@ -82,6 +91,14 @@ class PinholeCamera:
     def sees(self, p_CP: np.ndarray, margin_px: float = 0.0) -> np.ndarray:
         """For each point (N×3, or any stack (..., 3), camera frame): in front of the camera
         (in its field of view) and inside the image."""
+        if (
+            type(self).pixels is PinholeCamera.pixels
+            and np.ndim(p_CP) >= 2
+            and (compiled := kernels_for(p_CP, ndim=np.ndim(p_CP)))
+        ):
+            p = p_CP.reshape(-1, 3)
+            seen = compiled.pinhole_sees(p, self.K, self.width, self.height, margin_px)
+            return seen.reshape(p_CP.shape[:-1])
         uv = self.pixels(p_CP)  # NaN (outside the field of view) compares False, without a warning
         return (
             (uv[..., 0] >= margin_px)
@@ -152,6 +169,11 @@ class CameraStack:
     X_CB: tuple[np.ndarray, np.ndarray]
     X_BC: tuple[np.ndarray, np.ndarray]
     limb_features: ImageLineLimbs | SphereLimbs
+
+    @property
+    def X_CB_arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """X_CB (already arrays), as PinholeCamera.X_CB_arrays."""
+        return self.X_CB
 
     @classmethod
     def stacked(cls, cameras: list[PinholeCamera]) -> CameraStack:

@@ -14,7 +14,7 @@ import dataclasses as dc
 import numpy as np
 
 from drake_servo.math.rotation import skew
-from drake_servo.math.scalar import IDENTITY_3, dot, norm, outer
+from drake_servo.math.scalar import IDENTITY_3, dot, kernels_for, norm, outer
 
 
 @dc.dataclass(frozen=True)
@@ -29,6 +29,8 @@ class LegGeometry:
     @classmethod
     def between(cls, p_FA1: np.ndarray, p_FA2: np.ndarray) -> LegGeometry:
         """Legs joining each A1i to A2i (closure (3.15): L u = A2 − A1)."""
+        if compiled := kernels_for(p_FA1, p_FA2, ndim=2):
+            return cls(p_FA1, p_FA2, *compiled.directions_between(p_FA1, p_FA2))
         d = p_FA2 - p_FA1
         length = norm(d)
         return cls(p_FA1, p_FA2, d / length[..., None], length)
@@ -47,6 +49,8 @@ def rigid_nacelle_point_velocity_matrix(p_FA2: np.ndarray, p_FR: np.ndarray) -> 
     (4.9), (4.10) and (4.12) print A1i in place of A2i; only A2i gives the right M_i
     (docs/conventions.md §Print corrections).
     """
+    if (compiled := kernels_for(p_FA2, ndim=2)) and kernels_for(np.asarray(p_FR), ndim=p_FR.ndim):
+        return compiled.rigid_nacelle_point_velocity_matrix(p_FA2, p_FR.reshape(-1, 3))
     S = -skew(p_FA2 - p_FR)
     G12 = np.empty((*S.shape[:-1], 6), dtype=S.dtype)
     G12[..., :3] = IDENTITY_3
@@ -56,10 +60,15 @@ def rigid_nacelle_point_velocity_matrix(p_FA2: np.ndarray, p_FR: np.ndarray) -> 
 
 def actuated_joint_rate_row(u: np.ndarray, G1: np.ndarray, G12: np.ndarray) -> np.ndarray:
     """q̇0i = −(u_iᵀ G^1_2i τ)/(u_iᵀ G_1i) (3.30): the row of D_inv for a one-actuator leg."""
+    if (compiled := kernels_for(u, G1, ndim=2)) and kernels_for(G12, ndim=3):
+        return compiled.actuated_joint_rate_rows(u, G1, G12)
     return -(u[..., None, :] @ G12)[..., 0, :] / dot(u, G1)[..., None]
 
 
 def direction_interaction(u: np.ndarray, length, G1: np.ndarray, G12: np.ndarray) -> np.ndarray:
     """M_i of (3.41): u̇_i = M_i τ, M_i = (1/L)(I − G_1i u_iᵀ/(u_iᵀ G_1i)) G^1_2i."""
+    if (compiled := kernels_for(u, G1, ndim=2)) and kernels_for(G12, ndim=3):
+        lengths = np.broadcast_to(np.asarray(length, dtype=float), u.shape[:1])
+        return compiled.direction_interaction(u, lengths, G1, G12)
     projector = IDENTITY_3 - outer(G1, u) / dot(u, G1)[..., None, None]
     return projector @ G12 / np.asarray(length)[..., None, None]

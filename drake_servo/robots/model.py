@@ -26,6 +26,7 @@ from drake_servo.math.scalar import (
     condition_number,
     cross,
     dot,
+    kernels_for,
     least_squares_solution,
     matvec,
     norm,
@@ -65,6 +66,8 @@ def frame_arrays(X_FB) -> tuple[np.ndarray, np.ndarray]:
 
 def _in_frame(p_B: np.ndarray, R_FB: np.ndarray, p_FB: np.ndarray) -> np.ndarray:
     """Points (S..., legs, 3) of B expressed in F."""
+    if (compiled := kernels_for(p_B, R_FB, ndim=2)) and kernels_for(p_FB, ndim=1):
+        return compiled.points_in_frame(p_B, R_FB, p_FB)
     return p_B @ transposed(R_FB) + p_FB[..., None, :]
 
 

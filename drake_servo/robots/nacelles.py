@@ -11,7 +11,14 @@ from __future__ import annotations
 import numpy as np
 
 from drake_servo.math.pose import rotation_from_rpy
-from drake_servo.math.scalar import cross, left_pseudo_inverse, matvec, normalized, transposed
+from drake_servo.math.scalar import (
+    cross,
+    kernels_for,
+    left_pseudo_inverse,
+    matvec,
+    normalized,
+    transposed,
+)
 from drake_servo.robots.legs import rigid_nacelle_point_velocity_matrix
 
 Z_AXIS = np.array([0.0, 0.0, 1.0])
@@ -76,6 +83,8 @@ class RigidNacelle(Nacelle):
     kind, dof = "rigid", 6
 
     def attachment_points(self, x):
+        if compiled := kernels_for(x, ndim=1):
+            return compiled.rigid_attachment_points(self.platform_points, x)
         R = rotation_from_rpy(x[..., 3:6])
         return self.platform_points @ transposed(R) + x[..., None, :3]
 

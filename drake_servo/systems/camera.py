@@ -15,7 +15,7 @@ from drake_servo.systems import declare_cached_value, sample_axes, template_syst
 def analytic_image_limbs(model, camera, x) -> np.ndarray:
     """The image of every observed leg's limbs at coordinates x (3.8–3.9, then the camera's
     :attr:`limb_features` image: a pinhole's lines (legs, 2, 3) by (3.7))."""
-    return image_limbs_of_legs(model, camera, model.legs(x, X_FB=camera.X_CB))
+    return image_limbs_of_legs(model, camera, model.legs(x, X_FB=camera.X_CB_arrays))
 
 
 def image_limbs_of_legs(model, camera, legs_C) -> np.ndarray:
@@ -33,7 +33,7 @@ def analytic_target_pose(model, camera, x) -> tuple[np.ndarray, np.ndarray]:
     """(R_CP, p_CP): the pose of the target frame in the camera frame (the analytic stand-in of
     the pose estimation of §2.1.1)."""
     R_BP, p_BP = model.target_pose(x)
-    R_CB, p_CB = camera.X_CB.rotation().matrix(), camera.X_CB.translation()
+    R_CB, p_CB = camera.X_CB_arrays
     return R_CB @ R_BP, matvec(R_CB, p_BP) + p_CB
 
 
@@ -45,13 +45,12 @@ def analytic_target_visibility(model, camera, x) -> bool:
 
 def analytic_leg_visibility(model, camera, x) -> np.ndarray:
     """Per leg: both ends of the observed element in front of the camera and inside the image."""
-    return visibility_of_legs(camera, model.legs(x, X_FB=camera.X_CB))
+    return visibility_of_legs(camera, model.legs(x, X_FB=camera.X_CB_arrays))
 
 
 def visibility_of_legs(camera, legs_C) -> np.ndarray:
     """Per leg of ``legs_C`` (camera frame): both ends in front of the camera and in the image."""
-    ends = np.stack([values_of(legs_C.p_FA1), values_of(legs_C.p_FA2)], axis=-2)
-    return np.all(camera.sees(ends), axis=-1)
+    return camera.sees(values_of(legs_C.p_FA1)) & camera.sees(values_of(legs_C.p_FA2))
 
 
 @template_system("AnalyticCamera_", __name__)
@@ -88,7 +87,7 @@ def AnalyticCamera_(T):
             self._legs_C = declare_cached_value(
                 self,
                 "observed elements in the camera frame",
-                lambda context: model.legs(self._coordinates(context), X_FB=camera.X_CB),
+                lambda context: model.legs(self._coordinates(context), X_FB=camera.X_CB_arrays),
                 ticket,
             )
             legs_ticket = {self._legs_C.ticket()}

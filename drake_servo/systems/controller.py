@@ -7,7 +7,12 @@ from pydrake.common.value import Value
 from pydrake.systems.framework import LeafSystem_
 
 from drake_servo.features.tasks import AdaptiveGain, Measurements
-from drake_servo.math.scalar import condition_numbers, least_squares_solution, values_of
+from drake_servo.math.scalar import (
+    condition_numbers,
+    ill_conditioned,
+    least_squares_solution,
+    values_of,
+)
 from drake_servo.robots.model import SINGULAR_CONDITION_NUMBER
 from drake_servo.systems import declare_cached_value, sample_axes, template_system
 from drake_servo.systems.estimation import (
@@ -66,6 +71,10 @@ def ServoController_(T):
             self.samples = sample_axes(samples)
             count = samples or 1
             n = model.leg_count
+            # The row weights and stop reasons when every leg's features are valid.
+            self._all_rows = np.ones((*self.samples, task.error_size))
+            self._all_rows.flags.writeable = False
+            self._count = count
             self._limbs, self._u, self._target = declare_measurement_ports(self, n, samples)
             self._kinematics = self.DeclareAbstractInputPort(
                 ESTIMATED_KINEMATICS_PORT, Value[object]()
@@ -151,20 +160,22 @@ def ServoController_(T):
         def _evaluate_valid_interaction(self, context):
             # Zeroed rows leave (L̂ᵀL̂)⁻¹L̂ᵀ e and the singular values of the valid rows unchanged.
             valid = self._leg_validity(context)
-            weights = self._row_weights(valid)
+            every_row = valid.all()
+            weights = self._all_rows if every_row else self._row_weights(valid)
             L = self.interaction_matrix(context)
-            if not np.all(weights):
+            if not every_row:
                 L = L * weights[..., None]
             if self.task.name == "pose" and not self._target_seen(context):
                 reason = "the target is not fully seen: its pose is not measured"
                 return weights, L, [reason] * int(np.prod(self.samples))
             too_few = weights.sum(axis=-1) < self.model.dof
+            singular = ill_conditioned(L, SINGULAR_CONDITION_NUMBER)
+            if not too_few.any() and not singular.any():
+                return weights, L, [""] * self._count
             cond = condition_numbers(L)
-            if not too_few.any() and (cond <= SINGULAR_CONDITION_NUMBER).all():
-                return weights, L, [""] * int(np.prod(self.samples))
             reasons = np.full(self.samples, "", dtype=object)
             for sample in np.ndindex(self.samples):
-                if not too_few[sample] and cond[sample] <= SINGULAR_CONDITION_NUMBER:
+                if not too_few[sample] and not singular[sample]:
                     continue
                 lost = [int(i) + 1 for i in np.flatnonzero(self.observed & ~valid[sample])]
                 if too_few[sample]:
@@ -185,7 +196,7 @@ def ServoController_(T):
         def _calc_twist(self, context, output):
             weights, L, reasons = self._valid_interaction(context)
             error = self.task.error(self._measurements(context))
-            if not np.all(weights):
+            if weights is not self._all_rows:
                 error = error * weights
             if not self.samples:  # stop the robot on a reason; ``servo_status`` says why
                 stopped = bool(reasons[0])

@@ -76,7 +76,7 @@ def estimated_kinematics(
 ):
     """(legs, G_1, G^1_2, D_inv, M) in the estimated camera frame, twist at its origin; with
     joint sensors, from the directions of the ``observed`` legs only (0-based; (): every leg)."""
-    X_CB = camera.X_CB
+    X_CB = camera.X_CB_arrays
     if from_target_pose:
         R_BC, p_BC = frame_arrays(camera.X_BC)
         x_hat = model.coordinates_from_target_pose(

@@ -6,7 +6,13 @@ import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 
 from drake_servo.math.pose import coordinate_rates
-from drake_servo.math.scalar import condition_numbers, inv, is_float_array, solve
+from drake_servo.math.scalar import (
+    condition_numbers,
+    ill_conditioned,
+    inv,
+    is_float_array,
+    solve,
+)
 from drake_servo.robots.model import SINGULAR_CONDITION_NUMBER, SingularConfigurationError
 from drake_servo.systems import declare_cached_value, template_system
 
@@ -71,9 +77,9 @@ def KinematicPlant_(T):
             D = self._kinematics.Eval(context)[4]
             q_dot = self._q_dot.Eval(context).reshape(*self.samples, -1)
             if is_float_array(D):
-                cond = condition_numbers(D)
-                worst = np.unravel_index(np.argmax(cond), cond.shape)
-                if cond[worst] > SINGULAR_CONDITION_NUMBER:
+                if ill_conditioned(D, SINGULAR_CONDITION_NUMBER).any():
+                    cond = condition_numbers(D)
+                    worst = np.unravel_index(np.argmax(cond), cond.shape)
                     raise SingularConfigurationError(
                         f"the plant reached a singular configuration at t = "
                         f"{context.get_time():.4g} s, pose {np.round(x[worst], 6).tolist()}: "

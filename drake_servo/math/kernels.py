@@ -1,0 +1,315 @@
+"""Compiled float kernels (numba) of the analytic loop's hottest formulas, for one loop.
+
+The scalar-generic NumPy formulas stay the definitions: they serve AutoDiffXd (``Linearize``),
+batches of loops and every other caller. When the values are plain floats of one loop (no sample
+axes), the formulas hand them to the kernel of the same name here, which computes the same
+quantities with explicit loops and no temporaries: one call instead of tens of small NumPy
+operations on 3-vectors, whose per-call overhead, not their arithmetic, is the loop's cost
+(README §Speed). ``tests/test_kernels.py`` checks every kernel against its formula to 1e-12 at
+random configurations of every robot, and the whole loop with and without them.
+
+Loaded on first use (numba's import and the cached machine code cost a few tenths of a second;
+the first compilation on a machine, a few seconds, is cached next to this file or in numba's
+user cache). ``DRAKE_SERVO_KERNELS=0`` in the environment, or :func:`disabled`, turns them off.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+_jit = numba.njit(cache=True, nogil=True, error_model="numpy")  # x/0: inf or NaN, as NumPy
+
+
+@_jit
+def _cross(a0, a1, a2, b0, b1, b2):
+    return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+
+
+@_jit
+def cylinder_limbs(p_CA, u_C, radius):
+    """math.lines.cylinder_limbs (3.8)–(3.9) for legs (n, 3): the limbs (n, 2, 3) and
+    each axis's distance to the optical centre (n,) (the caller checks them against R)."""
+    n_legs = p_CA.shape[0]
+    limbs = np.empty((n_legs, 2, 3))
+    distances = np.empty(n_legs)
+    for i in range(n_legs):
+        a0, a1, a2 = p_CA[i, 0], p_CA[i, 1], p_CA[i, 2]
+        u0, u1, u2 = u_C[i, 0], u_C[i, 1], u_C[i, 2]
+        m0, m1, m2 = _cross(a0, a1, a2, u0, u1, u2)
+        d = np.sqrt(m0 * m0 + m1 * m1 + m2 * m2)
+        distances[i] = d
+        n0, n1, n2 = m0 / d, m1 / d, m2 / d
+        sin_phi = radius / d
+        cos_phi = np.sqrt(d * d - radius * radius) / d
+        w0, w1, w2 = _cross(u0, u1, u2, n0, n1, n2)
+        limbs[i, 0, 0] = cos_phi * n0 - sin_phi * w0
+        limbs[i, 0, 1] = cos_phi * n1 - sin_phi * w1
+        limbs[i, 0, 2] = cos_phi * n2 - sin_phi * w2
+        limbs[i, 1, 0] = -cos_phi * n0 - sin_phi * w0
+        limbs[i, 1, 1] = -cos_phi * n1 - sin_phi * w1
+        limbs[i, 1, 2] = -cos_phi * n2 - sin_phi * w2
+    return limbs, distances
+
+
+@_jit
+def normalized_row_products(v, A):
+    """Each row of v (m, 3) times A (3, 3), normalised: (3.7) both ways, ⁱᵐn ∝ ᶜnᵀ K⁻¹ and
+    ᶜn ∝ ⁱᵐnᵀ K (math.lines.image_line_from_camera_line, camera_line_and_scale); returns the
+    rows and their norms before normalising."""
+    m = v.shape[0]
+    out = np.empty((m, 3))
+    scales = np.empty(m)
+    for r in range(m):
+        x0 = v[r, 0] * A[0, 0] + v[r, 1] * A[1, 0] + v[r, 2] * A[2, 0]
+        x1 = v[r, 0] * A[0, 1] + v[r, 1] * A[1, 1] + v[r, 2] * A[2, 1]
+        x2 = v[r, 0] * A[0, 2] + v[r, 1] * A[1, 2] + v[r, 2] * A[2, 2]
+        s = np.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
+        scales[r] = s
+        out[r, 0], out[r, 1], out[r, 2] = x0 / s, x1 / s, x2 / s
+    return out, scales
+
+
+@_jit
+def direction_from_limbs(n1_C, n2_C):
+    """math.lines.direction_from_limbs (3.10) for legs (n, 3): u = −(n¹ × n²)/‖n¹ × n²‖ (n, 3)
+    and the norms ‖n¹ × n²‖ (n,) (the caller checks them)."""
+    n_legs = n1_C.shape[0]
+    u = np.empty((n_legs, 3))
+    lengths = np.empty(n_legs)
+    for i in range(n_legs):
+        c0, c1, c2 = _cross(n1_C[i, 0], n1_C[i, 1], n1_C[i, 2], n2_C[i, 0], n2_C[i, 1], n2_C[i, 2])
+        length = np.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
+        lengths[i] = length
+        u[i, 0], u[i, 1], u[i, 2] = -c0 / length, -c1 / length, -c2 / length
+    return u, lengths
+
+
+@_jit
+def limb_servo_matrix(limbs, desired, K, K_inverse, image_lines, u_C, p_CA2, G12, M):
+    """features.limbs.limb_servo_matrix for one loop: N (6·legs, dof), rows leg, limb,
+    component; N = −[ⁱᵐn*]× ⁱᵐJ_c ᶜL (3.72) for image lines (``image_lines``), −[ᶜn*]× ᶜL for
+    sphere normals, ᶜL of (3.51)–(3.52) (features.limbs.limb_velocity_matrix)."""
+    n_legs, dof = G12.shape[0], G12.shape[2]
+    N = np.empty((6 * n_legs, dof))
+    L_C = np.empty((3, dof))
+    rate = np.empty((3, dof))
+    for i in range(n_legs):
+        u0, u1, u2 = u_C[i, 0], u_C[i, 1], u_C[i, 2]
+        p0, p1, p2 = p_CA2[i, 0], p_CA2[i, 1], p_CA2[i, 2]
+        for j in range(2):
+            f0, f1, f2 = limbs[i, j, 0], limbs[i, j, 1], limbs[i, j, 2]
+            scale = 1.0
+            if image_lines:  # ᶜn = Kᵀ ⁱᵐn / ‖Kᵀ ⁱᵐn‖ (3.7)
+                m0 = f0 * K[0, 0] + f1 * K[1, 0] + f2 * K[2, 0]
+                m1 = f0 * K[0, 1] + f1 * K[1, 1] + f2 * K[2, 1]
+                m2 = f0 * K[0, 2] + f1 * K[1, 2] + f2 * K[2, 2]
+                scale = np.sqrt(m0 * m0 + m1 * m1 + m2 * m2)
+                n0, n1, n2 = m0 / scale, m1 / scale, m2 / scale
+            else:
+                n0, n1, n2 = f0, f1, f2
+            w0, w1, w2 = _cross(u0, u1, u2, n0, n1, n2)
+            a = p0 * w0 + p1 * w1 + p2 * w2
+            along = (p0 * u0 + p1 * u1 + p2 * u2) / a
+            c0, c1, c2 = u0 - w0 * along, u1 - w1 * along, u2 - w2 * along
+            for k in range(dof):
+                nG = n0 * G12[i, 0, k] + n1 * G12[i, 1, k] + n2 * G12[i, 2, k]
+                nM = n0 * M[i, 0, k] + n1 * M[i, 1, k] + n2 * M[i, 2, k]
+                L_C[0, k] = -(w0 / a) * nG - c0 * nM
+                L_C[1, k] = -(w1 / a) * nG - c1 * nM
+                L_C[2, k] = -(w2 / a) * nG - c2 * nM
+            if image_lines:  # ⁱᵐJ_c ᶜL = ‖Kᵀ ⁱᵐn‖ (I − ⁱᵐn ⁱᵐnᵀ) K⁻ᵀ ᶜL (3.69)
+                for k in range(dof):
+                    q0 = K_inverse[0, 0] * L_C[0, k] + K_inverse[1, 0] * L_C[1, k]
+                    q0 += K_inverse[2, 0] * L_C[2, k]
+                    q1 = K_inverse[0, 1] * L_C[0, k] + K_inverse[1, 1] * L_C[1, k]
+                    q1 += K_inverse[2, 1] * L_C[2, k]
+                    q2 = K_inverse[0, 2] * L_C[0, k] + K_inverse[1, 2] * L_C[1, k]
+                    q2 += K_inverse[2, 2] * L_C[2, k]
+                    along_f = f0 * q0 + f1 * q1 + f2 * q2
+                    rate[0, k] = scale * (q0 - f0 * along_f)
+                    rate[1, k] = scale * (q1 - f1 * along_f)
+                    rate[2, k] = scale * (q2 - f2 * along_f)
+            else:
+                rate[:, :] = L_C
+            d0, d1, d2 = desired[i, j, 0], desired[i, j, 1], desired[i, j, 2]
+            row = 6 * i + 3 * j
+            for k in range(dof):  # −[d]× rate
+                N[row, k] = d2 * rate[1, k] - d1 * rate[2, k]
+                N[row + 1, k] = d0 * rate[2, k] - d2 * rate[0, k]
+                N[row + 2, k] = d1 * rate[0, k] - d0 * rate[1, k]
+    return N
+
+
+@_jit
+def condition_number(A):
+    """math.scalar.condition_numbers of one matrix: σ_max/σ_min (inf when σ_min = 0)."""
+    s = np.linalg.svd(np.ascontiguousarray(A), full_matrices=False)[1]
+    if s[-1] > 0.0:
+        return s[0] / s[-1]
+    return np.inf
+
+
+@_jit
+def least_squares_solution(A, b):
+    """math.scalar.least_squares_solution of one matrix: (AᵀA)⁻¹(Aᵀb)."""
+    At = np.ascontiguousarray(A.T)
+    return np.linalg.solve(At @ np.ascontiguousarray(A), At @ np.ascontiguousarray(b))
+
+
+@_jit
+def solve(A, b):
+    """math.scalar.solve of one matrix: x with A x = b."""
+    return np.linalg.solve(np.ascontiguousarray(A), np.ascontiguousarray(b))
+
+
+@_jit
+def _one_norm(A):
+    n = A.shape[1]
+    largest = 0.0
+    for k in range(n):
+        column = 0.0
+        for r in range(A.shape[0]):
+            column += abs(A[r, k])
+        largest = max(largest, column)
+    return largest
+
+
+@_jit
+def condition_number_exceeds(A, limit):
+    """math.scalar.ill_conditioned of one matrix: σ_max/σ_min > limit. First the bound
+    cond₂(A)² = cond₂(AᵀA) ≤ ‖AᵀA‖₁ ‖(AᵀA)⁻¹‖₁ (at most √n times too large in cond₂(A)): when
+    it is under limit/2 (a margin for its own rounding), A is well conditioned without an SVD;
+    otherwise the SVD decides."""
+    A = np.ascontiguousarray(A)
+    B = A.T @ A
+    bound = np.inf
+    try:  # noqa: SIM105 (numba has no contextlib.suppress)
+        bound = _one_norm(B) * _one_norm(np.linalg.inv(B))
+    except Exception:  # singular to working precision: the SVD decides
+        pass
+    if np.isfinite(bound) and np.sqrt(bound) <= 0.5 * limit:
+        return False
+    return condition_number(A) > limit
+
+
+@_jit
+def rotation_from_rpy(rpy):
+    """math.pose.rotation_from_rpy of one roll-pitch-yaw vector: Rz(yaw) Ry(pitch) Rx(roll)."""
+    cr, cp, cy = np.cos(rpy[0]), np.cos(rpy[1]), np.cos(rpy[2])
+    sr, sp, sy = np.sin(rpy[0]), np.sin(rpy[1]), np.sin(rpy[2])
+    R = np.empty((3, 3))
+    R[0, 0], R[0, 1], R[0, 2] = cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr
+    R[1, 0], R[1, 1], R[1, 2] = sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr
+    R[2, 0], R[2, 1], R[2, 2] = -sp, cp * sr, cp * cr
+    return R
+
+
+@_jit
+def coordinate_rates_6(x, V):
+    """math.pose.coordinate_rates for 6 DOF: [v; E(rpy)⁻¹ ω] (rpy_rate_from_angular_velocity)."""
+    p, y = x[4], x[5]
+    cp, sp, cy, sy = np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    roll_rate = (cy * V[3] + sy * V[4]) / cp
+    rates = np.empty(6)
+    rates[0], rates[1], rates[2] = V[0], V[1], V[2]
+    rates[3] = roll_rate
+    rates[4] = -sy * V[3] + cy * V[4]
+    rates[5] = V[5] + sp * roll_rate
+    return rates
+
+
+@_jit
+def rigid_nacelle_point_velocity_matrix(p_FA2, p_FR):
+    """robots.legs.rigid_nacelle_point_velocity_matrix for legs (n, 3) and one point R
+    one per leg, as rows (1, 3) or (n, 3): [I, −[A2i − R]×] (n, 3, 6)."""
+    n_legs = p_FA2.shape[0]
+    G12 = np.zeros((n_legs, 3, 6))
+    for i in range(n_legs):
+        r = p_FR[i] if p_FR.shape[0] > 1 else p_FR[0]
+        d0, d1, d2 = p_FA2[i, 0] - r[0], p_FA2[i, 1] - r[1], p_FA2[i, 2] - r[2]
+        G12[i, 0, 0] = G12[i, 1, 1] = G12[i, 2, 2] = 1.0
+        G12[i, 0, 4], G12[i, 0, 5] = d2, -d1
+        G12[i, 1, 3], G12[i, 1, 5] = -d2, d0
+        G12[i, 2, 3], G12[i, 2, 4] = d1, -d0
+    return G12
+
+
+@_jit
+def actuated_joint_rate_rows(u, G1, G12):
+    """robots.legs.actuated_joint_rate_row for legs (n, 3): −(uᵀ G^1_2)/(uᵀ G_1) (n, dof)."""
+    n_legs, dof = G12.shape[0], G12.shape[2]
+    rows = np.empty((n_legs, dof))
+    for i in range(n_legs):
+        along = u[i, 0] * G1[i, 0] + u[i, 1] * G1[i, 1] + u[i, 2] * G1[i, 2]
+        for k in range(dof):
+            rows[i, k] = -(u[i, 0] * G12[i, 0, k] + u[i, 1] * G12[i, 1, k] + u[i, 2] * G12[i, 2, k])
+            rows[i, k] /= along
+    return rows
+
+
+@_jit
+def direction_interaction(u, length, G1, G12):
+    """robots.legs.direction_interaction for legs (n, 3): M_i = (1/L)(I − G_1 uᵀ/(uᵀG_1)) G^1_2
+    (3.41), (n, 3, dof)."""
+    n_legs, dof = G12.shape[0], G12.shape[2]
+    M = np.empty((n_legs, 3, dof))
+    for i in range(n_legs):
+        along = u[i, 0] * G1[i, 0] + u[i, 1] * G1[i, 1] + u[i, 2] * G1[i, 2]
+        for k in range(dof):
+            uG = u[i, 0] * G12[i, 0, k] + u[i, 1] * G12[i, 1, k] + u[i, 2] * G12[i, 2, k]
+            for r in range(3):
+                M[i, r, k] = (G12[i, r, k] - G1[i, r] * uG / along) / length[i]
+    return M
+
+
+@_jit
+def pinhole_sees(p_C, K, width, height, margin):
+    """robots.camera.PinholeCamera.sees for points (n, 3): in front of the camera and inside the
+    image (n,)."""
+    seen = np.empty(p_C.shape[0], dtype=np.bool_)
+    for r in range(p_C.shape[0]):
+        x, y, z = p_C[r, 0], p_C[r, 1], p_C[r, 2]
+        if not z > 0.0:
+            seen[r] = False
+            continue
+        w = K[2, 0] * x + K[2, 1] * y + K[2, 2] * z
+        u = (K[0, 0] * x + K[0, 1] * y + K[0, 2] * z) / w
+        v = (K[1, 0] * x + K[1, 1] * y + K[1, 2] * z) / w
+        seen[r] = margin <= u <= width - margin and margin <= v <= height - margin
+    return seen
+
+
+@_jit
+def points_in_frame(p_B, R_FB, p_FB):
+    """robots.model._in_frame for points (n, 3): R_FB p + p_FB."""
+    p_F = np.empty_like(p_B)
+    for i in range(p_B.shape[0]):
+        for r in range(3):
+            p_F[i, r] = p_FB[r] + (
+                R_FB[r, 0] * p_B[i, 0] + R_FB[r, 1] * p_B[i, 1] + R_FB[r, 2] * p_B[i, 2]
+            )
+    return p_F
+
+
+@_jit
+def directions_between(p_FA1, p_FA2):
+    """robots.legs.LegGeometry.between for legs (n, 3): the unit directions from A1i to A2i
+    (n, 3) and the lengths (n,)."""
+    n_legs = p_FA1.shape[0]
+    u = np.empty((n_legs, 3))
+    lengths = np.empty(n_legs)
+    for i in range(n_legs):
+        d0, d1, d2 = p_FA2[i, 0] - p_FA1[i, 0], p_FA2[i, 1] - p_FA1[i, 1], p_FA2[i, 2] - p_FA1[i, 2]
+        length = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+        lengths[i] = length
+        u[i, 0], u[i, 1], u[i, 2] = d0 / length, d1 / length, d2 / length
+    return u, lengths
+
+
+@_jit
+def rigid_attachment_points(platform_points, x):
+    """robots.nacelles.RigidNacelle.attachment_points at one pose x (6,): A2i = p + R a_i,
+    R = rotation_from_rpy(x[3:6]) (n, 3)."""
+    R = rotation_from_rpy(x[3:6])
+    return points_in_frame(platform_points, R, x[:3])

@@ -1,0 +1,303 @@
+"""The compiled float kernels (drake_servo.math.kernels) against the NumPy formulas they stand in
+for (issue 17): each kernel to 1e-12 at random inputs, every block of every robot's loops at
+random configurations, the checks the formulas make (raised on the kernel path too), and that the
+loop does take the kernels."""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+
+import numpy as np
+import pytest
+
+from drake_servo.diagrams.scenario import Scenario, make_setup
+from drake_servo.diagrams.servo import build_servo_diagram
+from drake_servo.features.limbs import ImageLineLimbs, SphereLimbs, limb_servo_matrix
+from drake_servo.math import kernels
+from drake_servo.math.lines import (
+    camera_line_and_scale,
+    cylinder_limbs,
+    direction_from_limbs,
+    image_line_from_camera_line,
+)
+from drake_servo.math.pose import coordinate_rates, rotation_from_rpy
+from drake_servo.math.scalar import (
+    condition_numbers,
+    ill_conditioned,
+    kernels_disabled,
+    kernels_for,
+    least_squares_solution,
+    normalized,
+    solve,
+)
+from drake_servo.robots.camera import PinholeCamera
+from drake_servo.robots.description import available_robots
+from drake_servo.robots.legs import (
+    LegGeometry,
+    actuated_joint_rate_row,
+    direction_interaction,
+    rigid_nacelle_point_velocity_matrix,
+)
+from drake_servo.robots.model import UnreachablePoseError, _in_frame
+from drake_servo.robots.nacelles import RigidNacelle
+from drake_servo.systems.controller import TWIST_PORT
+
+TOLERANCE = 1e-12  # relative, in the 2-norm of each result
+LAWS = ("limbs", "directions", "pose")
+STATES = 10  # random configurations per robot and law
+
+
+def relative_error(a, b) -> float:
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    assert a.shape == b.shape
+    return float(np.linalg.norm(a - b) / max(np.linalg.norm(b), 1e-300))
+
+
+def both_ways(formula, *arguments):
+    """(the formula's result with the kernels, without them)."""
+    fast = formula(*arguments)
+    with kernels_disabled():
+        reference = formula(*arguments)
+    return fast, reference
+
+
+def assert_same(formula, *arguments):
+    fast, reference = both_ways(formula, *arguments)
+    if isinstance(reference, tuple | LegGeometry):
+        pairs = zip(
+            (fast.u_F, fast.length) if isinstance(fast, LegGeometry) else fast,
+            (reference.u_F, reference.length) if isinstance(reference, LegGeometry) else reference,
+            strict=True,
+        )
+    else:
+        pairs = [(fast, reference)]
+    for a, b in pairs:
+        assert relative_error(a, b) < TOLERANCE
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(17)
+
+
+def unit_rows(rng, *shape):
+    v = rng.normal(size=(*shape, 3))
+    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+CAMERA_K = np.array([[800.0, 0.3, 512.0], [0.0, 790.0, 390.0], [0.0, 0.0, 1.0]])
+
+
+# Each kernel against its formula ----------------------------------------------------------------
+def test_the_kernels_apply_to_one_loops_float_arrays_only():
+    assert kernels_for(np.zeros((6, 3)), ndim=2) is kernels
+    assert kernels_for(np.zeros((2, 6, 3)), ndim=2) is None  # a batch: the NumPy formula
+    assert kernels_for(np.zeros((6, 3), dtype=object), ndim=2) is None  # AutoDiffXd
+    assert kernels_for(np.zeros((6, 3), dtype=int), ndim=2) is None
+    with kernels_disabled():
+        assert kernels_for(np.zeros((6, 3)), ndim=2) is None
+    assert kernels_for(np.zeros((6, 3)), ndim=2) is kernels
+
+
+def test_line_and_cylinder_kernels_match_their_formulas(rng):
+    for _ in range(50):
+        u_C = unit_rows(rng, 6)
+        across = np.cross(u_C, unit_rows(rng, 6))  # axes 0.2 to 3 m from the optical centre
+        across *= rng.uniform(0.2, 3.0, (6, 1)) / np.linalg.norm(across, axis=-1, keepdims=True)
+        p_CA = across + rng.normal(size=(6, 1)) * u_C
+        assert_same(cylinder_limbs, p_CA, u_C, 0.05)
+        n_C = unit_rows(rng, 6, 2)
+        assert_same(image_line_from_camera_line, n_C, CAMERA_K)
+        assert_same(camera_line_and_scale, n_C, CAMERA_K)
+        assert_same(direction_from_limbs, n_C[:, 0], n_C[:, 1])
+        assert_same(normalized, rng.normal(size=(6, 2, 3)))
+        assert_same(normalized, rng.normal(size=(4, 3)))
+
+
+def test_limb_servo_matrix_kernel_matches_the_formula_for_both_limb_features(rng):
+    for features in (ImageLineLimbs(CAMERA_K), SphereLimbs(CAMERA_K, 0.8)):
+        for dof in (6, 4, 3):
+            for _ in range(20):
+                arguments = (
+                    unit_rows(rng, 6, 2),
+                    unit_rows(rng, 6, 2),
+                    features,
+                    unit_rows(rng, 6),
+                    rng.normal(size=(6, 3)) + np.array([0.0, 0.0, 2.0]),
+                    rng.normal(size=(6, 3, dof)),
+                    rng.normal(size=(6, 3, dof)),
+                )
+                assert_same(limb_servo_matrix, *arguments)
+
+
+def test_linear_algebra_kernels_match_their_formulas(rng):
+    for _ in range(50):
+        A, b = rng.normal(size=(36, 6)), rng.normal(size=36)
+        assert_same(least_squares_solution, A, b)
+        assert_same(condition_numbers, A)
+        D, q = rng.normal(size=(6, 6)), rng.normal(size=6)
+        assert_same(solve, D, q)
+        assert_same(condition_numbers, D)
+
+
+def test_ill_conditioned_decides_as_the_condition_number_does(rng):
+    """The kernel's bound skips the SVD only where it proves the matrix well conditioned: every
+    decision is the SVD's, also just above and below the limit and for singular matrices."""
+    limit = 1e6
+    U, _ = np.linalg.qr(rng.normal(size=(36, 6)))
+    V, _ = np.linalg.qr(rng.normal(size=(6, 6)))
+    for target in (1.0, 10.0, 1e3, limit / 3, limit * 0.999, limit * 1.001, 3 * limit, 1e12):
+        A = U @ np.diag(np.geomspace(1.0, 1.0 / target, 6)) @ V
+        fast, reference = both_ways(ill_conditioned, A, limit)
+        assert bool(fast) == bool(reference) == (condition_numbers(A) > limit)
+    for singular in (np.zeros((36, 6)), np.outer(rng.normal(size=36), rng.normal(size=6))):
+        assert bool(ill_conditioned(singular, limit))
+        assert np.isinf(condition_numbers(singular)) or condition_numbers(singular) > limit
+
+
+def test_pose_and_leg_kernels_match_their_formulas(rng):
+    for _ in range(50):
+        x, V = rng.normal(size=6), rng.normal(size=6)
+        x[4] = np.clip(x[4], -1.2, 1.2)  # away from the roll-pitch-yaw singularity
+        assert_same(rotation_from_rpy, x[3:])
+        assert_same(coordinate_rates, x, V, 6)
+        p_FA2, p_FA1 = rng.normal(size=(6, 3)), rng.normal(size=(6, 3))
+        for p_FR in (rng.normal(size=3), rng.normal(size=(1, 3)), rng.normal(size=(6, 3))):
+            assert_same(rigid_nacelle_point_velocity_matrix, p_FA2, p_FR)
+        u, G1 = unit_rows(rng, 6), rng.normal(size=(6, 3))
+        for dof in (6, 4, 3):
+            G12 = rng.normal(size=(6, 3, dof))
+            assert_same(actuated_joint_rate_row, u, G1, G12)
+            assert_same(direction_interaction, u, rng.uniform(0.5, 2.0, 6), G1, G12)
+            assert_same(direction_interaction, u, 1.3, G1, G12)
+        R = rotation_from_rpy(rng.normal(size=3))
+        assert_same(_in_frame, p_FA1, R, rng.normal(size=3))
+        assert_same(LegGeometry.between, p_FA1, p_FA2)
+        nacelle = RigidNacelle(list(rng.normal(size=(6, 3))), [None] * 6)
+        assert_same(nacelle.attachment_points, x)
+
+
+def test_pinhole_visibility_kernel_matches_the_formula(rng):
+    camera = PinholeCamera(CAMERA_K, 1024, 780, None)
+    points = rng.normal(size=(2000, 3)) * [1.0, 1.0, 1.0] + [0.0, 0.0, 0.5]
+    for margin in (0.0, 20.0):
+        fast, reference = both_ways(camera.sees, points, margin)
+        np.testing.assert_array_equal(fast, reference)
+        assert 0 < fast.sum() < len(points)  # points in front, behind and beside the image
+    fast, reference = both_ways(camera.sees, points.reshape(-1, 2, 3))
+    np.testing.assert_array_equal(fast, reference)
+
+
+def test_the_kernel_paths_raise_as_the_formulas_do(rng):
+    u = unit_rows(rng, 6)
+    inside = 0.01 * u + np.cross(u, [1.0, 0.0, 0.0]) * 0.001  # axes 1 mm from the centre
+    for path in (contextlib.nullcontext, kernels_disabled):
+        with path():
+            with pytest.raises(ValueError, match="inside a cylinder"):
+                cylinder_limbs(inside, u, 0.05)
+            with pytest.raises(ValueError, match="through the optical centre"):
+                cylinder_limbs(np.zeros((6, 3)), u, 0.05)
+            with pytest.raises(ValueError, match="zero vector"):
+                normalized(np.zeros((6, 3)))
+            with pytest.raises(ValueError, match="same plane"):
+                direction_from_limbs(u, u)
+
+
+# Every block of every robot's loops ---------------------------------------------------------------
+@functools.cache
+def loop(robot: str, law: str):
+    setup = make_setup(Scenario(robot=robot, law=law))
+    diagram = build_servo_diagram(setup, with_loggers=False)
+    return setup, diagram, diagram.CreateDefaultContext()
+
+
+BLOCK_OUTPUTS = {
+    "camera": ("image_limbs", "leg_visibility"),
+    "extraction": ("limbs", "leg_directions_C"),
+    "controller": (TWIST_PORT, "feature_error", "servo_status"),
+    "inverse_kinematics": ("actuated_joint_velocities",),
+}
+
+
+def loop_values(setup, diagram, context, x) -> dict[str, np.ndarray]:
+    """Every block output of the loop and the state derivatives at x."""
+    context.SetContinuousState(x)
+    values = {"derivatives": diagram.EvalTimeDerivatives(context).CopyToVector()}
+    for block, ports in BLOCK_OUTPUTS.items():
+        system = diagram.GetSubsystemByName(block)
+        block_context = system.GetMyContextFromRoot(context)
+        for port in ports:
+            values[f"{block}.{port}"] = system.GetOutputPort(port).Eval(block_context).copy()
+    estimation = diagram.GetSubsystemByName("estimation")
+    legs, G1, G12, D, M = estimation.GetOutputPort("estimated_kinematics").Eval(
+        estimation.GetMyContextFromRoot(context)
+    )
+    values |= {"legs.u": legs.u_F, "legs.A2": legs.p_FA2, "G1": G1, "G12": G12, "D": D, "M": M}
+    return values
+
+
+@pytest.mark.parametrize("robot", available_robots(variants=True))
+def test_every_block_matches_the_numpy_formulas_on_every_robot_and_law(robot):
+    """The blocks' outputs with and without kernels, 1e-12 relative, at random configurations
+    around each robot's goal, for the three laws; the twist, joint velocities and state
+    derivatives, which follow from a least-squares solution, to 1e-12 · cond(L̂)."""
+    rng = np.random.default_rng(sum(map(ord, robot)))
+    for law in LAWS:
+        setup, diagram, context = loop(robot, law)
+        spread = np.r_[np.full(3, 0.01), np.full(setup.model.dof - 3, 0.03)]
+        checked = 0
+        while checked < STATES:
+            x = setup.start + rng.uniform(-1.0, 1.0, setup.model.dof) * spread
+            try:
+                setup.model.check_reachable(x)
+            except UnreachablePoseError:
+                continue
+            fast = loop_values(setup, diagram, context, x)
+            with kernels_disabled():
+                reference = loop_values(setup, diagram, context, x)
+            # What follows from the least-squares twist differs by rounding amplified by
+            # cond(L̂) (the formulas' products are summed in another order).
+            controller = diagram.GetSubsystemByName("controller")
+            cond = condition_numbers(
+                controller.interaction_matrix(controller.GetMyContextFromRoot(context))
+            )
+            for name, value in reference.items():
+                solved = name in ("derivatives", f"controller.{TWIST_PORT}") or "inverse" in name
+                tolerance = TOLERANCE * (float(cond) if solved else 1.0)
+                assert relative_error(fast[name], value) < tolerance, (robot, law, name)
+            checked += 1
+
+
+def test_the_gough_stewart_limb_loop_takes_the_kernels(monkeypatch):
+    """The float loop goes through the kernels it was made for (none silently bypassed)."""
+    calls: dict[str, int] = {}
+    names = (
+        "cylinder_limbs",
+        "normalized_row_products",
+        "direction_from_limbs",
+        "limb_servo_matrix",
+        "condition_number_exceeds",
+        "least_squares_solution",
+        "solve",
+        "coordinate_rates_6",
+        "rigid_nacelle_point_velocity_matrix",
+        "actuated_joint_rate_rows",
+        "direction_interaction",
+        "pinhole_sees",
+        "points_in_frame",
+        "directions_between",
+        "rigid_attachment_points",
+    )
+    for name in names:
+        kernel = getattr(kernels, name)
+
+        def counted(*arguments, _kernel=kernel, _name=name):
+            calls[_name] = calls.get(_name, 0) + 1
+            return _kernel(*arguments)
+
+        monkeypatch.setattr(kernels, name, counted)
+    setup, diagram, context = loop("gough-stewart", "limbs")
+    context.SetContinuousState(setup.start)
+    diagram.EvalTimeDerivatives(context)
+    assert set(calls) == set(names)
