@@ -48,7 +48,7 @@ def cylinder_limbs(p_CA: np.ndarray, u_C: np.ndarray, radius) -> np.ndarray:
     docs/conventions.md §Limb signs), and n¹ × n² is anti-parallel to u. Returns shape
     (..., 2, 3): [n¹, n²].
     """
-    if compiled := kernels_for(p_CA, u_C, ndim=2):
+    if isinstance(radius, float | int) and (compiled := kernels_for(p_CA, u_C, ndim=2)):
         limbs, distance = compiled.cylinder_limbs(p_CA, u_C, float(radius))
         _check_limbs_exist(distance, radius)
         return limbs

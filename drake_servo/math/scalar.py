@@ -32,8 +32,8 @@ def kernels_for(*arrays: np.ndarray, ndim: int) -> ModuleType | None:
     and the kernels not turned off (:func:`kernels_disabled`); else None (the NumPy formula)."""
     if not _KERNELS["enabled"]:
         return None
-    for a in arrays:
-        if not isinstance(a, np.ndarray) or a.dtype != np.float64 or a.ndim != ndim:
+    for a in arrays:  # identity tests: this runs tens of times per loop evaluation
+        if type(a) is not np.ndarray or a.dtype.type is not np.float64 or a.ndim != ndim:
             return None
     if "module" not in _KERNELS:
         from drake_servo.math import kernels
