@@ -43,20 +43,20 @@ def _minor(version: str) -> str:
 
 def test_the_readme_lists_the_versions_this_runs_on():
     """The README's table of supported versions has a row for this interpreter and what pip
-    installed beside it (drake exactly; NumPy, SciPy and OpenCV to the minor version)."""
+    installed beside it (drake exactly; NumPy, SciPy, OpenCV and numba to the minor version)."""
     import sys
     from importlib.metadata import version
 
     readme = (DOCS.parent / "README.md").read_text()
     table = readme.split("### Supported versions", 1)[1].split("\n\n")[2]
     rows = {
-        tuple(cell.strip() for cell in line.strip("|").split("|"))[:5]
+        tuple(cell.strip() for cell in line.strip("|").split("|"))[:6]
         for line in table.splitlines()
     }
     here = (
         f"{sys.version_info.major}.{sys.version_info.minor}",
         version("drake"),
-        *(_minor(version(p)) for p in ("numpy", "scipy", "opencv-python-headless")),
+        *(_minor(version(p)) for p in ("numpy", "scipy", "opencv-python-headless", "numba")),
     )
     assert here in rows, f"README.md's supported versions lack {here}: add the row"
 

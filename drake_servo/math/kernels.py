@@ -27,6 +27,14 @@ def _cross(a0, a1, a2, b0, b1, b2):
 
 
 @_jit
+def _store_unit(u, lengths, i, d0, d1, d2):
+    """Row i of u ← d/‖d‖, lengths[i] ← ‖d‖."""
+    length = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+    lengths[i] = length
+    u[i, 0], u[i, 1], u[i, 2] = d0 / length, d1 / length, d2 / length
+
+
+@_jit
 def cylinder_limbs(p_CA, u_C, radius):
     """math.lines.cylinder_limbs (3.8)–(3.9) for legs (n, 3): the limbs (n, 2, 3) and
     each axis's distance to the optical centre (n,) (the caller checks them against R)."""
@@ -79,9 +87,7 @@ def direction_from_limbs(n1_C, n2_C):
     lengths = np.empty(n_legs)
     for i in range(n_legs):
         c0, c1, c2 = _cross(n1_C[i, 0], n1_C[i, 1], n1_C[i, 2], n2_C[i, 0], n2_C[i, 1], n2_C[i, 2])
-        length = np.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
-        lengths[i] = length
-        u[i, 0], u[i, 1], u[i, 2] = -c0 / length, -c1 / length, -c2 / length
+        _store_unit(u, lengths, i, -c0, -c1, -c2)
     return u, lengths
 
 
@@ -301,9 +307,7 @@ def directions_between(p_FA1, p_FA2):
     lengths = np.empty(n_legs)
     for i in range(n_legs):
         d0, d1, d2 = p_FA2[i, 0] - p_FA1[i, 0], p_FA2[i, 1] - p_FA1[i, 1], p_FA2[i, 2] - p_FA1[i, 2]
-        length = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-        lengths[i] = length
-        u[i, 0], u[i, 1], u[i, 2] = d0 / length, d1 / length, d2 / length
+        _store_unit(u, lengths, i, d0, d1, d2)
     return u, lengths
 
 
