@@ -4,14 +4,13 @@ One evaluation of the six-block Gough-Stewart limb loop (camera, extraction, est
 controller, IK, plant: ``EvalTimeDerivatives`` at a new state), with the compiled float kernels
 (drake_servo.math.kernels) and without them (the NumPy formulas alone), and one integrator step
 of the default run, against one step of the toolbox's IBVS (4 points), IBVS_l (3 lines) and PBVS (4
-points and a pose estimate), graphics off. Rounds alternate: ours in this process, then the
-toolbox's in its own virtual environment (``benchmarks/mvtb_steps.py``; its opencv-python and
-opencv-contrib-python clash with our opencv-python-headless), made on first use with the version
-pinned in pyproject.toml's ``mvtb-benchmark`` extra (with this interpreter's Python version) and
-reused after. Prints each round's ratios
-and their medians.
+points and a pose estimate), graphics off. Rounds alternate blocks of ours, in this process, and
+blocks of the toolbox's, in its own virtual environment (``benchmarks/mvtb_steps.py --serve``; its
+opencv-python and opencv-contrib-python clash with our opencv-python-headless), made on first use
+with the version pinned in pyproject.toml's ``mvtb-benchmark`` extra (with this interpreter's
+Python version) and reused after. Prints the median costs and the median of each round's ratios.
 
-    python benchmarks/versus_mvtb.py [--rounds 5] [--venv DIR] [--json]
+    python benchmarks/versus_mvtb.py [--rounds 60] [--venv DIR] [--json]
 """
 
 from __future__ import annotations
@@ -43,8 +42,11 @@ DEFAULT_VENV = (
     / "drake_servo"
     / f"mvtb-venv-py{sys.version_info[0]}.{sys.version_info[1]}"
 )
-EVALUATIONS = 1000  # loop evaluations per round, timed in blocks
+# Each round: a block of BLOCK loop evaluations with the kernels, one without, then one block
+# of each toolbox case (mvtb_steps.BLOCK steps), milliseconds apart, so that the machine's slow
+# phases (seconds long here) hit both sides of a ratio alike; a default run every STEP_EVERY.
 BLOCK = 50
+STEP_EVERY = 10
 
 
 def toolbox_requirement() -> list[str]:
@@ -75,53 +77,68 @@ def toolbox_python(folder: Path) -> Path:
     return python
 
 
-def toolbox_round(python: Path) -> dict[str, float]:
-    """One round of the toolbox's steps, µs per step."""
-    out = subprocess.run(
-        [str(python), str(HERE / "mvtb_steps.py")],
-        capture_output=True,
-        text=True,
-        check=True,
-        env=_toolbox_environment(),
-    )
-    return json.loads(out.stdout.strip().splitlines()[-1])
+class Toolbox:
+    """The toolbox's side, serving one block of each case per request (mvtb_steps.py --serve)."""
+
+    def __init__(self, python: Path) -> None:
+        self.process = subprocess.Popen(
+            [str(python), str(HERE / "mvtb_steps.py"), "--serve"],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            text=True,
+            env=_toolbox_environment(),
+        )
+
+    def block(self) -> dict[str, float]:
+        """µs per step of one block of each case."""
+        self.process.stdin.write("block\n")
+        self.process.stdin.flush()
+        while not (line := self.process.stdout.readline()).startswith("{"):  # the examples print
+            if not line:
+                raise RuntimeError("the toolbox's side stopped")
+        return json.loads(line)
+
+    def close(self) -> None:
+        self.process.stdin.close()
+        self.process.wait()
 
 
 def loop_evaluation_us(diagram, context, states) -> float:
-    """Median µs of one closed-loop evaluation (a new state invalidates every cached value)."""
-    costs = []
-    for block in range(0, len(states), BLOCK):
-        start = time.perf_counter()
-        for x in states[block : block + BLOCK]:
-            context.SetContinuousState(x)
-            diagram.EvalTimeDerivatives(context)
-        costs.append(1e6 * (time.perf_counter() - start) / BLOCK)
-    return statistics.median(costs)
+    """µs per closed-loop evaluation over ``states`` (a new state invalidates every cached
+    value)."""
+    start = time.perf_counter()
+    for x in states:
+        context.SetContinuousState(x)
+        diagram.EvalTimeDerivatives(context)
+    return 1e6 * (time.perf_counter() - start) / len(states)
 
 
 def main() -> None:
     arguments = argparse.ArgumentParser(description=__doc__)
-    arguments.add_argument("--rounds", type=int, default=5)
+    arguments.add_argument("--rounds", type=int, default=60)
     arguments.add_argument("--venv", type=Path, default=DEFAULT_VENV)
     arguments.add_argument("--json", action="store_true")
     args = arguments.parse_args()
-    python = toolbox_python(args.venv)
+    toolbox = Toolbox(toolbox_python(args.venv))
 
     scenario = Scenario()
     setup = make_setup(scenario)
     diagram = build_servo_diagram(setup, with_loggers=False)
     context = diagram.CreateDefaultContext()
     rng = np.random.default_rng(0)
-    states = [setup.start + 1e-3 * rng.normal(size=setup.model.dof) for _ in range(EVALUATIONS)]
-    loop_evaluation_us(diagram, context, states[:BLOCK])  # warm-up
+    states = [setup.start + 1e-3 * rng.normal(size=setup.model.dof) for _ in range(BLOCK)]
+    loop_evaluation_us(diagram, context, states)  # warm-up (and the kernels loaded)
     rounds = []
-    for _ in range(args.rounds):
+    for k in range(args.rounds):
         ours = {"loop evaluation": loop_evaluation_us(diagram, context, states)}
         with kernels_disabled():
             ours["loop evaluation, NumPy only"] = loop_evaluation_us(diagram, context, states)
-        summary = simulate(scenario, setup).summary
-        ours["integrator step"] = 1e6 * summary["wall_time_s"] / summary["integrator_steps"]
-        rounds.append({"ours": ours, "toolbox": toolbox_round(python)})
+        if k % STEP_EVERY == 0:  # an integrator step: the mean over one default run
+            summary = simulate(scenario, setup).summary
+            step = 1e6 * summary["wall_time_s"] / summary["integrator_steps"]
+        ours["integrator step"] = step
+        rounds.append({"ours": ours, "toolbox": toolbox.block()})
+    toolbox.close()
     ratios = {
         f"{mine} / {theirs}": statistics.median(
             r["ours"][mine] / r["toolbox"][theirs] for r in rounds
@@ -138,12 +155,11 @@ def main() -> None:
     if args.json:
         print(json.dumps(report, indent=2))
         return
-    print(f"{report['scenario']}, {report['machine']}, {args.rounds} alternated rounds (µs):")
-    for k, r in enumerate(rounds, 1):
-        cells = ", ".join(
-            f"{name} {cost:.0f}" for name, cost in {**r["ours"], **r["toolbox"]}.items()
-        )
-        print(f"  round {k}: {cells}")
+    print(f"{report['scenario']}, {report['machine']}, {args.rounds} alternated rounds")
+    print("median µs per evaluation or step:")
+    for side in ("ours", "toolbox"):
+        for name in rounds[0][side]:
+            print(f"  {name:34s} {statistics.median(r[side][name] for r in rounds):7.0f}")
     print("median ratios:")
     for name, ratio in ratios.items():
         print(f"  {name:34s} {ratio:6.2f}")

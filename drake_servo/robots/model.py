@@ -145,6 +145,7 @@ class ParallelRobotModel:
         self.nacelle = NACELLES[d.nacelle.kind](
             [leg.platform_point for leg in legs], [leg.nacelle_lever for leg in legs]
         )
+        self._last_joint_ends: tuple = (None, None)  # see _joint_ends_B
 
     # Per-leg arrays that a batch of estimated models may stack (see :meth:`stacked`).
     PER_LEG_ARRAYS = ("base_points_B", "lengths", "bar_offsets_B")
@@ -159,7 +160,9 @@ class ParallelRobotModel:
             different = [
                 name
                 for name, value in vars(reference).items()
-                if name not in cls.PER_LEG_ARRAYS and not _same(value, vars(other)[name])
+                if name not in cls.PER_LEG_ARRAYS
+                and not name.startswith("_")  # caches (_joint_ends_B)
+                and not _same(value, vars(other)[name])
             ]
             if different:
                 raise ValueError(
@@ -167,6 +170,7 @@ class ParallelRobotModel:
                     f"not in {', '.join(different)}"
                 )
         model = copy.copy(reference)
+        model._last_joint_ends = (None, None)
         for name in cls.PER_LEG_ARRAYS:
             setattr(model, name, np.stack([getattr(m, name) for m in models]))
         return model
@@ -227,6 +231,19 @@ class ParallelRobotModel:
 
     def _legs_and_joints(self, x, X_FB: RigidTransform | None):
         """(legs, q) at coordinates x, with one inverse-kinematics solve."""
+        p_BA1, p_BA2, q = self._joint_ends_B(x)
+        if X_FB is not None:
+            R_FB, p_FB = frame_arrays(X_FB)
+            p_BA1, p_BA2 = _in_frame(p_BA1, R_FB, p_FB), _in_frame(p_BA2, R_FB, p_FB)
+        return LegGeometry.between(p_BA1, p_BA2), q
+
+    def _joint_ends_B(self, x):
+        """(A1i, A2i, q) in B at coordinates x. For one loop's float x (math.scalar.kernels_for)
+        the last result is kept, read-only: the camera and the plant ask for the same pose in
+        turn at each evaluation of the loop."""
+        key = x.tobytes() if kernels_for(x, ndim=1) else None
+        if key is not None and self._last_joint_ends[0] == key:
+            return self._last_joint_ends[1]
         p_BA2_nacelle = self._nacelle_points_B(x)
         q0 = self._main_joint_positions(p_BA2_nacelle)
         p_BA1 = self.arm_ends_B(q0)
@@ -237,10 +254,11 @@ class ParallelRobotModel:
             q = np.stack([q0, alpha], axis=-1).reshape(*q0.shape[:-1], -1)
         else:
             q = q0
-        if X_FB is not None:
-            R_FB, p_FB = frame_arrays(X_FB)
-            p_BA1, p_BA2 = _in_frame(p_BA1, R_FB, p_FB), _in_frame(p_BA2, R_FB, p_FB)
-        return LegGeometry.between(p_BA1, p_BA2), q
+        if key is not None:
+            for a in (p_BA1, p_BA2, q):
+                a.flags.writeable = False
+            self._last_joint_ends = (key, (p_BA1, p_BA2, q))
+        return p_BA1, p_BA2, q
 
     def legs_from_joints(
         self, q, u_F: np.ndarray, X_FB: RigidTransform, observed: tuple[int, ...] = ()
