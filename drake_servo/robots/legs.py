@@ -49,7 +49,9 @@ def rigid_nacelle_point_velocity_matrix(p_FA2: np.ndarray, p_FR: np.ndarray) -> 
     (4.9), (4.10) and (4.12) print A1i in place of A2i; only A2i gives the right M_i
     (docs/conventions.md §Print corrections).
     """
-    if (compiled := kernels_for(p_FA2, ndim=2)) and kernels_for(np.asarray(p_FR), ndim=p_FR.ndim):
+    p_FR = np.asarray(p_FR)
+    compiled = kernels_for(p_FA2, ndim=2) and kernels_for(p_FR, ndim=p_FR.ndim)
+    if compiled and p_FR.ndim <= 2 and p_FR.size in (3, p_FA2.size):  # one R, or one per leg
         return compiled.rigid_nacelle_point_velocity_matrix(p_FA2, p_FR.reshape(-1, 3))
     S = -skew(p_FA2 - p_FR)
     G12 = np.empty((*S.shape[:-1], 6), dtype=S.dtype)
