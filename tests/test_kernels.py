@@ -301,3 +301,21 @@ def test_the_gough_stewart_limb_loop_takes_the_kernels(monkeypatch):
     context.SetContinuousState(setup.start)
     diagram.EvalTimeDerivatives(context)
     assert set(calls) == set(names)
+
+
+def test_the_true_legs_are_kept_for_one_pose_only_and_read_only():
+    """The camera and the plant ask the model for the legs at the same pose in turn: the second
+    ask returns the first's arrays, read-only; another pose, or the NumPy path, computes anew."""
+    setup, _, _ = loop("gough-stewart", "limbs")
+    model = setup.model
+    x = setup.start.copy()
+    first = model.joint_positions(x)
+    assert model.joint_positions(x.copy()) is first
+    assert not first.flags.writeable
+    y = x + 1e-3
+    assert model.joint_positions(y) is not first
+    np.testing.assert_array_equal(model.joint_positions(x), first)
+    with kernels_disabled():
+        fresh = model.joint_positions(x)
+    assert fresh is not first and fresh.flags.writeable
+    np.testing.assert_allclose(fresh, first, rtol=1e-14)

@@ -71,7 +71,7 @@ def ServoController_(T):
             self.samples = sample_axes(samples)
             count = samples or 1
             n = model.leg_count
-            # The row weights and stop reasons when every leg's features are valid.
+            # The row weights when every leg's features are valid (shared, read-only).
             self._all_rows = np.ones((*self.samples, task.error_size))
             self._all_rows.flags.writeable = False
             self._count = count
