@@ -227,8 +227,8 @@ def coordinate_rates_6(x, V):
 
 @_jit
 def rigid_nacelle_point_velocity_matrix(p_FA2, p_FR):
-    """robots.legs.rigid_nacelle_point_velocity_matrix for legs (n, 3) and one point R
-    one per leg, as rows (1, 3) or (n, 3): [I, −[A2i − R]×] (n, 3, 6)."""
+    """robots.legs.rigid_nacelle_point_velocity_matrix for legs (n, 3) and the twist's point R,
+    one (1, 3) or one per leg (n, 3): [I, −[A2i − R]×] (n, 3, 6)."""
     n_legs = p_FA2.shape[0]
     G12 = np.zeros((n_legs, 3, 6))
     for i in range(n_legs):
