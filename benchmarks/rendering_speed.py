@@ -1,25 +1,28 @@
 """Benchmark of the rendered camera, the feature extraction and the rendered closed loop (not a
 test): frames per second at 640×480 and 1024×780, with the cost of each block per frame, on one
-core.
+core (or both: ``--cores 2``, where Mesa's llvmpipe rasterizes on two threads).
 
-    python benchmarks/rendering_speed.py [--frames 90] [--core N] [--renderer vtk|gl] [--json]
+    python benchmarks/rendering_speed.py [--frames 90] [--renderer auto|vtk|gl] [--cores 1|2]
+        [--json]
 
 The Gough-Stewart platform moves from the robot file's start pose to its goal; each frame is
 posed, rendered (RgbdSensor, RenderEngineVtk or, with ``--renderer gl`` and an X display,
-RenderEngineGl), converted to grey and tracked from the previous
-frame (lost legs restarted from the prediction at the previous pose). The 640×480 camera is the
-thesis's camera scaled to 640 px wide (same field of view across, cropped to 480 rows). A second
-figure runs the same motion through the Drake systems (rendered camera → LimbExtractor, 30
+RenderEngineGl; "auto" takes GL where a display runs), converted to grey and tracked from the
+previous frame (lost legs restarted from the prediction at the previous pose). The 640×480 camera
+is the thesis's camera scaled to 640 px wide (same field of view across, cropped to 480 rows). A
+second figure runs the same motion through the Drake systems (rendered camera → LimbExtractor, 30
 frames/s) with the Simulator, which adds the framework's own overhead. The target's pose (dots
-+ PnP) is timed on the same frames. Last, the whole rendered closed loop (render, limb tracking,
-target PnP, extraction, controller, IK, plant; ``drake-servo simulate --camera rendered``) of the
-Gough-Stewart's limb law runs ``--frames`` frames at 30 frames/s at the robot file's 1024×780,
-with supersampling 1 and 2 (the default).
++ PnP) is timed on the same frames. Last, the whole rendered closed loop (render, extraction,
+controller, IK, plant; ``drake-servo simulate --camera rendered``) of the Gough-Stewart runs
+``--frames`` frames at 30 frames/s at both sizes: the limb law with point sampling and with
+supersampling 2 (its default, over the whole image), the pose law with supersampling 2 over the
+target's window (its default) and over the whole image.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses as dc
 import itertools
 import json
 import os
@@ -34,10 +37,10 @@ from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from drake_servo.analysis.simulation import simulate
-from drake_servo.diagrams.scenario import Scenario
+from drake_servo.diagrams.scenario import Scenario, make_setup
 from drake_servo.features.limb_tracking import restart_invalid, track_limbs
 from drake_servo.features.target_detection import estimate_target_pose
-from drake_servo.rendering.engines import RENDER_ENGINES
+from drake_servo.rendering.engines import RENDER_ENGINES, resolve_render_engine
 from drake_servo.robots.camera import PinholeCamera
 from drake_servo.robots.description import load_robot_description
 from drake_servo.robots.model import ParallelRobotModel
@@ -115,29 +118,46 @@ def simulated_frames_per_second(model, camera, start, goal, frames: int, rendere
     return frames / (time.perf_counter() - begin)
 
 
-def closed_loop_frames_per_second(frames: int, supersampling: int, renderer: str) -> float:
-    """Frames per wall second of the rendered Gough-Stewart limb loop (30 frames/s)."""
+# The rendered closed loops timed: (law, supersampling, region).
+CLOSED_LOOPS = (
+    ("limbs", 1, "image"),
+    ("limbs", 2, "image"),
+    ("pose", 2, "target"),
+    ("pose", 2, "image"),
+)
+
+
+def closed_loop_frames_per_second(
+    frames: int, law: str, supersampling: int, region: str, renderer: str, camera
+) -> float:
+    """Frames per wall second of the rendered Gough-Stewart loop of ``law`` (30 frames/s) seen
+    by ``camera`` (the robot file's, or scaled)."""
     scenario = Scenario(
+        law=law,
         camera="rendered",
         supersampling=supersampling,
+        supersampling_region=region,
         renderer=renderer,
         frame_rate_hz=30.0,
         duration=(frames - 1) / 30.0,
     )
-    summary = simulate(scenario).summary
+    setup = dc.replace(make_setup(scenario), camera=camera, estimated_camera=camera)
+    summary = simulate(scenario, setup).summary
     return frames / summary["wall_time_s"]
 
 
 def main() -> None:
     arguments = argparse.ArgumentParser(description=__doc__)
     arguments.add_argument("--frames", type=int, default=90)
-    arguments.add_argument("--core", type=int, default=max(os.sched_getaffinity(0)))
+    arguments.add_argument("--cores", type=int, choices=(1, 2), default=1)
     arguments.add_argument(
-        "--renderer", choices=RENDER_ENGINES, default="vtk", help="gl needs an X display (Xvfb)"
+        "--renderer", choices=RENDER_ENGINES, default="auto", help="gl needs an X display (Xvfb)"
     )
     arguments.add_argument("--json", action="store_true")
     args = arguments.parse_args()
-    os.sched_setaffinity(0, {args.core})
+    cores = sorted(os.sched_getaffinity(0))[-args.cores :]
+    os.sched_setaffinity(0, cores)
+    renderer = resolve_render_engine(args.renderer)
 
     d = load_robot_description("gough-stewart")
     model = ParallelRobotModel(d)
@@ -145,32 +165,34 @@ def main() -> None:
     start, goal = np.asarray(d.start), np.asarray(d.goal)
     poses = [start + (goal - start) * k / (args.frames - 1) for k in range(args.frames)]
     report = {
-        "machine": f"{platform.machine()}, Python {platform.python_version()}, core {args.core}",
-        "renderer": args.renderer,
+        "machine": f"{platform.machine()}, Python {platform.python_version()}, cores {cores}",
+        "renderer": renderer,
     }
     for width, height in ((640, 480), (1024, 780)):
         cam = (
             camera if width == camera.width else camera.scaled(width / camera.width, width, height)
         )
-        costs = block_costs(model, cam, poses, args.renderer)
+        costs = block_costs(model, cam, poses, renderer)
         total = sum(costs.values())
         report[f"{width}x{height}"] = {
             "milliseconds_per_block": costs,
             "milliseconds_per_frame": total,
             "frames_per_second": 1e3 / total,
             "frames_per_second_in_simulator": simulated_frames_per_second(
-                model, cam, start, goal, args.frames, args.renderer
+                model, cam, start, goal, args.frames, renderer
             ),
+            "closed_loop_frames_per_second": {
+                f"{law}, supersampling {s} ({region})": closed_loop_frames_per_second(
+                    args.frames, law, s, region, renderer, cam
+                )
+                for law, s, region in CLOSED_LOOPS
+            },
         }
-    report["closed_loop_1024x780_frames_per_second"] = {
-        f"supersampling {s}": closed_loop_frames_per_second(args.frames, s, args.renderer)
-        for s in (1, 2)
-    }
     if args.json:
         print(json.dumps(report, indent=2))
         return
     print(
-        f"rendered camera ({args.renderer}) + limb extraction, {args.frames} frames start → goal, "
+        f"rendered camera ({renderer}) + limb extraction, {args.frames} frames start → goal, "
         f"{report['machine']}"
     )
     for size in ("640x480", "1024x780"):
@@ -181,10 +203,8 @@ def main() -> None:
         )
         for name, cost in r["milliseconds_per_block"].items():
             print(f"    {name:12s} {cost:6.2f} ms")
-    for name, fps in report["closed_loop_1024x780_frames_per_second"].items():
-        print(
-            f"  rendered closed loop (Gough-Stewart, limbs), 1024x780, {name}: {fps:.1f} frames/s"
-        )
+        for name, fps in r["closed_loop_frames_per_second"].items():
+            print(f"    rendered closed loop (Gough-Stewart), {name}: {fps:.1f} frames/s")
 
 
 if __name__ == "__main__":

@@ -36,6 +36,7 @@ from drake_servo.diagrams.scenario import (
 from drake_servo.rendering.engines import RENDER_ENGINES
 from drake_servo.robots.description import RobotFileError, available_robots
 from drake_servo.robots.model import SingularConfigurationError, UnreachablePoseError
+from drake_servo.systems.rendered_camera import SUPERSAMPLING_REGIONS
 
 # Exit statuses, the same for every subcommand.
 EXIT_DONE = 0  # the job did what it says
@@ -249,11 +250,19 @@ def _add_scenario_options(parser: argparse.ArgumentParser) -> None:
         help="rendered camera: subpixels per pixel side, each pixel their mean (default 2)",
     )
     parser.add_argument(
+        "--supersampling-region",
+        default=None,
+        choices=SUPERSAMPLING_REGIONS,
+        help="rendered camera: where --supersampling applies, the whole image or the target's "
+        "window (only when the target is measured); default: where the law measures, the "
+        "target's window for the pose law with a pinhole camera, else the whole image",
+    )
+    parser.add_argument(
         "--renderer",
         default=None,
         choices=RENDER_ENGINES,
-        help="rendered camera: Drake's render engine, vtk (default) or gl (faster; needs an X "
-        "display, e.g. Xvfb)",
+        help="rendered camera: Drake's render engine, auto (default: gl where an X display is "
+        "available, else vtk), vtk or gl (faster; needs an X display, e.g. Xvfb)",
     )
     parser.add_argument(
         "--plant",
@@ -289,6 +298,8 @@ def _check_scenario_options(args: argparse.Namespace) -> None:
         raise BadInputError("--supersampling applies to --camera rendered only")
     if args.renderer is not None and not rendered:
         raise BadInputError("--renderer applies to --camera rendered only")
+    if args.supersampling_region is not None and not rendered:
+        raise BadInputError("--supersampling-region applies to --camera rendered only")
     if args.no_friction and args.plant != "dynamic":
         raise BadInputError("--no-friction applies to --plant dynamic only")
     if args.sampled_camera and rendered:
@@ -313,7 +324,8 @@ def _scenario(args: argparse.Namespace) -> Scenario:
         sampled_camera=args.sampled_camera,
         camera=args.camera,
         supersampling=args.supersampling or 2,
-        renderer=args.renderer or "vtk",
+        supersampling_region=args.supersampling_region,
+        renderer=args.renderer or "auto",
         plant=args.plant,
         friction=not args.no_friction,
         frame_rate_hz=args.frame_rate,

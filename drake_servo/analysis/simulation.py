@@ -218,6 +218,8 @@ def _result(
         "law": setup.law,
         "camera": "rendered" if setup.rendered_camera else "analytic",
         "renderer": setup.renderer if setup.rendered_camera else None,
+        "supersampling": setup.supersampling if setup.rendered_camera else None,
+        "supersampling_region": setup.supersampling_region if setup.rendered_camera else None,
         "gain": setup.gain,
         "adaptive_gain": list(setup.adaptive_gain) or None,
         "joint_sensors": setup.joint_sensors,

@@ -73,7 +73,7 @@ class RenderedFrontEnd:
 
     camera: RenderedCamera | RenderedOmniCamera
     limb_extractor: LimbExtractor | OmniLimbExtractor
-    target_estimator: TargetPoseEstimator
+    target_estimator: TargetPoseEstimator | None
 
 
 def estimated_start(setup: ServoSetup) -> np.ndarray:
@@ -113,19 +113,30 @@ def measure_in_image(grey: np.ndarray, model, camera, x) -> tuple:
     return tracks, measure_target(grey, model, camera, x)
 
 
-def rendered_goal_features(setup: ServoSetup) -> TaughtFeatures:
+def camera_options(setup: ServoSetup, target_measured: bool) -> dict:
+    """The rendered camera's supersampling, region and engine for ``setup``: with the region
+    "target" and the target not measured, nothing is supersampled."""
+    region = setup.supersampling_region
+    supersampling = setup.supersampling if target_measured or region == "image" else 1
+    return {
+        "supersampling": supersampling,
+        "renderer": setup.renderer,
+        **({} if setup.camera_model == "unified" else {"supersampling_region": region}),
+    }
+
+
+def rendered_goal_features(setup: ServoSetup, target_measured: bool = True) -> TaughtFeatures:
     """Teaching by showing: the limbs and the target pose measured in an image rendered at the
     goal (TRUE geometry and camera), by extraction that believes in the ESTIMATED ones.
 
     A leg not measured in the goal image (hidden, or out of the image there) gets the desired
     limbs the estimated model predicts at the goal instead; it is servoed on those while it is
     measured. Raises ScenarioError when no leg (leg laws) or not the target (pose law) is
-    measured there: such a law cannot be taught.
+    measured there: such a law cannot be taught. The goal image is rendered as the loop's
+    (:func:`camera_options`, ``target_measured`` as in the loop).
     """
     build = build_rendered_omni_camera if setup.camera_model == "unified" else build_rendered_camera
-    diagram = build(
-        setup.model, setup.camera, supersampling=setup.supersampling, renderer=setup.renderer
-    )
+    diagram = build(setup.model, setup.camera, **camera_options(setup, target_measured))
     context = diagram.CreateDefaultContext()
     diagram.GetInputPort("platform_pose").FixValue(context, setup.goal)
     grey = grey_image(diagram.GetOutputPort("color_image").Eval(context))
@@ -191,14 +202,22 @@ def _add_limb_extractor(
     return extractor
 
 
+def measures_target(setup: ServoSetup, recording: bool) -> bool:
+    """Whether the rendered loop measures the target's pose: for the pose law, or for a frame
+    recording (which draws it)."""
+    return setup.law == "pose" or recording
+
+
 def add_rendered_front_end(
     builder: DiagramBuilder,
     setup: ServoSetup,
     platform_pose: OutputPort,
     joint_positions: OutputPort,
+    target_measured: bool = True,
 ) -> RenderedFrontEnd:
-    """Add the rendered camera (named ``camera``), the ``limb_extractor`` and the
-    ``target_estimator`` of :mod:`this module <drake_servo.diagrams.rendered>`.
+    """Add the rendered camera (named ``camera``), the ``limb_extractor`` and, with
+    ``target_measured``, the ``target_estimator`` of :mod:`this module
+    <drake_servo.diagrams.rendered>`.
 
     With the joint sensors, a ``limb_predictor`` restarts the tracking of every lost leg from
     the limbs the estimated model predicts at the joint values (forward kinematics). An omni
@@ -215,11 +234,12 @@ def add_rendered_front_end(
         setup.camera,
         platform_pose,
         name="camera",
-        supersampling=setup.supersampling,
-        renderer=setup.renderer,
+        **camera_options(setup, target_measured),
     )
     add_extractor = _add_omni_limb_extractor if omni else _add_limb_extractor
     extractor = add_extractor(builder, setup, camera, joint_positions)
+    if not target_measured:
+        return RenderedFrontEnd(camera, extractor, None)
     model_hat, camera_hat = setup.estimated_model, setup.estimated_camera
     R_CP, p_CP = analytic_target_pose(model_hat, camera_hat, estimated_start(setup))
     estimator = builder.AddNamedSystem(

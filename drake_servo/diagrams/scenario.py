@@ -11,7 +11,7 @@ from pydrake.systems.analysis import SimulatorConfig
 from drake_servo.features.target_detection import DEFAULT_DOT_PARAMETERS, predicted_dot_radius_px
 from drake_servo.features.tasks import AdaptiveGain
 from drake_servo.math.pose import COORDINATE_NAMES
-from drake_servo.rendering.engines import check_render_engine
+from drake_servo.rendering.engines import resolve_render_engine
 from drake_servo.robots.camera import (
     CameraStack,
     PinholeCamera,
@@ -26,6 +26,7 @@ from drake_servo.systems.camera import (
     analytic_target_pose,
     analytic_target_visibility,
 )
+from drake_servo.systems.rendered_camera import SUPERSAMPLING_REGIONS
 
 LAWS = ("limbs", "directions", "pose")
 
@@ -92,8 +93,15 @@ class Scenario:
         supersampling: a rendered camera's subpixels per pixel side: each pixel is the mean of
             s × s rendered samples (area integration, as a real sensor; 1 = point sampling, whose
             staircase edges double the PnP errors; the cost grows as s²).
-        renderer: a rendered camera's render engine: "vtk" (RenderEngineVtk, no display
-            needed) or "gl" (RenderEngineGl, faster; needs an X display, e.g. Xvfb).
+        supersampling_region: where the supersampling applies: "image", the whole image, or
+            "target", the target's window only, where the pose law's PnP reads (the rest at
+            point sampling; nothing is supersampled when the target is not measured); None: where
+            the law measures, the target's window for the pose law with a pinhole camera, the
+            whole image otherwise (the limbs span it; an omnidirectional camera's cube of views
+            is supersampled whole).
+        renderer: a rendered camera's render engine: "auto" (GL where an X display is
+            available, else VTK), "vtk" (RenderEngineVtk, no display needed) or "gl"
+            (RenderEngineGl, faster; needs an X display, e.g. Xvfb).
         plant: "kinematic", joints that follow their velocity set-points exactly
             (systems.plant.KinematicPlant); "dynamic", the robot file's MultibodyPlant behind
             the joints' velocity loops (dynamics.plant.DynamicPlant; its ``dynamics`` section).
@@ -128,7 +136,8 @@ class Scenario:
     noise_seed: int = 0
     camera: str = "analytic"
     supersampling: int = 2
-    renderer: str = "vtk"
+    supersampling_region: str | None = None
+    renderer: str = "auto"
     plant: str = "kinematic"
     friction: bool = True
     frame_rate_hz: float | None = None
@@ -166,7 +175,8 @@ class ServoSetup:
     latency_frames: int = 0
     rendered_camera: bool = False
     supersampling: int = 2
-    renderer: str = "vtk"
+    supersampling_region: str = "image"
+    renderer: str = "vtk"  # the engine used: "vtk" or "gl"
     plant: str = "kinematic"
     friction: bool = True
     observed_legs: tuple[int, ...] = ()  # 0-based; () = every leg
@@ -243,8 +253,13 @@ def stacked_setup(setups: list[ServoSetup]) -> ServoSetup:
     )
 
 
-def check_rendered_omni(joint_sensors: bool) -> None:
+def check_rendered_omni(joint_sensors: bool, supersampling_region: str | None) -> None:
     """What a rendered omnidirectional camera cannot do, refused in one line."""
+    if supersampling_region == "target":
+        raise ScenarioError(
+            "supersampling region 'target' applies to a pinhole camera: an omnidirectional "
+            "camera's cube of views is supersampled whole ('image')"
+        )
     if not joint_sensors:
         raise ScenarioError(
             "a rendered omnidirectional camera predicts the limbs from the joint sensors: "
@@ -377,9 +392,15 @@ def make_setup(scenario: Scenario) -> ServoSetup:
             f"supersampling: expected an integer from 1 to {MAX_SUPERSAMPLING}, got "
             f"{scenario.supersampling!r}"
         )
-    if rendered or scenario.renderer != "vtk":
+    if scenario.supersampling_region not in (None, *SUPERSAMPLING_REGIONS):
+        raise ScenarioError(
+            f"unknown supersampling region {scenario.supersampling_region!r}; available: "
+            f"{', '.join(SUPERSAMPLING_REGIONS)}"
+        )
+    renderer = "vtk"
+    if rendered or scenario.renderer not in ("auto", "vtk"):
         try:
-            check_render_engine(scenario.renderer)
+            renderer = resolve_render_engine(scenario.renderer)
         except ValueError as error:
             raise ScenarioError(str(error)) from None
     if scenario.plant not in PLANTS:
@@ -407,8 +428,12 @@ def make_setup(scenario: Scenario) -> ServoSetup:
         estimated = load_robot_description(scenario.estimated_robot)
         check_estimates(description, estimated, scenario.estimated_robot)
     dof = ParallelRobotModel(description).dof
+    region = scenario.supersampling_region
     if rendered and description.camera.model != "pinhole":
-        check_rendered_omni(scenario.joint_sensors)
+        check_rendered_omni(scenario.joint_sensors, region)
+    if region is None:
+        pinhole = description.camera.model == "pinhole"
+        region = "target" if pinhole and scenario.law == "pose" else "image"
     if scenario.plant == "dynamic" and description.dynamics is None:
         raise ScenarioError(
             f"the {description.name} robot file has no 'dynamics' section: it runs with the "
@@ -442,7 +467,8 @@ def make_setup(scenario: Scenario) -> ServoSetup:
         latency_frames=int(scenario.latency_frames),
         rendered_camera=rendered,
         supersampling=scenario.supersampling,
-        renderer=scenario.renderer,
+        supersampling_region=region,
+        renderer=renderer,
         plant=scenario.plant,
         friction=bool(scenario.friction),
         observed_legs=observed_legs,

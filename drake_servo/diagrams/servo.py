@@ -9,6 +9,7 @@ from pydrake.systems.primitives import LogVectorOutput
 from drake_servo.diagrams.rendered import (
     TaughtFeatures,
     add_rendered_front_end,
+    measures_target,
     rendered_goal_features,
 )
 from drake_servo.diagrams.scenario import ScenarioError, ServoSetup
@@ -49,11 +50,12 @@ def desired_limbs(setup: ServoSetup):
     )
 
 
-def taught_features(setup: ServoSetup) -> TaughtFeatures:
+def taught_features(setup: ServoSetup, target_measured: bool = True) -> TaughtFeatures:
     """The desired features, taught at the goal: computed by the analytic camera, or measured
-    in the rendered goal image (diagrams.rendered.rendered_goal_features)."""
+    in the rendered goal image (diagrams.rendered.rendered_goal_features; ``target_measured``:
+    whether the loop measures the target)."""
     if setup.rendered_camera:
-        return rendered_goal_features(setup)
+        return rendered_goal_features(setup, target_measured)
     R_CP, p_CP = analytic_target_pose(setup.model, setup.camera, setup.goal)
     return TaughtFeatures(desired_limbs(setup), R_CP, p_CP)
 
@@ -141,7 +143,8 @@ def build_servo_diagram(
     kinematics the controller and IK believe, evaluated once for both), ``controller`` and
     ``inverse_kinematics`` the estimated one. With ``setup.rendered_camera`` the camera renders
     images and the features are measured in them (diagrams.rendered): ``camera`` is then the
-    RgbdSensor, followed by ``limb_extractor`` and ``target_estimator``. With loggers,
+    RgbdSensor, followed by ``limb_extractor`` and, for the pose law or a recording,
+    ``target_estimator``. With loggers,
     VectorLogSinks named as in LOGGED_SIGNALS record the signals at every integrator step. With
     a ``meshcat``, a MeshcatServoView draws the robot, the camera and the goal ghost live.
     With a ``recording`` (rendered camera), a ``frame_recorder`` keeps frames with the measured
@@ -155,7 +158,8 @@ def build_servo_diagram(
     samples = setup.samples[0] if setup.samples else None
     if samples is not None and meshcat is not None:
         raise ScenarioError("a batch of loops cannot be drawn in Meshcat: draw one of them")
-    taught = taught_features(setup)
+    target_measured = measures_target(setup, recording is not None)
+    taught = taught_features(setup, target_measured)
     if setup.plant == "dynamic":
         plant = builder.AddNamedSystem(
             "plant", DynamicPlant(setup.model, setup.start, setup.friction)
@@ -208,18 +212,21 @@ def build_servo_diagram(
             setup,
             plant.GetOutputPort("platform_pose"),
             plant.GetOutputPort("joint_positions"),
+            target_measured,
         )
         limbs, target = front.limb_extractor, front.target_estimator
         builder.Connect(limbs.GetOutputPort("image_limbs"), extraction.GetInputPort("image_limbs"))
         builder.Connect(
             limbs.GetOutputPort("leg_validity"), controller.GetInputPort("leg_validity")
         )
-        builder.Connect(
-            target.GetOutputPort("target_pose_C"), extraction.GetInputPort("target_pose")
-        )
-        builder.Connect(
-            target.GetOutputPort("target_validity"), controller.GetInputPort("target_validity")
-        )
+        if target is not None:
+            builder.Connect(
+                target.GetOutputPort("target_pose_C"), extraction.GetInputPort("target_pose")
+            )
+            builder.Connect(
+                target.GetOutputPort("target_validity"),
+                controller.GetInputPort("target_validity"),
+            )
         if recording is not None:
             _add_frame_recorder(builder, setup, front, taught, recording)
     else:

@@ -25,8 +25,9 @@ def LimbFeatureExtraction_(T):
         docs/conventions.md §Limb signs). Image noise enters here.
 
         Inputs ``image_limbs`` (the camera's, systems.camera.AnalyticCamera) and ``target_pose``
-        (12). Outputs ``limbs`` (legs × 2 × 3), ``leg_directions_C`` (legs × 3) and
-        ``target_pose_C`` (the measured target pose, [p_CP; R_CP row-major]).
+        (12; unconnected: not measured, NaN). Outputs ``limbs`` (legs × 2 × 3),
+        ``leg_directions_C`` (legs × 3) and ``target_pose_C`` (the measured target pose,
+        [p_CP; R_CP row-major]).
 
         Sampled camera: with ``sampled`` (or noise) the features of each frame (``frame_rate_hz``)
         are held until the next, and delivered ``latency_frames`` frames late. Noise: with
@@ -143,7 +144,7 @@ def LimbFeatureExtraction_(T):
                 features = self.limb_features
                 n_C = (R @ features.camera_normals(n)[..., None])[..., 0]
                 n = features.from_camera_normals(n_C)
-            newest = np.concatenate([n.reshape(-1), self._target.Eval(context)])
+            newest = np.concatenate([n.reshape(-1), self._target_pose(context)])
             held = context.get_discrete_state(self._held).CopyToVector()
             if context.get_time() == 0.0:  # initialisation: as if the robot had been still
                 held = np.tile(newest, self.latency_frames + 1)
@@ -164,11 +165,18 @@ def LimbFeatureExtraction_(T):
         def _limb_values(self) -> int:
             return self._frame_size - 12 * int(np.prod(self.samples))
 
+        def _target_pose(self, context):
+            """The target's pose input; NaN when it is not connected (the target not measured:
+            a rendered camera's leg laws)."""
+            if self._target.HasValue(context):
+                return self._target.Eval(context)
+            return np.full(self._target.size(), np.nan)
+
         def _calc_target_pose(self, context, output):
             if self.sampled:
                 output.SetFromVector(self._delivered_frame(context)[self._limb_values :])
             else:
-                output.SetFromVector(self._target.Eval(context))
+                output.SetFromVector(self._target_pose(context))
 
         def _calc_limbs(self, context, output):
             output.SetFromVector(self._limbs(context).reshape(-1))

@@ -1,5 +1,6 @@
 """The rendered camera: the robot's scene in a SceneGraph, seen by an RgbdSensor (RenderEngineVtk,
-or RenderEngineGl where an X display is available: ``renderer="gl"``).
+or RenderEngineGl where an X display is available: ``renderer="gl"``, or ``"auto"`` to take GL
+where it can run).
 
 The sensor sits at the camera pose X_BC of the robot's PinholeCamera; B is SceneGraph's world.
 Drake's camera frame is x right, y down, z forward, as ours (docs/conventions.md §Frames). Pixel
@@ -10,15 +11,20 @@ the principal point handed to CameraInfo is therefore (u0 + ½, v0 + ½). The te
 facts with rendered spheres.
 
 RenderEngineGl needs an X display (on a headless machine, Xvfb from Debian); it renders the same
-images (tests/test_gl_renderer.py compares them) faster. A process should use one of the
-two: created in the wrong order in one process, VTK's default EGL context and GL's X context
-collide (an X BadAccess error).
+images (tests/test_gl_renderer.py compares them) faster. VTK renders through EGL, or through the
+X display where there is one (its GLX backend): VTK's EGL context and GL's X context collide in
+one process (an X BadAccess error), VTK's GLX context and GL's do not.
 
 The renderer samples each pixel at its centre with little anti-aliasing (FXAA): edges are
 staircases, which bounds how well a nearly horizontal or vertical limb can be located from a short
 visible stretch. A real sensor integrates the light over each pixel: with ``supersampling`` s > 1
 the scene is rendered s times finer and each pixel is the mean of its s × s subpixels
-(``cv2.resize`` with INTER_AREA), at about s² times the rendering cost.
+(``cv2.resize`` with INTER_AREA), at about s² times the rendering cost. With
+``supersampling_region="target"`` only the rectangle that holds the target's dots is rendered s
+times finer (:class:`TargetSupersampler`; its pixels are those of the whole image rendered s times
+finer, to the renderer's rounding), the rest of the image at one sample per pixel: the target's PnP
+is what needs the finer sampling (docs/rendering.md), the limb tracking's errors at point sampling
+are already a few hundredths of a pixel.
 """
 
 from __future__ import annotations
@@ -36,6 +42,7 @@ from pydrake.geometry import (
     LightParameter,
     MakeRenderEngineGl,
     MakeRenderEngineVtk,
+    QueryObject,
     RenderCameraCore,
     RenderEngineGlParams,
     RenderEngineVtkParams,
@@ -46,7 +53,7 @@ from pydrake.math import RigidTransform
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, OutputPort
 from pydrake.systems.sensors import CameraInfo, ImageRgba8U, RgbdSensor
 
-from drake_servo.rendering.engines import check_render_engine
+from drake_servo.rendering.engines import display_available, resolve_render_engine
 from drake_servo.rendering.scene import (
     DEFAULT_APPEARANCE,
     RobotGeometry,
@@ -61,6 +68,12 @@ RENDERER = "renderer"
 NEAR, FAR = 0.02, 20.0
 # Offset from our pixel coordinates (pixel centres at integers) to Drake's (centres at + ½).
 PIXEL_CENTRE_OFFSET = 0.5
+# Where supersampling applies: the whole image, or the target's window only.
+SUPERSAMPLING_REGIONS = ("image", "target")
+# The target's window: pixels beyond the dots' projected discs (VTK's FXAA blurs the window's own
+# border), and the step its sides are rounded up to (the engines keep a render target per size).
+TARGET_WINDOW_MARGIN_PX = 4
+TARGET_WINDOW_STEP_PX = 16
 
 
 def camera_info(camera: PinholeCamera) -> CameraInfo:
@@ -107,20 +120,25 @@ def add_renderer(
     renderer: str = "vtk",
     lights: list[LightParameter] | None = None,
 ) -> None:
-    """Add the render engine ``renderer`` ("vtk" or "gl"; clear colour ``background``) to
-    ``scene_graph`` as RENDERER, once for all its sensors; ``lights``: the engine's lights
-    (None: its default, a light at each camera)."""
-    check_render_engine(renderer)
+    """Add the render engine ``renderer`` ("auto", "vtk" or "gl": rendering.engines; clear
+    colour ``background``) to ``scene_graph`` as RENDERER, once for all its sensors; ``lights``:
+    the engine's lights (None: its default, a light at each camera). Where an X display is
+    available VTK renders through it (its GLX backend), so that VTK and GL engines can live in
+    one process; otherwise through EGL. Returns the engine used ("vtk" or "gl")."""
+    renderer = resolve_render_engine(renderer)
     options = {} if lights is None else {"lights": lights}
     if renderer == "gl":
         engine = MakeRenderEngineGl(
             RenderEngineGlParams(default_clear_color=Rgba(*background), **options)
         )
     else:
+        if display_available():
+            options["backend"] = "GLX"
         engine = MakeRenderEngineVtk(
             RenderEngineVtkParams(default_clear_color=list(background), **options)
         )
     scene_graph.AddRenderer(RENDERER, engine)
+    return renderer
 
 
 def add_sensor(
@@ -187,6 +205,114 @@ class AreaSampler(LeafSystem):
         )
 
 
+class TargetSupersampler(LeafSystem):
+    """The camera's image with the target's window rendered ``factor`` times finer and each of
+    its pixels the mean of its ``factor`` × ``factor`` subpixels (AreaSampler's integration,
+    where the target's PnP reads it).
+
+    The window is the rectangle of whole pixels that holds every dot's projected disc with
+    TARGET_WINDOW_MARGIN_PX to spare and the principal point (Drake's CameraInfo wants the
+    principal point inside the image; the window is a camera of its own: the fine camera's
+    intrinsics shifted to the window, at the same pose). It is placed where the TRUE target is,
+    read from the scene's query object: the simulation renders finely where the measurement
+    needs it, as adaptive quadrature refines where the integrand varies. Its sides are rounded
+    up to TARGET_WINDOW_STEP_PX (within the image); with a dot behind the camera or no dot in the
+    image, the image is passed on as it is.
+
+    Inputs ``color_image`` (ImageRgba8U, the camera's size) and ``query_object`` (the scene
+    graph's); output ``color_image``.
+
+    Args:
+        camera: the camera (TRUE), whose image ``color_image`` is.
+        target_frame: the scene's target frame P (rendering.scene.RobotGeometry).
+        world_frame: the scene graph's world frame B, the camera's parent.
+        target_points_P: the dots' centres in P (N×3).
+        dot_radius: the dots' radius, m.
+        factor: subpixels per pixel side in the window.
+    """
+
+    def __init__(
+        self,
+        camera: PinholeCamera,
+        target_frame,
+        world_frame,
+        target_points_P: np.ndarray,
+        dot_radius: float,
+        factor: int,
+    ) -> None:
+        super().__init__()
+        self.camera, self.factor = camera, factor
+        self._target_frame, self._world_frame = target_frame, world_frame
+        self._points_P = np.asarray(target_points_P, dtype=float)
+        self._dot_radius = float(dot_radius)
+        self._fine = camera.scaled(factor)
+        self._image = self.DeclareAbstractInputPort(
+            "color_image", AbstractValue.Make(ImageRgba8U(camera.width, camera.height))
+        )
+        self._query = self.DeclareAbstractInputPort(
+            "query_object", AbstractValue.Make(QueryObject())
+        )
+        self.DeclareAbstractOutputPort(
+            "color_image",
+            lambda: AbstractValue.Make(ImageRgba8U(camera.width, camera.height)),
+            self._calc,
+            prerequisites_of_calc={self._image.ticket(), self._query.ticket()},
+        )
+
+    def window(self, X_CP: RigidTransform) -> tuple[int, int, int, int] | None:
+        """(column, row, width, height) of the target's window for the target at X_CP (in the
+        camera frame), or None (a dot behind the camera, or none in the image)."""
+        camera = self.camera
+        p_C = self._points_P @ X_CP.rotation().matrix().T + X_CP.translation()
+        depth = p_C[:, 2] - self._dot_radius
+        if np.any(depth <= NEAR):
+            return None
+        uv = camera.pixels(p_C)
+        size = np.array([camera.width, camera.height])
+        if not np.any(np.all((uv >= 0) & (uv <= size - 1), axis=1)):
+            return None
+        disc = np.max(camera.K[0, 0] * self._dot_radius / depth) + TARGET_WINDOW_MARGIN_PX
+        centre = camera.K[:2, 2]
+        low = np.floor(np.minimum(uv.min(axis=0) - disc, centre - 1.0))
+        high = np.ceil(np.maximum(uv.max(axis=0) + disc, centre + 1.0))
+        low, high = np.clip(low, 0, size - 1), np.clip(high, 0, size - 1)
+        step = TARGET_WINDOW_STEP_PX
+        extent = np.minimum(np.ceil((high - low + 1) / step) * step, size)
+        low = np.minimum(low, size - extent)
+        return int(low[0]), int(low[1]), int(extent[0]), int(extent[1])
+
+    def window_camera(self, column: int, row: int, width: int, height: int) -> PinholeCamera:
+        """The camera that renders the window (column, row, width, height) ``factor`` times
+        finer: the fine camera's image cropped to it."""
+        K = self._fine.K.copy()
+        K[:2, 2] -= self.factor * np.array([column, row])
+        return dc.replace(self._fine, K=K, width=self.factor * width, height=self.factor * height)
+
+    def _calc(self, context, output) -> None:
+        image = output.get_mutable_value()
+        image.resize(self.camera.width, self.camera.height)
+        pixels = image.mutable_data
+        pixels[:] = np.asarray(self._image.Eval(context).data)
+        query = self._query.Eval(context)
+        X_BP = query.GetPoseInWorld(self._target_frame)
+        window = self.window(self.camera.X_CB @ X_BP)
+        if window is None:
+            return
+        column, row, width, height = window
+        core = RenderCameraCore(
+            RENDERER,
+            camera_info(self.window_camera(*window)),
+            ClippingRange(NEAR, FAR),
+            RigidTransform(),
+        )
+        fine = query.RenderColorImage(
+            ColorRenderCamera(core, show_window=False), self._world_frame, self.camera.X_BC
+        )
+        pixels[row : row + height, column : column + width] = cv2.resize(
+            np.asarray(fine.data), (width, height), interpolation=cv2.INTER_AREA
+        )
+
+
 def add_robot_scene(
     builder: DiagramBuilder,
     model,
@@ -235,6 +361,7 @@ def add_rendered_camera(
     name: str = "rendered_camera",
     supersampling: int = 1,
     renderer: str = "vtk",
+    supersampling_region: str = "image",
 ) -> RenderedCamera:
     """Add the robot's scene (TRUE geometry), a renderer and the sensor (TRUE camera).
 
@@ -247,16 +374,37 @@ def add_rendered_camera(
         appearance: colours of the scene.
         name: the sensor's name; the other systems are named after it.
         supersampling: render this many times finer and average (module docstring).
-        renderer: Drake's render engine, "vtk" or "gl" (module docstring).
+        renderer: Drake's render engine, "auto", "vtk" or "gl" (module docstring).
+        supersampling_region: "image" (the whole image supersampled) or "target" (the
+            target's window only: :class:`TargetSupersampler`).
     """
+    if supersampling_region not in SUPERSAMPLING_REGIONS:
+        raise ValueError(
+            f"unknown supersampling region {supersampling_region!r}; available: "
+            f"{', '.join(SUPERSAMPLING_REGIONS)}"
+        )
     scene_graph, geometry, poses = add_robot_scene(
         builder, model, camera, platform_pose, appearance, name, supersampling
     )
-    fine = camera.scaled(supersampling) if supersampling > 1 else camera
+    whole = supersampling if supersampling_region == "image" else 1
+    fine = camera.scaled(whole) if whole > 1 else camera
     sensor = add_camera_sensor(builder, scene_graph, fine, appearance.background, name, renderer)
-    color_image = area_sampled(
-        builder, sensor.color_image_output_port(), camera, supersampling, name
-    )
+    color_image = area_sampled(builder, sensor.color_image_output_port(), camera, whole, name)
+    if supersampling_region == "target" and supersampling > 1:
+        window = builder.AddNamedSystem(
+            f"{name}_target_supersampler",
+            TargetSupersampler(
+                camera,
+                geometry.target_frame,
+                scene_graph.world_frame_id(),
+                model.target_points_P,
+                model.target_dot_radius,
+                supersampling,
+            ),
+        )
+        builder.Connect(color_image, window.GetInputPort("color_image"))
+        builder.Connect(scene_graph.get_query_output_port(), window.GetInputPort("query_object"))
+        color_image = window.GetOutputPort("color_image")
     return RenderedCamera(
         sensor,
         scene_graph,
