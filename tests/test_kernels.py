@@ -8,11 +8,13 @@ from __future__ import annotations
 import contextlib
 import functools
 
+import cv2
 import numpy as np
 import pytest
 
 from drake_servo.diagrams.scenario import Scenario, make_setup
 from drake_servo.diagrams.servo import build_servo_diagram
+from drake_servo.features import limb_tracking
 from drake_servo.features.limbs import ImageLineLimbs, SphereLimbs, limb_servo_matrix
 from drake_servo.math import kernels
 from drake_servo.math.lines import (
@@ -42,6 +44,8 @@ from drake_servo.robots.legs import (
 from drake_servo.robots.model import UnreachablePoseError, _in_frame
 from drake_servo.robots.nacelles import RigidNacelle
 from drake_servo.systems.controller import TWIST_PORT
+from drake_servo.systems.limb_extractor import grey_image, predicted_limb_tracks
+from drake_servo.systems.rendered_camera import build_rendered_camera
 
 TOLERANCE = 1e-12  # relative, in the 2-norm of each result
 LAWS = ("limbs", "directions", "pose")
@@ -202,6 +206,77 @@ def test_the_kernel_paths_raise_as_the_formulas_do(rng):
                 normalized(np.zeros((6, 3)))
             with pytest.raises(ValueError, match="same plane"):
                 direction_from_limbs(u, u)
+
+
+# The limb tracker's kernels ---------------------------------------------------------------------
+def test_the_limb_tracker_kernels_match_their_formulas(rng):
+    """The robust line fit (hypotheses, IRLS with medians), the edge search along the normals
+    and the occlusion test, at random inputs: points along lines with noise and outliers, sites
+    across anti-aliased dark bars in noisy images, points about other legs' silhouettes."""
+    for m in (2, 3, 4, 7, 17, 60, 200):
+        for _ in range(20):
+            t = np.sort(rng.uniform(0.0, 300.0, m))
+            direction = unit_rows(rng, 1)[0, :2]
+            direction /= np.linalg.norm(direction)
+            points = rng.uniform(0, 1000, 2) + t[:, None] * direction
+            points += rng.normal(scale=0.3, size=(m, 2))
+            outliers = rng.random(m) < 0.15
+            points[outliers] += rng.normal(scale=8.0, size=(outliers.sum(), 2))
+            fast, reference = both_ways(limb_tracking._robust_line, points)
+            for a, b in zip(fast[:2], reference[:2], strict=True):  # a point and the normal
+                assert relative_error(a, b) < TOLERANCE
+            np.testing.assert_allclose(fast[2], reference[2], rtol=0, atol=1e-9)  # residuals, px
+            np.testing.assert_array_equal(fast[3], reference[3])
+
+    parameters = limb_tracking.DEFAULT_PARAMETERS
+    for _ in range(20):
+        image = np.full((200, 300), 220, np.uint8)
+        a, b = rng.uniform([20, 20], [280, 180], (2, 2))
+        cv2.line(image, a.astype(int), b.astype(int), 30, int(rng.integers(3, 15)), cv2.LINE_AA)
+        image = cv2.add(image, rng.integers(0, 25, image.shape, dtype=np.uint8))
+        tau = (b - a) / np.linalg.norm(b - a)
+        nu = np.array([-tau[1], tau[0]])
+        sites = a + np.linspace(0.0, 1.0, 40)[:, None] * (b - a) + rng.normal(scale=3.0) * nu
+        for normals in (nu, np.tile(nu, (40, 1))):
+            assert_same(limb_tracking.edge_points, image, sites, normals, tau, parameters)
+
+    for _ in range(50):
+        segments = rng.uniform(0, 1000, (5, 2, 2, 2))
+        silhouettes = limb_tracking._silhouette_edges(segments)
+        points = rng.uniform(0, 1000, (100, 2))
+        fast, reference = both_ways(limb_tracking._clear_of, points, silhouettes, 3.0)
+        np.testing.assert_array_equal(fast, reference)
+        assert 0 < fast.sum() < len(points)
+
+
+def test_limb_tracking_of_rendered_frames_is_the_same_with_and_without_kernels():
+    """Track the Gough-Stewart's limbs through frames rendered along its default motion: the
+    same statuses, limbs and segments (to 1e-9 px) with and without the kernels."""
+    setup = make_setup(Scenario())
+    camera = build_rendered_camera(setup.model, setup.camera)
+    context = camera.CreateDefaultContext()
+    frames = []
+    for k in range(6):
+        x = setup.start + (setup.goal - setup.start) * k / 5
+        camera.GetInputPort("platform_pose").FixValue(context, x)
+        frames.append((x, grey_image(camera.GetOutputPort("color_image").Eval(context)).copy()))
+
+    def track():
+        tracks = predicted_limb_tracks(setup.model, setup.camera, setup.start)
+        for x, grey in frames:
+            prediction = predicted_limb_tracks(setup.model, setup.camera, x)
+            tracks = limb_tracking.track_limbs(
+                grey, limb_tracking.restart_invalid(tracks, prediction)
+            )
+            yield tracks
+
+    with kernels_disabled():
+        references = list(track())
+    for fast, reference in zip(track(), references, strict=True):
+        np.testing.assert_array_equal(fast.status, reference.status)
+        assert fast.valid.sum() >= 5
+        np.testing.assert_allclose(fast.limbs, reference.limbs, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(fast.segments, reference.segments, rtol=0, atol=1e-9)
 
 
 # Every block of every robot's loops ---------------------------------------------------------------

@@ -35,6 +35,7 @@ import cv2
 import numpy as np
 
 from drake_servo.features.limbs import LIMBS_PER_LEG, limb_ends
+from drake_servo.math.scalar import kernels_for
 
 IRLS_ITERATIONS = 5
 
@@ -173,6 +174,8 @@ def _clear_of(points: np.ndarray, silhouettes: np.ndarray, margin: float) -> np.
     """Points (N, 2) farther than ``margin`` beyond every silhouette (K, 4, 3), (N,) booleans."""
     if len(silhouettes) == 0:
         return np.ones(len(points), dtype=bool)
+    if kernels_for(points, ndim=2) and (kernels := kernels_for(silhouettes, ndim=3)):
+        return kernels.clear_of(points, silhouettes, margin)
     beyond = np.einsum("nk,smk->nsm", points, silhouettes[..., :2]) + silhouettes[..., 2]
     return np.all(np.max(beyond, axis=2) > margin, axis=1)
 
@@ -192,6 +195,11 @@ def edge_points(gray, sites, nu, tau, p: MovingEdgeParameters) -> tuple[np.ndarr
     offsets = s[None, None, :, None] * nu + t[None, :, None, None] * tau
     xy = sites[:, None, None, :] + offsets  # (N, 3, 2r + 3, 2)
     values = _sample(gray, xy[..., 0], xy[..., 1])
+    if kernels := kernels_for(values, ndim=3):
+        offset, found = kernels.edge_offsets(
+            values, p.polarity, r, p.min_step, p.max_tangential_gradient, p.max_rival
+        )
+        return sites + offset[:, None] * nu[:, 0, 0], found
     profile = (values[:, 0] + 2.0 * values[:, 1] + values[:, 2]) / 4.0
     D = p.polarity * (profile[:, 2:] - profile[:, :-2]) / 2.0  # at s = −r … r
     rows = np.arange(len(sites))
@@ -237,6 +245,8 @@ def _robust_line(points: np.ndarray):
     c = 4.685 σ, the scale σ = 1.4826 MAD (at least 0.05 px) re-estimated once after the
     first iteration.
     """
+    if kernels := kernels_for(points, ndim=2):
+        return kernels.robust_line(points, IRLS_ITERATIONS)
     m = len(points)
     first = np.unique(np.linspace(0, m // 3, 6).astype(int))
     last = np.unique(np.linspace(m - 1 - m // 3, m - 1, 4).astype(int))

@@ -1,4 +1,5 @@
-"""Compiled float kernels (numba) of the analytic loop's hottest formulas, for one loop.
+"""Compiled float kernels (numba) of the analytic loop's hottest formulas, for one loop, and of
+the limb tracker's per-limb arithmetic (features.limb_tracking), for one limb.
 
 The scalar-generic NumPy formulas stay the definitions: they serve AutoDiffXd (``Linearize``),
 batches of loops and every other caller. When the values are plain floats of one loop (no sample
@@ -317,3 +318,107 @@ def rigid_attachment_points(platform_points, x):
     R = rotation_from_rpy(x[3:6]) (n, 3)."""
     R = rotation_from_rpy(x[3:6])
     return points_in_frame(platform_points, R, x[:3])
+
+
+# The limb tracker's (features.limb_tracking) --------------------------------------------------
+
+
+@_jit
+def edge_offsets(values, polarity, search, min_step, max_tangential_gradient, max_rival):
+    """The arithmetic of features.limb_tracking.edge_points after its sampling: from the three
+    profiles (sites, 3, 2·search + 3) across each site, the edge's offset along ν (sites,) and
+    whether it is found (sites,)."""
+    sites, samples = values.shape[0], values.shape[2]
+    count = samples - 2
+    offsets = np.empty(sites)
+    found = np.empty(sites, dtype=np.bool_)
+    D = np.empty(count)
+    for i in range(sites):
+        for s in range(count):
+            high = (values[i, 0, s + 2] + 2.0 * values[i, 1, s + 2] + values[i, 2, s + 2]) / 4.0
+            low = (values[i, 0, s] + 2.0 * values[i, 1, s] + values[i, 2, s]) / 4.0
+            D[s] = polarity * (high - low) / 2.0
+        peak_index = np.argmax(D)
+        inner = 0 < peak_index < count - 1
+        k = min(max(peak_index, 1), count - 2)
+        peak, before, after = D[k], D[k - 1], D[k + 1]
+        tangential = np.abs(values[i, 2, k + 1] - values[i, 0, k + 1]) / 2.0
+        rival = -np.inf
+        for s in range(count):
+            if abs(s - k) > 2 and D[s] > rival:
+                rival = D[s]
+        found[i] = (
+            inner
+            and peak >= min_step / 2.0
+            and tangential <= max_tangential_gradient * peak
+            and rival <= max_rival * peak
+        )
+        curvature = before - 2.0 * peak + after
+        delta = 0.5 * (before - after) / min(curvature, -1e-9) if curvature < 0.0 else 0.0
+        offsets[i] = k - search + min(max(delta, -0.5), 0.5)
+    return offsets, found
+
+
+@_jit
+def clear_of(points, silhouettes, margin):
+    """features.limb_tracking._clear_of: points (N, 2) farther than ``margin`` beyond every
+    silhouette (K, 4, 3), (N,) booleans."""
+    clear = np.ones(points.shape[0], dtype=np.bool_)
+    for n in range(points.shape[0]):
+        for k in range(silhouettes.shape[0]):
+            beyond = -np.inf
+            for m in range(silhouettes.shape[1]):
+                e = silhouettes[k, m]
+                beyond = max(beyond, points[n, 0] * e[0] + points[n, 1] * e[1] + e[2])
+            if not beyond > margin:
+                clear[n] = False
+                break
+    return clear
+
+
+@_jit
+def _weighted_line(points, weights):
+    total = weights.sum()
+    c0 = (weights * points[:, 0]).sum() / total
+    c1 = (weights * points[:, 1]).sum() / total
+    sxx = syy = sxy = 0.0
+    for n in range(points.shape[0]):
+        q0, q1 = points[n, 0] - c0, points[n, 1] - c1
+        sxx += weights[n] * q0 * q0
+        syy += weights[n] * q1 * q1
+        sxy += weights[n] * q0 * q1
+    angle = 0.5 * np.arctan2(2.0 * sxy, sxx - syy)
+    return c0, c1, -np.sin(angle), np.cos(angle)
+
+
+@_jit
+def robust_line(points, iterations):
+    """features.limb_tracking._robust_line for points (m ≥ 2, 2) ordered along a line: (a point
+    of the line (2,), its unit normal (2,), the residuals (m,), the inliers (m,))."""
+    m = points.shape[0]
+    first = np.unique(np.linspace(0, m // 3, 6).astype(np.int64))
+    last = np.unique(np.linspace(m - 1 - m // 3, m - 1, 4).astype(np.int64))
+    best_count, best_a, best_n0, best_n1 = -1, 0, 0.0, 0.0
+    for a in first:
+        for b in last:
+            d0, d1 = points[b, 0] - points[a, 0], points[b, 1] - points[a, 1]
+            length = max(np.sqrt(d1 * d1 + d0 * d0), 1e-12)
+            n0, n1 = -d1 / length, d0 / length
+            count = 0
+            for n in range(m):
+                residual = (points[n, 0] - points[a, 0]) * n0 + (points[n, 1] - points[a, 1]) * n1
+                count += np.abs(residual) < 1.0
+            if count > best_count:
+                best_count, best_a, best_n0, best_n1 = count, a, n0, n1
+    r = (points[:, 0] - points[best_a, 0]) * best_n0 + (points[:, 1] - points[best_a, 1]) * best_n1
+    c = 0.0
+    weights = np.empty(m)
+    centre, normal = np.empty(2), np.empty(2)
+    for iteration in range(iterations):
+        if iteration < 2:
+            c = 4.685 * max(1.4826 * np.median(np.abs(r - np.median(r))), 0.05)
+        for n in range(m):
+            weights[n] = (1.0 - (r[n] / c) ** 2) ** 2 if np.abs(r[n]) < c else 0.0
+        centre[0], centre[1], normal[0], normal[1] = _weighted_line(points, weights)
+        r = (points[:, 0] - centre[0]) * normal[0] + (points[:, 1] - centre[1]) * normal[1]
+    return centre, normal, r, weights > 0.0
