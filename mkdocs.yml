@@ -46,7 +46,9 @@ nav:
       - dynamics.md
       - Friction and the gain: friction.md
       - How fast a robot can be servoed: servo_speed.md
-  - Rendered camera: rendering.md
+  - Rendered camera:
+      - rendering.md
+      - How much anti-aliasing the loops need: supersampling.md
   - Omnidirectional camera:
       - omni.md
       - Stability maps of the omni files: stability_omni.md

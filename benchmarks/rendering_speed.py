@@ -40,6 +40,7 @@ from drake_servo.analysis.simulation import simulate
 from drake_servo.diagrams.scenario import Scenario, make_setup
 from drake_servo.features.limb_tracking import restart_invalid, track_limbs
 from drake_servo.features.target_detection import estimate_target_pose
+from drake_servo.math.scalar import kernels_disabled
 from drake_servo.rendering.engines import RENDER_ENGINES, resolve_render_engine
 from drake_servo.robots.camera import PinholeCamera
 from drake_servo.robots.description import load_robot_description
@@ -65,6 +66,7 @@ def block_costs(model, camera, poses, renderer: str) -> dict[str, float]:
         "tracking": [],
         "prediction": [],
         "target pose": [],
+        "tracking, NumPy only": [],
     }
     pose_input.FixValue(context, poses[0])
     color.Eval(context)  # the renderer's first frame is slower
@@ -79,13 +81,18 @@ def block_costs(model, camera, poses, renderer: str) -> dict[str, float]:
         after_grey = time.perf_counter()
         prediction = predicted_limb_tracks(model, camera, previous)
         after_prediction = time.perf_counter()
-        tracks = track_limbs(gray, restart_invalid(tracks, prediction))
+        restarted = restart_invalid(tracks, prediction)
+        tracks = track_limbs(gray, restarted)
         end = time.perf_counter()
+        with kernels_disabled():
+            track_limbs(gray, restarted)
+        after_numpy = time.perf_counter()
+        times["tracking, NumPy only"].append(1e3 * (after_numpy - end))
         R_CP, p_CP = analytic_target_pose(model, camera, previous)
         estimate_target_pose(
             gray, camera.K, model.target_points_P, model.target_dot_radius, R_CP, p_CP
         )
-        times["target pose"].append(1e3 * (time.perf_counter() - end))
+        times["target pose"].append(1e3 * (time.perf_counter() - after_numpy))
         for name, duration in (
             ("scene poses", after_poses - start),
             ("render", after_render - after_poses),
@@ -95,6 +102,10 @@ def block_costs(model, camera, poses, renderer: str) -> dict[str, float]:
         ):
             times[name].append(1e3 * duration)
     return {name: statistics.median(values) for name, values in times.items()}
+
+
+# Timed for comparison only: not part of a frame's cost.
+COMPARISONS = ("tracking, NumPy only",)
 
 
 def simulated_frames_per_second(model, camera, start, goal, frames: int, renderer: str) -> float:
@@ -173,7 +184,7 @@ def main() -> None:
             camera if width == camera.width else camera.scaled(width / camera.width, width, height)
         )
         costs = block_costs(model, cam, poses, renderer)
-        total = sum(costs.values())
+        total = sum(cost for name, cost in costs.items() if name not in COMPARISONS)
         report[f"{width}x{height}"] = {
             "milliseconds_per_block": costs,
             "milliseconds_per_frame": total,

@@ -398,6 +398,14 @@ def _simulate_verdict(summary: dict) -> tuple[int, str]:
     return EXIT_DONE, "converged"
 
 
+def _rendering(summary: dict) -> str:
+    """How a rendered run's images were made, for its summary line."""
+    s, region = summary["supersampling"], summary["supersampling_region"]
+    where = "the whole image" if region == "image" else "the target's window"
+    sampling = "point sampling" if s == 1 else f"supersampling {s} in {where}"
+    return f" ({summary['renderer'].upper()} renderer, {sampling})"
+
+
 def _run_simulate(args: argparse.Namespace) -> tuple[int, str]:
     from drake_servo.analysis.simulation import simulate
     from drake_servo.diagrams.scenario import default_duration
@@ -454,7 +462,9 @@ def _run_simulate(args: argparse.Namespace) -> tuple[int, str]:
     lines = [
         f"{s['robot']} / {s['law']} servo"
         + (f" observing legs {','.join(map(str, s['legs']))}" if s["legs"] else "")
-        + f", λ = {s['gain']} 1/s, {s['camera']} camera, "
+        + f", λ = {s['gain']} 1/s, {s['camera']} camera"
+        + (_rendering(s) if s["camera"] == "rendered" else "")
+        + ", "
         f"{s['simulated_time_s']:.3g} s simulated in {s['wall_time_s']:.3g} s "
         f"({s['integrator_steps']} steps)",
         f"  initial error: {s['initial_translation_error_m'] * 1e3:.3f} mm, "

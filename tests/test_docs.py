@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.util
+import json
 import re
 import sys
 from pathlib import Path
@@ -238,7 +239,6 @@ def _study(name: str):
 def test_the_dynamic_plant_pages_are_their_studies_results():
     """docs/dynamics.md and docs/friction.md are what their scripts write from the results they
     stored (docs/*.json)."""
-    import json
 
     dynamics = json.loads((DOCS / "dynamics.json").read_text())
     page = _study("dynamics_study").page(dynamics["results"], dynamics["trees"], 2)
@@ -252,18 +252,22 @@ def test_the_dynamic_plant_pages_are_their_studies_results():
 def test_the_servo_speed_page_is_its_studys_results():
     """docs/servo_speed.md is what analysis/servo_speed_study.py writes from docs/servo_speed.json,
     and its figure is there."""
-    import json
-
     stored = json.loads((DOCS / "servo_speed.json").read_text())["results"]
     page = _study("servo_speed_study").page(stored, 2)
     assert (DOCS / "servo_speed.md").read_text() == page, "run analysis/servo_speed_study.py"
     assert (DOCS / "figures" / "servo_speed" / "servo_speed.png").is_file()
 
 
+def test_the_supersampling_page_is_its_studys_results():
+    """docs/supersampling.md is what analysis/supersampling_study.py writes from its JSON."""
+    stored = json.loads((DOCS / "supersampling.json").read_text())
+    page = _study("supersampling_study").page(stored["results"], stored["workers"])
+    assert (DOCS / "supersampling.md").read_text() == page, "run analysis/supersampling_study.py"
+
+
 def test_the_omni_page_is_its_studys_results_and_its_visibility_todays():
     """docs/omni.md is what analysis/omni_study.py writes from docs/omni.json; its visibility
     table and its linearizations are what the code computes today."""
-    import json
 
     study = _study("omni_study")
     stored = json.loads((DOCS / "omni.json").read_text())
@@ -279,7 +283,6 @@ def test_the_omni_page_is_its_studys_results_and_its_visibility_todays():
 def test_the_dynamic_plant_page_has_the_code_s_trees():
     """docs/dynamics.md's table of MultibodyPlant sizes and masses (analysis/dynamics_study.py,
     docs/dynamics.json) is what the robot files build today."""
-    import json
 
     study = _study("dynamics_study")
     stored = json.loads((DOCS / "dynamics.json").read_text())["trees"]

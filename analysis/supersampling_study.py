@@ -1,0 +1,205 @@
+"""How much anti-aliasing the rendered loops need (issue 17): every pinhole robot's laws through
+rendered images with point sampling, with supersampling 2 over the whole image, and, for the pose
+law, with supersampling 2 over the target's window only (drake_servo.systems.rendered_camera),
+from the robot file's start (λ = 2.5, 5 s, 30 frames/s), beside the same loop with the analytic
+camera sampled at the same frame rate (what the law reaches in that time without pixels); the
+final errors against the rendered loops' criterion, 1 mm and 0.1° (docs/rendering.md). The
+defaults of ``Scenario.supersampling`` and ``supersampling_region`` are read off this table
+(docs/supersampling.md, docs/supersampling.json).
+
+    python analysis/supersampling_study.py [--workers 2] [--renderer auto]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+
+from drake_servo.analysis.pools import map_in_pool
+from drake_servo.analysis.simulation import simulate
+from drake_servo.diagrams.scenario import Scenario, ScenarioError, make_setup
+from drake_servo.rendering.engines import RENDER_ENGINES, resolve_render_engine
+from drake_servo.robots.description import available_robots, load_robot_description
+
+HERE = Path(__file__).resolve().parent
+DOCS = HERE.parent / "docs"
+GAIN, DURATION, FRAME_RATE = 2.5, 5.0, 30.0
+LAWS = ("limbs", "directions", "pose")
+# (supersampling, region) of each column.
+SAMPLINGS = ((1, "image"), (2, "image"), (2, "target"))
+HEADER = (
+    "| robot | law | analytic camera | point sampling | supersampling 2, whole image "
+    "| supersampling 2, target's window |\n| --- | --- | --- | --- | --- | --- |"
+)
+# The rendered loops' criterion (docs/rendering.md).
+TRANSLATION_MM, ROTATION_DEG = 1.0, 0.1
+
+
+def cases(renderer: str) -> list[dict]:
+    """Every pinhole robot × law × (the analytic camera, and each sampling; the target's window
+    for the pose law only)."""
+    robots = [
+        name
+        for name in available_robots()
+        if load_robot_description(name).camera.model == "pinhole"
+    ]
+    return [
+        {"robot": robot, "law": law, "supersampling": s, "region": region, "renderer": renderer}
+        for robot in robots
+        for law in LAWS
+        for s, region in ((None, None), *SAMPLINGS)
+        if region != "target" or law == "pose"
+    ]
+
+
+def run(case: dict) -> dict:
+    """The loop of ``case`` (rendered; the analytic camera, sampled, where ``supersampling`` is
+    None): its final errors (mm, degrees) and failure, or the reason it is refused."""
+    common = {
+        "robot": case["robot"],
+        "law": case["law"],
+        "gain": GAIN,
+        "duration": DURATION,
+        "frame_rate_hz": FRAME_RATE,
+    }
+    if case["supersampling"] is None:
+        scenario = Scenario(camera="analytic", sampled_camera=True, **common)
+    else:
+        scenario = Scenario(
+            camera="rendered",
+            supersampling=case["supersampling"],
+            supersampling_region=case["region"],
+            renderer=case["renderer"],
+            **common,
+        )
+    try:
+        setup = make_setup(scenario)
+        summary = simulate(scenario, setup).summary
+    except ScenarioError as error:
+        return {**case, "refused": str(error)}
+    return {
+        **case,
+        "final_translation_mm": 1e3 * summary["final_translation_error_m"],
+        "final_rotation_deg": math.degrees(summary["final_rotation_error_rad"]),
+        "failure": summary["failure"],
+    }
+
+
+def _cell(result: dict) -> str:
+    if "refused" in result:
+        return "refused"
+    if result["failure"]:
+        return "stopped"
+    mm, deg = result["final_translation_mm"], result["final_rotation_deg"]
+    meets = mm < TRANSLATION_MM and deg < ROTATION_DEG
+    text = f"{mm:.2f} mm / {deg:.3f}°"
+    return f"**{text}**" if meets else text
+
+
+def page(results: list[dict], workers: int) -> str:
+    """docs/supersampling.md from the study's results."""
+    by_key = {(r["robot"], r["law"], r["supersampling"], r["region"]): r for r in results}
+    rows, reasons = [], {}
+    for robot, law in dict.fromkeys((r["robot"], r["law"]) for r in results):
+        cells = []
+        for s, region in ((None, None), *SAMPLINGS):
+            result = by_key.get((robot, law, s, region))
+            cells.append("–" if result is None else _cell(result))
+            if result is not None:
+                reason = result.get("refused") or result.get("failure")
+                if reason:
+                    camera = "the analytic camera" if s is None else "rendered"
+                    reasons.setdefault((robot, law), {}).setdefault(reason, []).append(camera)
+        rows.append(f"| {robot} | {law} | {' | '.join(cells)} |")
+    notes = "\n".join(
+        f"- {robot}, {law} law ({', '.join(dict.fromkeys(cameras))}): {reason}"
+        for (robot, law), by_reason in reasons.items()
+        for reason, cameras in by_reason.items()
+    )
+    renderer = results[0]["renderer"]
+    counted = [
+        (s, region, [r for r in results if (r["supersampling"], r["region"]) == (s, region)])
+        for s, region in ((None, None), *SAMPLINGS)
+    ]
+    names = {None: "the analytic camera", 1: "point sampling"}
+    meeting = ", ".join(
+        f"{sum(_cell(r).startswith('**') for r in runs)} of {len(runs)} with "
+        f"{names.get(s, f'supersampling {s} ({region})')}"
+        for s, region, runs in counted
+    )
+    ran = [r for r in results if "refused" not in r and not r["failure"]]
+    analytic = [r for r in ran if r["supersampling"] is None]
+    worst_analytic = (
+        max(r["final_translation_mm"] for r in analytic),
+        max(r["final_rotation_deg"] for r in analytic),
+    )
+    point = {(r["robot"], r["law"]): r for r in ran if r["supersampling"] == 1}
+    whole = {
+        (r["robot"], r["law"]): r
+        for r in ran
+        if r["supersampling"] == 2 and r["region"] == "image" and r["law"] != "pose"
+    }
+    leg_pairs = [(point[k], whole[k]) for k in whole if k in point]
+    closer = sum(b["final_translation_mm"] < a["final_translation_mm"] for a, b in leg_pairs)
+    examples = ", ".join(
+        f"the {a['robot']}'s {a['law']} law from {a['final_translation_mm']:.2f} to "
+        f"{b['final_translation_mm']:.2f} mm"
+        for a, b in leg_pairs
+        if a["law"] == "limbs" and a["robot"] in ("gough-stewart", "par4", "space")
+    )
+    outside = ", ".join(
+        f"{r['robot']} {r['law']}" for r in whole.values() if not _cell(r).startswith("**")
+    )
+    return f"""# How much anti-aliasing the rendered loops need
+
+Every pinhole robot's laws through rendered images (Drake's {renderer.upper()} engine), from the
+robot file's start, λ = {GAIN:g}, {DURATION:g} s, {FRAME_RATE:g} frames/s: the final translation
+and rotation errors with point sampling (supersampling 1), with supersampling 2 over the whole
+image, and for the pose law with supersampling 2 over the target's window only (the rest of the
+image at point sampling; docs/rendering.md); first, the same loop with the analytic camera sampled
+at the same frame rate, what the law reaches in that time without pixels (a law slower than that
+on a robot is not converged there yet). In bold: within the rendered loops' criterion,
+{TRANSLATION_MM:g} mm and {ROTATION_DEG:g}° (ours). A law's features are measured in the goal
+image rendered the same way, so that the extraction's biases cancel at the goal; what remains is
+the staircase of point-sampled edges, which moves the measured features in steps as the robot
+moves.
+
+{HEADER}
+{chr(10).join(rows)}
+
+Runs within the criterion: {meeting}. The analytic camera's runs end within
+{worst_analytic[0]:.4f} mm and {worst_analytic[1]:.5f}°: the errors of the rendered ones are what
+their pixels measure. Supersampling over the whole image brings the leg-law loops {closer} of
+{len(leg_pairs)} times closer than point sampling does ({examples}); with it, these leg-law loops
+stay outside the criterion: {outside}.
+
+Not run to the end:
+{notes or "- none"}
+
+So the default (`Scenario.supersampling_region` None) supersamples where each law measures: the
+whole image for the leg laws, whose limbs span it, and the target's window only for the pose law,
+whose errors there are those of the whole supersampled image at a fraction of its cost
+(benchmarks/rendering_speed.py, docs/rendering.md §Speed).
+
+Made by `python analysis/supersampling_study.py --workers {workers}` (also writes
+`docs/supersampling.json`); `tests/test_docs.py` checks that this page is the one the JSON gives.
+"""
+
+
+def main() -> None:
+    arguments = argparse.ArgumentParser(description=__doc__)
+    arguments.add_argument("--workers", type=int, default=2)
+    arguments.add_argument("--renderer", choices=RENDER_ENGINES, default="auto")
+    args = arguments.parse_args()
+    renderer = resolve_render_engine(args.renderer)
+    results = map_in_pool(run, cases(renderer), args.workers, "loops", "supersampling")
+    data = {"workers": args.workers, "results": results}
+    (DOCS / "supersampling.json").write_text(json.dumps(data, indent=1) + "\n")
+    (DOCS / "supersampling.md").write_text(page(results, args.workers))
+    print(f"wrote {DOCS / 'supersampling.md'} and {DOCS / 'supersampling.json'}")
+
+
+if __name__ == "__main__":
+    main()
