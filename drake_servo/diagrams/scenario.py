@@ -87,9 +87,9 @@ class Scenario:
             §4.3.3).
         noise_seed: seed of the limb noise.
         camera: "analytic", the exact projection of the leg cylinders (differentiable, can be
-            linearized); "rendered", images rendered by Drake (RenderEngineVtk) from which
-            OpenCV measures the limbs and the target's pose, once per frame (diagrams.rendered;
-            an omnidirectional camera's from a cube of perspective views).
+            linearized); "rendered", images rendered by Drake (``renderer``) from which OpenCV
+            measures what the law reads, the limbs or the target's pose, once per frame
+            (diagrams.rendered; an omnidirectional camera's from a cube of perspective views).
         supersampling: a rendered camera's subpixels per pixel side: each pixel is the mean of
             s × s rendered samples (area integration, as a real sensor; 1 = point sampling, whose
             staircase edges double the PnP errors; the cost grows as s²).
