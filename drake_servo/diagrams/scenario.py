@@ -88,7 +88,7 @@ class Scenario:
         noise_seed: seed of the limb noise.
         camera: "analytic", the exact projection of the leg cylinders (differentiable, can be
             linearized); "rendered", images rendered by Drake (``renderer``) from which OpenCV
-            measures what the law reads, the limbs or the target's pose, once per frame
+            measures the limbs and, for the pose law, the target's pose, once per frame
             (diagrams.rendered; an omnidirectional camera's from a cube of perspective views).
         supersampling: a rendered camera's subpixels per pixel side: each pixel is the mean of
             s × s rendered samples (area integration, as a real sensor; 1 = point sampling, whose
