@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import dataclasses as dc
+
 import numpy as np
 
-from drake_servo.analysis.simulation import simulate
-from drake_servo.diagrams.scenario import Scenario
+from drake_servo.analysis.simulation import simulate, simulate_batch
+from drake_servo.diagrams.scenario import Scenario, make_setup
 from drake_servo.features.limbs import limb_noise_rotations
 
 
@@ -42,11 +44,14 @@ def test_the_space_robot_reaches_its_goal_under_the_thesis_noise():
     keeps every leg end 40 px inside the image) and ends within 2 cm of the goal, from 87 mm
     (a robot of unit-circle base and platform, in metres: the noise leaves it a jitter of about
     a centimetre, docs/noise.md)."""
+    scenario = Scenario(robot="space", law="limbs", limb_noise_deg=0.2)
+    setup = make_setup(scenario)
+    # The 20 seeds' loops in one batch (as each alone, within the integrator's accuracy).
+    results = simulate_batch(scenario, [dc.replace(setup, noise_seed=seed) for seed in range(20)])
     finals = []
-    for seed in range(20):
-        summary = simulate(
-            Scenario(robot="space", law="limbs", limb_noise_deg=0.2, noise_seed=seed)
-        ).summary
+    for seed, result in enumerate(results):
+        summary = result.summary
+        assert summary["noise_seed"] == seed
         assert summary["failure"] is None, (seed, summary["failure"])
         finals.append(summary["final_translation_error_m"])
     initial = summary["initial_translation_error_m"]
