@@ -203,6 +203,7 @@ def test_a_braked_joint_sticks_below_its_breakaway_and_slides_at_the_coulomb_lev
         assert velocity == pytest.approx(expected, rel=0.02)
 
 
+@pytest.mark.slow  # CI time (1 min); the friction study runs the same loops (docs/friction.md)
 def test_with_friction_low_gains_stall_where_high_and_adaptive_gains_do_not():
     """The thesis's Tab. 2.5 ordering on the dynamic Gough-Stewart with the file's friction and
     a proportional velocity loop (docs/friction.md): the pose law without joint sensors stalls
