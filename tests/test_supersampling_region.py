@@ -48,11 +48,11 @@ def rendered(model, camera, x, **options):
     return rgb, grey_image(image), diagram, context
 
 
-def target_window(diagram, context, camera):
+def target_window(diagram, context):
     sampler = diagram.GetSubsystemByName("rendered_camera_target_supersampler")
     scene_graph = diagram.GetSubsystemByName("rendered_camera_scene_graph")
     query = scene_graph.get_query_output_port().Eval(scene_graph.GetMyContextFromRoot(context))
-    return sampler, sampler.window(camera.X_CB @ query.GetPoseInWorld(sampler._target_frame))
+    return sampler, sampler.window_in_scene(query)
 
 
 def test_the_target_window_is_the_whole_image_supersampled_there(gough_stewart):
@@ -70,7 +70,7 @@ def test_the_target_window_is_the_whole_image_supersampled_there(gough_stewart):
         )
         whole, whole_grey, _, _ = rendered(model, camera, x, supersampling=2)
         point, _, _, _ = rendered(model, camera, x)
-        _, (column, row, width, height) = target_window(diagram, context, camera)
+        _, (column, row, width, height) = target_window(diagram, context)
         inside = np.s_[row : row + height, column : column + width]
         difference = np.abs(window_image[inside] - whole[inside])
         assert difference.mean() < 0.05 and np.percentile(difference, 99.9) <= 8
@@ -107,7 +107,7 @@ def test_no_window_for_a_target_out_of_the_image_or_behind_the_camera(gough_stew
     image, _, diagram, context = rendered(
         model, away, goal, supersampling=2, supersampling_region="target"
     )
-    sampler, window = target_window(diagram, context, away)
+    sampler, window = target_window(diagram, context)
     assert window is None
     np.testing.assert_array_equal(image, rendered(model, away, goal)[0])
     assert sampler.window(RigidTransform([0.0, 0.0, -0.5])) is None

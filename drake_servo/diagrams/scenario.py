@@ -26,7 +26,7 @@ from drake_servo.systems.camera import (
     analytic_target_pose,
     analytic_target_visibility,
 )
-from drake_servo.systems.rendered_camera import SUPERSAMPLING_REGIONS
+from drake_servo.systems.rendered_camera import check_supersampling_region
 
 LAWS = ("limbs", "directions", "pose")
 
@@ -392,11 +392,11 @@ def make_setup(scenario: Scenario) -> ServoSetup:
             f"supersampling: expected an integer from 1 to {MAX_SUPERSAMPLING}, got "
             f"{scenario.supersampling!r}"
         )
-    if scenario.supersampling_region not in (None, *SUPERSAMPLING_REGIONS):
-        raise ScenarioError(
-            f"unknown supersampling region {scenario.supersampling_region!r}; available: "
-            f"{', '.join(SUPERSAMPLING_REGIONS)}"
-        )
+    if scenario.supersampling_region is not None:
+        try:
+            check_supersampling_region(scenario.supersampling_region)
+        except ValueError as error:
+            raise ScenarioError(str(error)) from None
     renderer = "vtk"
     if rendered or scenario.renderer not in ("auto", "vtk"):
         try:

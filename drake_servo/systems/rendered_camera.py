@@ -141,14 +141,29 @@ def add_renderer(
     return renderer
 
 
+def render_camera_core(camera: PinholeCamera) -> RenderCameraCore:
+    """RENDERER's camera core of ``camera`` (:func:`camera_info`, the depth range NEAR–FAR),
+    at its sensor's own frame."""
+    return RenderCameraCore(
+        RENDERER, camera_info(camera), ClippingRange(NEAR, FAR), RigidTransform()
+    )
+
+
+def check_supersampling_region(region: str) -> None:
+    """Refuse an unknown supersampling region (ValueError, one line)."""
+    if region not in SUPERSAMPLING_REGIONS:
+        raise ValueError(
+            f"unknown supersampling region {region!r}; available: "
+            f"{', '.join(SUPERSAMPLING_REGIONS)}"
+        )
+
+
 def add_sensor(
     builder: DiagramBuilder, scene_graph: SceneGraph, camera: PinholeCamera, name: str
 ) -> RgbdSensor:
     """An RgbdSensor of RENDERER at the camera pose X_BC with the camera's intrinsics
     (:func:`camera_info`), wired to ``scene_graph``."""
-    core = RenderCameraCore(
-        RENDERER, camera_info(camera), ClippingRange(NEAR, FAR), RigidTransform()
-    )
+    core = render_camera_core(camera)
     sensor = builder.AddNamedSystem(
         name,
         RgbdSensor(
@@ -281,6 +296,10 @@ class TargetSupersampler(LeafSystem):
         low = np.minimum(low, size - extent)
         return int(low[0]), int(low[1]), int(extent[0]), int(extent[1])
 
+    def window_in_scene(self, query: QueryObject) -> tuple[int, int, int, int] | None:
+        """:meth:`window` for the target where the scene's ``query`` object has it."""
+        return self.window(self.camera.X_CB @ query.GetPoseInWorld(self._target_frame))
+
     def window_camera(self, column: int, row: int, width: int, height: int) -> PinholeCamera:
         """The camera that renders the window (column, row, width, height) ``factor`` times
         finer: the fine camera's image cropped to it."""
@@ -294,19 +313,14 @@ class TargetSupersampler(LeafSystem):
         pixels = image.mutable_data
         pixels[:] = np.asarray(self._image.Eval(context).data)
         query = self._query.Eval(context)
-        X_BP = query.GetPoseInWorld(self._target_frame)
-        window = self.window(self.camera.X_CB @ X_BP)
+        window = self.window_in_scene(query)
         if window is None:
             return
         column, row, width, height = window
-        core = RenderCameraCore(
-            RENDERER,
-            camera_info(self.window_camera(*window)),
-            ClippingRange(NEAR, FAR),
-            RigidTransform(),
-        )
         fine = query.RenderColorImage(
-            ColorRenderCamera(core, show_window=False), self._world_frame, self.camera.X_BC
+            ColorRenderCamera(render_camera_core(self.window_camera(*window)), show_window=False),
+            self._world_frame,
+            self.camera.X_BC,
         )
         pixels[row : row + height, column : column + width] = cv2.resize(
             np.asarray(fine.data), (width, height), interpolation=cv2.INTER_AREA
@@ -378,11 +392,7 @@ def add_rendered_camera(
         supersampling_region: "image" (the whole image supersampled) or "target" (the
             target's window only: :class:`TargetSupersampler`).
     """
-    if supersampling_region not in SUPERSAMPLING_REGIONS:
-        raise ValueError(
-            f"unknown supersampling region {supersampling_region!r}; available: "
-            f"{', '.join(SUPERSAMPLING_REGIONS)}"
-        )
+    check_supersampling_region(supersampling_region)
     scene_graph, geometry, poses = add_robot_scene(
         builder, model, camera, platform_pose, appearance, name, supersampling
     )
