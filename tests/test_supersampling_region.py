@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from pydrake.math import RigidTransform, RotationMatrix
 
+from drake_servo.analysis.simulation import simulate
 from drake_servo.cli import main
 from drake_servo.diagrams.rendered import measure_target
 from drake_servo.diagrams.scenario import Scenario, ScenarioError, make_setup
@@ -116,7 +117,8 @@ def test_no_window_for_a_target_out_of_the_image_or_behind_the_camera(gough_stew
 def test_supersampling_region_defaults_to_where_the_law_measures():
     """The pose law measures the target (its window supersampled), the leg laws the limbs (the
     whole image); a rendered leg-law loop has no target estimator and its extraction's target
-    pose is NaN (not measured); the omni camera supersamples whole; bad regions are refused."""
+    pose is NaN (not measured), a rendered pose-law loop no limb extractor and NaN limbs; the
+    omni camera supersamples whole; bad regions are refused."""
     rendered_setup = {
         law: make_setup(Scenario(law=law, camera="rendered")) for law in ("limbs", "pose")
     }
@@ -138,9 +140,27 @@ def test_supersampling_region_defaults_to_where_the_law_measures():
     extraction = diagram.GetSubsystemByName("extraction")
     pose = extraction.GetOutputPort("target_pose_C").Eval(extraction.GetMyContextFromRoot(context))
     assert np.isnan(pose).all()
+    assert diagram.HasSubsystemNamed("limb_extractor")
     diagram = build_servo_diagram(rendered_setup["pose"], with_loggers=False)
     assert diagram.HasSubsystemNamed("target_estimator")
     assert diagram.HasSubsystemNamed("camera_target_supersampler")
+    assert not diagram.HasSubsystemNamed("limb_extractor")
+    context = diagram.CreateDefaultContext()
+    extraction = diagram.GetSubsystemByName("extraction")
+    limbs = extraction.GetOutputPort("limbs").Eval(extraction.GetMyContextFromRoot(context))
+    assert np.isnan(limbs).all()
+
+
+def test_a_rendered_pose_law_logs_the_legs_in_view():
+    """The rendered pose law tracks no leg: its visibility log is whether each leg is in view
+    (the analytic camera's), and its run measures the target each frame."""
+    scenario = Scenario(law="pose", camera="rendered", duration=0.2)
+    result = simulate(scenario)
+    assert result.summary["failure"] is None, result.summary
+    assert result.logs["visibility_log"].values.shape[1] == 6
+    assert result.logs["visibility_log"].values.all()
+    s = result.summary
+    assert s["final_translation_error_m"] < s["initial_translation_error_m"]
 
 
 def test_cli_supersampling_region_is_a_rendered_option(capsys):

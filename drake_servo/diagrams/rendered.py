@@ -2,11 +2,12 @@
 
 Camera (TRUE geometry and camera) → ``limb_extractor`` (moving-edge limb tracking) and
 ``target_estimator`` (dots + PnP), both sampled at the camera's frame rate and believing in the
-ESTIMATED geometry and camera. Their seeds and the desired features are measured, not computed:
-the tracking starts from the limbs and target pose the estimated model predicts at the start
-configuration given by the joint sensors (forward kinematics), and the desired features are
-measured in an image rendered at the goal ("teaching by showing"; the thesis does not say how it
-obtained its desired features), so that the extraction's own biases cancel at the goal.
+ESTIMATED geometry and camera; each runs where the law (or a frame recording) reads it: the leg
+laws track no target, the pose law no leg. Their seeds and the desired features are measured,
+not computed: the tracking starts from the limbs and target pose the estimated model predicts at
+the start configuration given by the joint sensors (forward kinematics), and the desired features
+are measured in an image rendered at the goal ("teaching by showing"; the thesis does not say how
+it obtained its desired features), so that the extraction's own biases cancel at the goal.
 """
 
 from __future__ import annotations
@@ -72,7 +73,7 @@ class RenderedFrontEnd:
     """The systems :func:`add_rendered_front_end` added."""
 
     camera: RenderedCamera | RenderedOmniCamera
-    limb_extractor: LimbExtractor | OmniLimbExtractor
+    limb_extractor: LimbExtractor | OmniLimbExtractor | None
     target_estimator: TargetPoseEstimator | None
 
 
@@ -208,15 +209,22 @@ def measures_target(setup: ServoSetup, recording: bool) -> bool:
     return setup.law == "pose" or recording
 
 
+def measures_legs(setup: ServoSetup, recording: bool) -> bool:
+    """Whether the rendered loop tracks the legs: for the leg laws, or for a frame recording
+    (which draws them)."""
+    return setup.law != "pose" or recording
+
+
 def add_rendered_front_end(
     builder: DiagramBuilder,
     setup: ServoSetup,
     platform_pose: OutputPort,
     joint_positions: OutputPort,
     target_measured: bool = True,
+    legs_measured: bool = True,
 ) -> RenderedFrontEnd:
-    """Add the rendered camera (named ``camera``), the ``limb_extractor`` and, with
-    ``target_measured``, the ``target_estimator`` of :mod:`this module
+    """Add the rendered camera (named ``camera``) and, with ``legs_measured``, the
+    ``limb_extractor``, with ``target_measured``, the ``target_estimator`` of :mod:`this module
     <drake_servo.diagrams.rendered>`.
 
     With the joint sensors, a ``limb_predictor`` restarts the tracking of every lost leg from
@@ -236,8 +244,10 @@ def add_rendered_front_end(
         name="camera",
         **camera_options(setup, target_measured),
     )
-    add_extractor = _add_omni_limb_extractor if omni else _add_limb_extractor
-    extractor = add_extractor(builder, setup, camera, joint_positions)
+    extractor = None
+    if legs_measured:
+        add_extractor = _add_omni_limb_extractor if omni else _add_limb_extractor
+        extractor = add_extractor(builder, setup, camera, joint_positions)
     if not target_measured:
         return RenderedFrontEnd(camera, extractor, None)
     model_hat, camera_hat = setup.estimated_model, setup.estimated_camera

@@ -9,6 +9,7 @@ from pydrake.systems.primitives import LogVectorOutput
 from drake_servo.diagrams.rendered import (
     TaughtFeatures,
     add_rendered_front_end,
+    measures_legs,
     measures_target,
     rendered_goal_features,
 )
@@ -90,13 +91,18 @@ def servo_task(
     raise ValueError(f"no task for the law {setup.law!r}")
 
 
-def logged_signals(setup: ServoSetup) -> dict[str, tuple[str, str]]:
+def logged_signals(setup: ServoSetup, recording: bool = False) -> dict[str, tuple[str, str]]:
     """LOGGED_SIGNALS for this set-up: with a rendered camera the visibility log is the
-    validity of the measured legs; the dynamic plant's drive efforts are logged too
-    (``effort_log``)."""
+    validity of the measured legs, or, where no leg is tracked (the pose law without a frame
+    ``recording``), whether each leg is in view (``legs_in_view``, as the analytic camera's);
+    the dynamic plant's drive efforts are logged too (``effort_log``)."""
     signals = dict(LOGGED_SIGNALS)
     if setup.rendered_camera:
-        signals["visibility_log"] = ("limb_extractor", "leg_validity")
+        signals["visibility_log"] = (
+            ("limb_extractor", "leg_validity")
+            if measures_legs(setup, recording)
+            else ("legs_in_view", "leg_visibility")
+        )
     if setup.plant == "dynamic":
         signals["effort_log"] = ("plant", "drive_efforts")
     return signals
@@ -213,12 +219,27 @@ def build_servo_diagram(
             plant.GetOutputPort("platform_pose"),
             plant.GetOutputPort("joint_positions"),
             target_measured,
+            measures_legs(setup, recording is not None),
         )
         limbs, target = front.limb_extractor, front.target_estimator
-        builder.Connect(limbs.GetOutputPort("image_limbs"), extraction.GetInputPort("image_limbs"))
-        builder.Connect(
-            limbs.GetOutputPort("leg_validity"), controller.GetInputPort("leg_validity")
-        )
+        if limbs is not None:
+            builder.Connect(
+                limbs.GetOutputPort("image_limbs"), extraction.GetInputPort("image_limbs")
+            )
+            builder.Connect(
+                limbs.GetOutputPort("leg_validity"), controller.GetInputPort("leg_validity")
+            )
+        else:
+            # No leg tracked (the pose law reads none): the legs in view of the TRUE scene.
+            in_view = builder.AddNamedSystem(
+                "legs_in_view", AnalyticCamera(setup.model, setup.camera, samples)
+            )
+            builder.Connect(
+                plant.GetOutputPort("platform_pose"), in_view.GetInputPort("platform_pose")
+            )
+            builder.Connect(
+                in_view.GetOutputPort("leg_visibility"), controller.GetInputPort("leg_validity")
+            )
         if target is not None:
             builder.Connect(
                 target.GetOutputPort("target_pose_C"), extraction.GetInputPort("target_pose")
@@ -257,7 +278,7 @@ def build_servo_diagram(
         plant.GetInputPort("actuated_joint_velocities"),
     )
     if with_loggers:
-        for name, (system, port) in logged_signals(setup).items():
+        for name, (system, port) in logged_signals(setup, recording is not None).items():
             source = builder.GetSubsystemByName(system).GetOutputPort(port)
             LogVectorOutput(source, builder, {TriggerType.kPerStep}).set_name(name)
     if meshcat is not None:

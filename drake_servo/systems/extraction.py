@@ -25,9 +25,9 @@ def LimbFeatureExtraction_(T):
         docs/conventions.md §Limb signs). Image noise enters here.
 
         Inputs ``image_limbs`` (the camera's, systems.camera.AnalyticCamera) and ``target_pose``
-        (12; unconnected: not measured, NaN). Outputs ``limbs`` (legs × 2 × 3),
-        ``leg_directions_C`` (legs × 3) and ``target_pose_C`` (the measured target pose,
-        [p_CP; R_CP row-major]).
+        (12), each NaN (not measured) when unconnected: a rendered camera's leg laws measure no
+        target, its pose law no leg. Outputs ``limbs`` (legs × 2 × 3), ``leg_directions_C``
+        (legs × 3) and ``target_pose_C`` (the measured target pose, [p_CP; R_CP row-major]).
 
         Sampled camera: with ``sampled`` (or noise) the features of each frame (``frame_rate_hz``)
         are held until the next, and delivered ``latency_frames`` frames late. Noise: with
@@ -119,8 +119,12 @@ def LimbFeatureExtraction_(T):
             )
 
         def _measured_limbs(self, context) -> np.ndarray:
-            image = self._image_limbs.Eval(context)
+            """The limb features of the image limbs input; NaN when it is not connected (no
+            leg measured: a rendered camera's pose law)."""
             shape = (*self.samples, self.leg_count, LIMBS_PER_LEG)
+            if not self._image_limbs.HasValue(context):
+                return np.full((*shape, 3), np.nan)
+            image = self._image_limbs.Eval(context)
             per_limb = self.limb_features.values_per_limb
             return self.limb_features.measured(
                 image.reshape(*shape, *((3,) if per_limb == 3 else (2, 2)))
