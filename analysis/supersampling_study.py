@@ -1,7 +1,8 @@
 """How much anti-aliasing the rendered loops need (issue 17): every pinhole robot's laws through
 rendered images with point sampling, with supersampling 2 over the whole image, and, for the pose
 law, with supersampling 2 over the target's window only (drake_servo.systems.rendered_camera),
-from the robot file's start (λ = 2.5, 5 s, 30 frames/s), beside the same loop with the analytic
+and unlit with supersampling 2 where the law measures (its default region), from the robot
+file's start (λ = 2.5, 5 s, 30 frames/s), beside the same loop with the analytic
 camera sampled at the same frame rate (what the law reaches in that time without pixels); the
 final errors against the rendered loops' criterion, 1 mm and 0.1° (docs/rendering.md). The
 defaults of ``Scenario.supersampling`` and ``supersampling_region`` are read off this table
@@ -27,11 +28,12 @@ HERE = Path(__file__).resolve().parent
 DOCS = HERE.parent / "docs"
 GAIN, DURATION, FRAME_RATE = 2.5, 5.0, 30.0
 LAWS = ("limbs", "directions", "pose")
-# (supersampling, region) of each column.
-SAMPLINGS = ((1, "image"), (2, "image"), (2, "target"))
+# (supersampling, region, shading) of each rendered column; region None: the law's default.
+SAMPLINGS = ((1, "image", "lit"), (2, "image", "lit"), (2, "target", "lit"), (2, None, "unlit"))
 HEADER = (
     "| robot | law | analytic camera | point sampling | supersampling 2, whole image "
-    "| supersampling 2, target's window |\n| --- | --- | --- | --- | --- | --- |"
+    "| supersampling 2, target's window | unlit, supersampling 2, where the law measures |\n"
+    "| --- | --- | --- | --- | --- | --- | --- |"
 )
 # The rendered loops' criterion (docs/rendering.md).
 TRANSLATION_MM, ROTATION_DEG = 1.0, 0.1
@@ -46,10 +48,17 @@ def cases(renderer: str) -> list[dict]:
         if load_robot_description(name).camera.model == "pinhole"
     ]
     return [
-        {"robot": robot, "law": law, "supersampling": s, "region": region, "renderer": renderer}
+        {
+            "robot": robot,
+            "law": law,
+            "supersampling": s,
+            "region": region,
+            "shading": shading,
+            "renderer": renderer,
+        }
         for robot in robots
         for law in LAWS
-        for s, region in ((None, None), *SAMPLINGS)
+        for s, region, shading in ((None, None, None), *SAMPLINGS)
         if region != "target" or law == "pose"
     ]
 
@@ -71,6 +80,7 @@ def run(case: dict) -> dict:
             camera="rendered",
             supersampling=case["supersampling"],
             supersampling_region=case["region"],
+            shading=case["shading"],
             renderer=case["renderer"],
             **common,
         )
@@ -87,6 +97,21 @@ def run(case: dict) -> dict:
     }
 
 
+def _key(result: dict) -> tuple:
+    """(robot, law, supersampling, region, shading) of a result; the unlit column's region is
+    the law's default (None)."""
+    shading = result.get("shading")
+    return (result["robot"], result["law"], result["supersampling"], result["region"], shading)
+
+
+def _name(s, region, shading) -> str:
+    if s is None:
+        return "the analytic camera"
+    if shading == "unlit":
+        return f"unlit supersampling {s}"
+    return "point sampling" if s == 1 else f"supersampling {s} ({region})"
+
+
 def _cell(result: dict) -> str:
     if "refused" in result:
         return "refused"
@@ -100,17 +125,17 @@ def _cell(result: dict) -> str:
 
 def page(results: list[dict], workers: int) -> str:
     """docs/supersampling.md from the study's results."""
-    by_key = {(r["robot"], r["law"], r["supersampling"], r["region"]): r for r in results}
+    by_key = {_key(r): r for r in results}
     rows, reasons = [], {}
     for robot, law in dict.fromkeys((r["robot"], r["law"]) for r in results):
         cells = []
-        for s, region in ((None, None), *SAMPLINGS):
-            result = by_key.get((robot, law, s, region))
+        for sampling in ((None, None, None), *SAMPLINGS):
+            result = by_key.get((robot, law, *sampling))
             cells.append("–" if result is None else _cell(result))
             if result is not None:
                 reason = result.get("refused") or result.get("failure")
                 if reason:
-                    camera = "the analytic camera" if s is None else "rendered"
+                    camera = "the analytic camera" if sampling[0] is None else "rendered"
                     reasons.setdefault((robot, law), {}).setdefault(reason, []).append(camera)
         rows.append(f"| {robot} | {law} | {' | '.join(cells)} |")
     notes = "\n".join(
@@ -120,14 +145,12 @@ def page(results: list[dict], workers: int) -> str:
     )
     renderer = results[0]["renderer"]
     counted = [
-        (s, region, [r for r in results if (r["supersampling"], r["region"]) == (s, region)])
-        for s, region in ((None, None), *SAMPLINGS)
+        (sampling, [r for r in results if _key(r)[2:] == sampling])
+        for sampling in ((None, None, None), *SAMPLINGS)
     ]
-    names = {None: "the analytic camera", 1: "point sampling"}
     meeting = ", ".join(
-        f"{sum(_cell(r).startswith('**') for r in runs)} of {len(runs)} with "
-        f"{names.get(s, f'supersampling {s} ({region})')}"
-        for s, region, runs in counted
+        f"{sum(_cell(r).startswith('**') for r in runs)} of {len(runs)} with {_name(*sampling)}"
+        for sampling, runs in counted
     )
     ran = [r for r in results if "refused" not in r and not r["failure"]]
     analytic = [r for r in ran if r["supersampling"] is None]
@@ -139,8 +162,19 @@ def page(results: list[dict], workers: int) -> str:
     whole = {
         (r["robot"], r["law"]): r
         for r in ran
-        if r["supersampling"] == 2 and r["region"] == "image" and r["law"] != "pose"
+        if _key(r)[2:] == (2, "image", "lit") and r["law"] != "pose"
     }
+    unlit = {(r["robot"], r["law"]): r for r in ran if _key(r)[2:] == SAMPLINGS[-1]}
+    same = [
+        (whole_or_window, unlit[k])
+        for k, whole_or_window in (
+            *whole.items(),
+            *(((r["robot"], r["law"]), r) for r in ran if _key(r)[2:] == (2, "target", "lit")),
+        )
+        if k in unlit
+    ]
+    unlit_meets = sum(_cell(b).startswith("**") for _, b in same)
+    lit_meets = sum(_cell(a).startswith("**") for a, _ in same)
     leg_pairs = [(point[k], whole[k]) for k in whole if k in point]
     closer = sum(b["final_translation_mm"] < a["final_translation_mm"] for a, b in leg_pairs)
     examples = ", ".join(
@@ -158,7 +192,9 @@ Every pinhole robot's laws through rendered images (Drake's {renderer.upper()} e
 robot file's start, λ = {GAIN:g}, {DURATION:g} s, {FRAME_RATE:g} frames/s: the final translation
 and rotation errors with point sampling (supersampling 1), with supersampling 2 over the whole
 image, and for the pose law with supersampling 2 over the target's window only (the rest of the
-image at point sampling; docs/rendering.md); first, the same loop with the analytic camera sampled
+image at point sampling; docs/rendering.md), all lit, then unlit with supersampling 2 where the
+law measures (the whole image for the leg laws, the target's window for the pose law); first,
+the same loop with the analytic camera sampled
 at the same frame rate, what the law reaches in that time without pixels (a law slower than that
 on a robot is not converged there yet). In bold: within the rendered loops' criterion,
 {TRANSLATION_MM:g} mm and {ROTATION_DEG:g}° (ours). A law's features are measured in the goal
@@ -182,6 +218,10 @@ So the default (`Scenario.supersampling_region` None) supersamples where each la
 whole image for the leg laws, whose limbs span it, and the target's window only for the pose law,
 whose errors there are those of the whole supersampled image at a fraction of its cost
 (benchmarks/rendering_speed.py, docs/rendering.md §Speed).
+
+Unlit (`Scenario.shading="unlit"`: each surface its diffuse colour, from the engine's label image),
+with supersampling 2 where the law measures: {unlit_meets} of {len(same)} runs within the
+criterion, against {lit_meets} of the same {len(same)} lit.
 
 Made by `python analysis/supersampling_study.py --workers {workers}` (also writes
 `docs/supersampling.json`); `tests/test_docs.py` checks that this page is the one the JSON gives.

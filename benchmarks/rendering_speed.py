@@ -15,8 +15,9 @@ frames/s) with the Simulator, which adds the framework's own overhead. The targe
 + PnP) is timed on the same frames. Last, the whole rendered closed loop (render, extraction,
 controller, IK, plant; ``drake-servo simulate --camera rendered``) of the Gough-Stewart runs
 ``--frames`` frames at 30 frames/s at both sizes: the limb law with point sampling and with
-supersampling 2 (its default, over the whole image), the pose law with supersampling 2 over the
-target's window (its default) and over the whole image.
+supersampling 2 (its default, over the whole image), lit and unlit (``--shading unlit``), the
+pose law with supersampling 2 over the target's window (its default), lit and unlit, and over
+the whole image.
 """
 
 from __future__ import annotations
@@ -129,17 +130,19 @@ def simulated_frames_per_second(model, camera, start, goal, frames: int, rendere
     return frames / (time.perf_counter() - begin)
 
 
-# The rendered closed loops timed: (law, supersampling, region).
+# The rendered closed loops timed: (law, supersampling, region, shading).
 CLOSED_LOOPS = (
-    ("limbs", 1, "image"),
-    ("limbs", 2, "image"),
-    ("pose", 2, "target"),
-    ("pose", 2, "image"),
+    ("limbs", 1, "image", "lit"),
+    ("limbs", 2, "image", "lit"),
+    ("limbs", 2, "image", "unlit"),
+    ("pose", 2, "target", "lit"),
+    ("pose", 2, "target", "unlit"),
+    ("pose", 2, "image", "lit"),
 )
 
 
 def closed_loop_frames_per_second(
-    frames: int, law: str, supersampling: int, region: str, renderer: str, camera
+    frames: int, law: str, supersampling: int, region: str, shading: str, renderer: str, camera
 ) -> float:
     """Frames per wall second of the rendered Gough-Stewart loop of ``law`` (30 frames/s) seen
     by ``camera`` (the robot file's, or scaled)."""
@@ -148,6 +151,7 @@ def closed_loop_frames_per_second(
         camera="rendered",
         supersampling=supersampling,
         supersampling_region=region,
+        shading=shading,
         renderer=renderer,
         frame_rate_hz=30.0,
         duration=(frames - 1) / 30.0,
@@ -193,10 +197,10 @@ def main() -> None:
                 model, cam, start, goal, args.frames, renderer
             ),
             "closed_loop_frames_per_second": {
-                f"{law}, supersampling {s} ({region})": closed_loop_frames_per_second(
-                    args.frames, law, s, region, renderer, cam
+                f"{law}, supersampling {s} ({region}), {shading}": closed_loop_frames_per_second(
+                    args.frames, law, s, region, shading, renderer, cam
                 )
-                for law, s, region in CLOSED_LOOPS
+                for law, s, region, shading in CLOSED_LOOPS
             },
         }
     if args.json:

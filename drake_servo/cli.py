@@ -34,6 +34,7 @@ from drake_servo.diagrams.scenario import (
     make_setup,
 )
 from drake_servo.rendering.engines import RENDER_ENGINES
+from drake_servo.rendering.scene import SHADINGS
 from drake_servo.robots.description import RobotFileError, available_robots
 from drake_servo.robots.model import SingularConfigurationError, UnreachablePoseError
 from drake_servo.systems.rendered_camera import SUPERSAMPLING_REGIONS
@@ -265,6 +266,13 @@ def _add_scenario_options(parser: argparse.ArgumentParser) -> None:
         "available, else vtk), vtk or gl (faster; needs an X display, e.g. Xvfb)",
     )
     parser.add_argument(
+        "--shading",
+        default=None,
+        choices=SHADINGS,
+        help="rendered pinhole camera: lit (default: the engine's lights) or unlit (each "
+        "surface its diffuse colour: the same silhouettes, rendered several times faster)",
+    )
+    parser.add_argument(
         "--plant",
         default="kinematic",
         choices=PLANTS,
@@ -298,6 +306,8 @@ def _check_scenario_options(args: argparse.Namespace) -> None:
         raise BadInputError("--supersampling applies to --camera rendered only")
     if args.renderer is not None and not rendered:
         raise BadInputError("--renderer applies to --camera rendered only")
+    if args.shading is not None and not rendered:
+        raise BadInputError("--shading applies to --camera rendered only")
     if args.supersampling_region is not None and not rendered:
         raise BadInputError("--supersampling-region applies to --camera rendered only")
     if args.no_friction and args.plant != "dynamic":
@@ -325,6 +335,7 @@ def _scenario(args: argparse.Namespace) -> Scenario:
         camera=args.camera,
         supersampling=args.supersampling or 2,
         supersampling_region=args.supersampling_region,
+        shading=args.shading or "lit",
         renderer=args.renderer or "auto",
         plant=args.plant,
         friction=not args.no_friction,
@@ -403,7 +414,8 @@ def _rendering(summary: dict) -> str:
     s, region = summary["supersampling"], summary["supersampling_region"]
     where = "the whole image" if region == "image" else "the target's window"
     sampling = "point sampling" if s == 1 else f"supersampling {s} in {where}"
-    return f" ({summary['renderer'].upper()} renderer, {sampling})"
+    unlit = ", unlit" if summary["shading"] == "unlit" else ""
+    return f" ({summary['renderer'].upper()} renderer{unlit}, {sampling})"
 
 
 def _run_simulate(args: argparse.Namespace) -> tuple[int, str]:

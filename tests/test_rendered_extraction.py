@@ -88,8 +88,8 @@ def overlapping():
 class Renderer:
     """A rendered camera of the robot, posed at will: (grey image, label image) of a pose."""
 
-    def __init__(self, model, camera) -> None:
-        self.diagram = build_rendered_camera(model, camera, renderer=RENDERER)
+    def __init__(self, model, camera, **options) -> None:
+        self.diagram = build_rendered_camera(model, camera, renderer=RENDERER, **options)
         self.context = self.diagram.CreateDefaultContext()
 
     def __call__(self, x) -> tuple[np.ndarray, np.ndarray]:
@@ -192,10 +192,11 @@ class Study:
     touching: list = dc.field(default_factory=list)
 
 
-def run_study(robot, count: int, seed: int) -> Study:
-    """Render ``count`` random poses and track each from its previous frame's prediction."""
+def run_study(robot, count: int, seed: int, **options) -> Study:
+    """Render ``count`` random poses and track each from its previous frame's prediction
+    (``options``: the rendered camera's)."""
     model, camera, d = robot
-    render = Renderer(model, camera)
+    render = Renderer(model, camera, **options)
     rng = np.random.default_rng(seed + 1)
     study = Study()
     for x in random_poses(model, np.asarray(d.goal), count, seed):
@@ -329,6 +330,13 @@ def test_extraction_accuracy_100_poses(name):
     percentile < 1 px at the ends of the visible limb segments, no wrong line reported valid,
     hidden legs never valid."""
     check_study(run_study(robot_seen_from(name), count=100, seed=11), occlusions=False)
+
+
+def test_extraction_accuracy_in_unlit_images():
+    """The same criteria over the same 100 poses of the Gough-Stewart rendered unlit (each
+    surface its diffuse colour): the unlit image has the lit one's silhouettes."""
+    study = run_study(robot_seen_from("gough-stewart"), count=100, seed=11, shading="unlit")
+    check_study(study, occlusions=False)
 
 
 def test_occluded_legs_are_flagged(overlapping):

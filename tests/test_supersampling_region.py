@@ -5,6 +5,7 @@ rendered loop's measurements by law (diagrams.rendered), and the automatic engin
 from __future__ import annotations
 
 import dataclasses as dc
+import functools
 import os
 
 import numpy as np
@@ -39,7 +40,7 @@ def gough_stewart():
     return ParallelRobotModel(d), PinholeCamera.from_description(d.camera), d
 
 
-def rendered(model, camera, x, **options):
+def rendered_image(model, camera, x, **options):
     """(RGB image as integers, grey image, diagram, context) of the rendered camera at x."""
     diagram = build_rendered_camera(model, camera, renderer=RENDERER, **options)
     context = diagram.CreateDefaultContext()
@@ -56,13 +57,16 @@ def target_window(diagram, context):
     return sampler, sampler.window_in_scene(query)
 
 
-def test_the_target_window_is_the_whole_image_supersampled_there(gough_stewart):
-    """Along the default motion: inside the window, the pixels of the whole image rendered twice
-    finer (to the renderers' rounding: VTK's FXAA differs within a few pixels of the window's
-    border), outside it the point-sampled image itself; the window holds every dot's disc with
-    its margin and the principal point, in whole steps within the image; the target's pose
-    measured in it is the whole supersampled image's (point sampling: 0.39 mm / 0.15°)."""
+@pytest.mark.parametrize("shading", ["lit", "unlit"])
+def test_the_target_window_is_the_whole_image_supersampled_there(gough_stewart, shading):
+    """Along the default motion, lit and unlit: inside the window, the pixels of the whole image
+    rendered twice finer (to the renderers' rounding: VTK's FXAA differs within a few pixels of
+    the window's border), outside it the point-sampled image itself; the window holds every
+    dot's disc with its margin and the principal point, in whole steps within the image; the
+    target's pose measured in it is the whole supersampled image's (point sampling: 0.39 mm /
+    0.15°), unlit to a pixel's rasterization."""
     model, camera, d = gough_stewart
+    rendered = functools.partial(rendered_image, shading=shading)
     start, goal = np.asarray(d.start), np.asarray(d.goal)
     size = np.array([camera.width, camera.height])
     for x in (start, 0.5 * (start + goal), goal):
@@ -95,7 +99,9 @@ def test_the_target_window_is_the_whole_image_supersampled_there(gough_stewart):
         assert all(e.status == TargetStatus.VALID for e in estimates)
         X1, X2 = (RigidTransform(RotationMatrix(e.R_CP), e.p_CP) for e in estimates)
         translation, rotation = pose_error(X1, X2)
-        assert translation < 2e-5 and rotation < np.radians(0.002)
+        # Unlit images have no FXAA: a subpixel the window's camera rasterizes the other way
+        # (one pixel changes by a quarter of the dots' step) shows whole.
+        assert translation < 2e-5 and rotation < np.radians(0.002 if shading == "lit" else 0.01)
 
 
 def test_no_window_for_a_target_out_of_the_image_or_behind_the_camera(gough_stewart):
@@ -105,12 +111,12 @@ def test_no_window_for_a_target_out_of_the_image_or_behind_the_camera(gough_stew
     X_BC = camera_pose_looking_at(camera.X_BC.translation(), [5.0, 5.0, 0.0], [0, 0, 1])
     away = dc.replace(camera, X_BC=X_BC)
     goal = np.asarray(d.goal)
-    image, _, diagram, context = rendered(
+    image, _, diagram, context = rendered_image(
         model, away, goal, supersampling=2, supersampling_region="target"
     )
     sampler, window = target_window(diagram, context)
     assert window is None
-    np.testing.assert_array_equal(image, rendered(model, away, goal)[0])
+    np.testing.assert_array_equal(image, rendered_image(model, away, goal)[0])
     assert sampler.window(RigidTransform([0.0, 0.0, -0.5])) is None
 
 

@@ -220,6 +220,7 @@ def _result(
         "renderer": setup.renderer if setup.rendered_camera else None,
         "supersampling": setup.supersampling if setup.rendered_camera else None,
         "supersampling_region": setup.supersampling_region if setup.rendered_camera else None,
+        "shading": setup.shading if setup.rendered_camera else None,
         "gain": setup.gain,
         "adaptive_gain": list(setup.adaptive_gain) or None,
         "joint_sensors": setup.joint_sensors,

@@ -12,6 +12,7 @@ from drake_servo.features.target_detection import DEFAULT_DOT_PARAMETERS, predic
 from drake_servo.features.tasks import AdaptiveGain
 from drake_servo.math.pose import COORDINATE_NAMES
 from drake_servo.rendering.engines import resolve_render_engine
+from drake_servo.rendering.scene import check_shading
 from drake_servo.robots.camera import (
     CameraStack,
     PinholeCamera,
@@ -102,6 +103,10 @@ class Scenario:
         renderer: a rendered camera's render engine: "auto" (GL where an X display is
             available, else VTK), "vtk" (RenderEngineVtk, no display needed) or "gl"
             (RenderEngineGl, faster; needs an X display, e.g. Xvfb).
+        shading: a rendered pinhole camera's shading: "lit", the engine's colour image
+            (diffuse surfaces under its lights), or "unlit", each surface its diffuse colour
+            (from the engine's label image: the same silhouettes, rendered several times
+            faster; systems.rendered_camera).
         plant: "kinematic", joints that follow their velocity set-points exactly
             (systems.plant.KinematicPlant); "dynamic", the robot file's MultibodyPlant behind
             the joints' velocity loops (dynamics.plant.DynamicPlant; its ``dynamics`` section).
@@ -138,6 +143,7 @@ class Scenario:
     supersampling: int = 2
     supersampling_region: str | None = None
     renderer: str = "auto"
+    shading: str = "lit"
     plant: str = "kinematic"
     friction: bool = True
     frame_rate_hz: float | None = None
@@ -177,6 +183,7 @@ class ServoSetup:
     supersampling: int = 2
     supersampling_region: str = "image"
     renderer: str = "vtk"  # the engine used: "vtk" or "gl"
+    shading: str = "lit"
     plant: str = "kinematic"
     friction: bool = True
     observed_legs: tuple[int, ...] = ()  # 0-based; () = every leg
@@ -253,8 +260,15 @@ def stacked_setup(setups: list[ServoSetup]) -> ServoSetup:
     )
 
 
-def check_rendered_omni(joint_sensors: bool, supersampling_region: str | None) -> None:
+def check_rendered_omni(
+    joint_sensors: bool, supersampling_region: str | None, shading: str = "lit"
+) -> None:
     """What a rendered omnidirectional camera cannot do, refused in one line."""
+    if shading != "lit":
+        raise ScenarioError(
+            f"shading {shading!r} applies to a pinhole camera: an omnidirectional camera's "
+            "cube of views is lit"
+        )
     if supersampling_region == "target":
         raise ScenarioError(
             "supersampling region 'target' applies to a pinhole camera: an omnidirectional "
@@ -392,11 +406,12 @@ def make_setup(scenario: Scenario) -> ServoSetup:
             f"supersampling: expected an integer from 1 to {MAX_SUPERSAMPLING}, got "
             f"{scenario.supersampling!r}"
         )
-    if scenario.supersampling_region is not None:
-        try:
+    try:
+        if scenario.supersampling_region is not None:
             check_supersampling_region(scenario.supersampling_region)
-        except ValueError as error:
-            raise ScenarioError(str(error)) from None
+        check_shading(scenario.shading)
+    except ValueError as error:
+        raise ScenarioError(str(error)) from None
     renderer = "vtk"
     if rendered or scenario.renderer not in ("auto", "vtk"):
         try:
@@ -430,7 +445,7 @@ def make_setup(scenario: Scenario) -> ServoSetup:
     dof = ParallelRobotModel(description).dof
     region = scenario.supersampling_region
     if rendered and description.camera.model != "pinhole":
-        check_rendered_omni(scenario.joint_sensors, region)
+        check_rendered_omni(scenario.joint_sensors, region, scenario.shading)
     if region is None:
         pinhole = description.camera.model == "pinhole"
         region = "target" if pinhole and scenario.law == "pose" else "image"
@@ -469,6 +484,7 @@ def make_setup(scenario: Scenario) -> ServoSetup:
         supersampling=scenario.supersampling,
         supersampling_region=region,
         renderer=renderer,
+        shading=scenario.shading,
         plant=scenario.plant,
         friction=bool(scenario.friction),
         observed_legs=observed_legs,

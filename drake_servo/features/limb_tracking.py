@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import dataclasses as dc
 import enum
+import itertools
 
 import cv2
 import numpy as np
@@ -132,9 +133,10 @@ def limb_segments(p_CA1: np.ndarray, p_CA2: np.ndarray, n_C: np.ndarray, radius,
 
 
 def line_through(p: np.ndarray, q: np.ndarray, like: np.ndarray) -> np.ndarray:
-    """Unit image-line normals through pixels p and q (..., 2), with the sign of ``like``."""
-    one = np.ones_like(p[..., :1])
-    n = np.cross(np.concatenate([p, one], axis=-1), np.concatenate([q, one], axis=-1))
+    """Unit image-line normals through pixels p and q (..., 2), with the sign of ``like``:
+    (p, 1) × (q, 1)."""
+    pu, pv, qu, qv = p[..., 0], p[..., 1], q[..., 0], q[..., 1]
+    n = np.stack([pv - qv, qu - pu, pu * qv - pv * qu], axis=-1)
     n /= np.linalg.norm(n, axis=-1, keepdims=True)
     return np.where(np.sum(n * like, axis=-1, keepdims=True) < 0.0, -n, n)
 
@@ -190,16 +192,19 @@ def edge_points(gray, sites, nu, tau, p: MovingEdgeParameters) -> tuple[np.ndarr
     """
     r = int(np.ceil(p.search_range))
     s = np.arange(-r - 1, r + 2, dtype=float)
-    t = np.array([-1.0, 0.0, 1.0])
-    nu, tau = np.reshape(nu, (-1, 1, 1, 2)), np.reshape(tau, (-1, 1, 1, 2))
-    offsets = s[None, None, :, None] * nu + t[None, :, None, None] * tau
-    xy = sites[:, None, None, :] + offsets  # (N, 3, 2r + 3, 2)
-    values = _sample(gray, xy[..., 0], xy[..., 1])
+    t = np.array([-1.0, 0.0, 1.0])[:, None]
+    nu, tau = np.broadcast_to(nu, sites.shape), np.broadcast_to(tau, sites.shape)
+    # The sample grid (N, 3, 2r + 3): site + s ν + t τ, one coordinate at a time.
+    u, v = (
+        sites[:, k, None, None] + (s * nu[:, k, None, None] + t * tau[:, k, None, None])
+        for k in range(2)
+    )
+    values = _sample(gray, u, v)
     if kernels := kernels_for(values, ndim=3):
         offset, found = kernels.edge_offsets(
             values, p.polarity, r, p.min_step, p.max_tangential_gradient, p.max_rival
         )
-        return sites + offset[:, None] * nu[:, 0, 0], found
+        return sites + offset[:, None] * nu, found
     profile = (values[:, 0] + 2.0 * values[:, 1] + values[:, 2]) / 4.0
     D = p.polarity * (profile[:, 2:] - profile[:, :-2]) / 2.0  # at s = −r … r
     rows = np.arange(len(sites))
@@ -219,7 +224,7 @@ def edge_points(gray, sites, nu, tau, p: MovingEdgeParameters) -> tuple[np.ndarr
     curvature = before - 2.0 * peak + after
     delta = np.where(curvature < 0.0, 0.5 * (before - after) / np.minimum(curvature, -1e-9), 0.0)
     offset = k - r + np.clip(delta, -0.5, 0.5)
-    return sites + offset[:, None] * nu[:, 0, 0], found
+    return sites + offset[:, None] * nu, found
 
 
 def _weighted_line(points: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -334,23 +339,28 @@ def tracking_reach(
     return reached, motion, unoccluded
 
 
-def _measure_limb(gray, n, segment, others, p: MovingEdgeParameters):
-    """Fit one limb: (status, a point of the line, its unit normal) — the last two None unless
-    VALID. ``others`` are the other legs' silhouette edges (K, 4, 3)."""
+def _limb_sites(n, segment, others, shape, p: MovingEdgeParameters):
+    """Where one limb is searched: (status, ν, τ, sites), the status None when its ``sites``
+    (inside the image of ``shape`` and clear of the other legs' silhouette edges ``others``
+    (K, 4, 3)) are to be searched along its outward normal ν, else why not (sites None)."""
     nu = n[:2] / np.linalg.norm(n[:2])  # outward: ⁱᵐn · p̃ grows along ν
     tau, sites = _sites(segment, p)
     if sites is None:
-        return LegStatus.LOST, None, None
-    height, width = gray.shape
+        return LegStatus.LOST, nu, tau, None
+    height, width = shape
     margin = p.search_range + 2.0 + p.image_margin
     inside = np.all((sites >= margin) & (sites <= np.array([width, height]) - 1.0 - margin), axis=1)
     if inside.mean() < p.min_visible_fraction:
-        return LegStatus.OUT_OF_IMAGE, None, None
+        return LegStatus.OUT_OF_IMAGE, nu, tau, None
     clear = inside & _clear_of(sites, others, p.occlusion_margin)
     if clear.mean() < p.min_visible_fraction:
-        return LegStatus.OCCLUDED, None, None
-    searched = sites[clear]
-    points, found = edge_points(gray, searched, nu, tau, p)
+        return LegStatus.OCCLUDED, nu, tau, None
+    return None, nu, tau, sites[clear]
+
+
+def _fit_limb(searched, tau, points, found, p: MovingEdgeParameters):
+    """Fit one limb to the edge ``points`` ``found`` at its ``searched`` sites: (status, a point
+    of the line, its unit normal), the last two None unless VALID."""
     if found.sum() < max(p.min_sites, 2):
         return LegStatus.LOST, None, None
     centre, normal, residuals, inliers = _robust_line(points[found])
@@ -366,44 +376,98 @@ def _measure_limb(gray, n, segment, others, p: MovingEdgeParameters):
     return LegStatus.VALID, centre, normal
 
 
+def _measure_limbs(gray, limbs, segments, silhouettes, p: MovingEdgeParameters):
+    """Fit every limb (legs, 2): per leg and limb (status, a point of the line, its unit normal),
+    the last two None unless VALID. The sites of all limbs are searched in one
+    :func:`edge_points` call; ``silhouettes``: every leg's silhouette edges (legs, 4, 3)."""
+    legs = len(limbs)
+    searches = [
+        [
+            _limb_sites(
+                limbs[i, j], segments[i, j], np.delete(silhouettes, i, axis=0), gray.shape, p
+            )
+            for j in range(LIMBS_PER_LEG)
+        ]
+        for i in range(legs)
+    ]
+    searched = [search for row in searches for search in row if search[0] is None]
+    if searched:
+        counts = [len(search[3]) for search in searched]
+        sites = np.concatenate([search[3] for search in searched])
+        nu = np.repeat([search[1] for search in searched], counts, axis=0)
+        tau = np.repeat([search[2] for search in searched], counts, axis=0)
+        points, found = edge_points(gray, sites, nu, tau, p)
+        bounds = np.cumsum([0, *counts])
+        edges = iter((points[a:b], found[a:b]) for a, b in itertools.pairwise(bounds))
+    return [
+        [
+            (status, None, None) if status is not None else _fit_limb(sites, tau, *next(edges), p)
+            for status, _, tau, sites in row
+        ]
+        for row in searches
+    ]
+
+
 def _apparent_width(limbs: np.ndarray, p: np.ndarray) -> float:
     """Distance between a leg's two limbs (2, 3) near the pixel p."""
     return -float(np.sum(signed_line_distance(limbs, p)))
 
 
-def _seek_extremity(gray, end, outward, nu, others, p: MovingEdgeParameters) -> np.ndarray:
-    """Where the limb's edge ends, searched within ± max_end_shift px of ``end`` along the unit
-    ``outward`` direction of the line: before the first two consecutive positions (from the
-    inside) where the step across the limb falls below ``min_step``. ``end`` itself when the
-    inside shows no edge or when the search would leave the image or meet another leg."""
+def _seek_extremities(gray, ends, outward, nu, others, p: MovingEdgeParameters) -> np.ndarray:
+    """Where each limb's edge ends (E, 2), searched within ± max_end_shift px of ``ends``
+    (E, 2) along the unit ``outward`` directions of their lines: before the first two
+    consecutive positions (from the inside) where the step across the limb (along the unit
+    normals ``nu``) falls below ``min_step``. An end stays where it is when the inside shows no
+    edge or when the search would leave the image or meet another leg (``others``: per end, the
+    other legs' silhouette edges (K, 4, 3)). The profiles of all ends are sampled at once."""
     shift = int(np.ceil(p.max_end_shift))
     t = np.arange(-shift, shift + 1, dtype=float)
-    q = end + t[:, None] * outward
+    q = ends[:, None, :] + t[None, :, None] * outward[:, None, :]  # (E, 2 shift + 1, 2)
     height, width = gray.shape
     margin = p.image_margin + 3.0
-    inside = np.all((q >= margin) & (q <= np.array([width, height]) - 1.0 - margin))
-    if not inside or not np.all(_clear_of(q, others, p.occlusion_margin)):
-        return end
-    across = np.stack([q + 2.0 * nu, q - 2.0 * nu])
-    values = _sample(gray, across[..., 0], across[..., 1])
-    absent = p.polarity * (values[0] - values[1]) < p.min_step
-    gaps = np.flatnonzero(absent[:-1] & absent[1:])
-    if len(gaps) == 0:
-        return end + shift * outward
-    if gaps[0] == 0:
-        return end
-    return end + (t[gaps[0]] - 0.5) * outward
-
-
-def _moved_segment(gray, n, segment, others, p: MovingEdgeParameters) -> np.ndarray:
-    """The previous extremities (2, 2) projected on the new line n, then moved to where the edge
-    ends (:func:`_seek_extremity`)."""
-    nu = n[:2] / np.linalg.norm(n[:2])
-    ends = segment - signed_line_distance(n, segment)[:, None] * nu
-    along = (ends[1] - ends[0]) / np.linalg.norm(ends[1] - ends[0])
-    return np.stack(
-        [_seek_extremity(gray, ends[k], d, nu, others, p) for k, d in ((0, -along), (1, along))]
+    inside = np.all((q >= margin) & (q <= np.array([width, height]) - 1.0 - margin), axis=(1, 2))
+    searched = np.array(
+        [
+            bool(inside[e]) and bool(np.all(_clear_of(q[e], others[e], p.occlusion_margin)))
+            for e in range(len(ends))
+        ],
+        dtype=bool,
     )
+    moved = ends.copy()
+    if not searched.any():
+        return moved
+    q, normals = q[searched], nu[searched][:, None, :]
+    across = np.stack([q + 2.0 * normals, q - 2.0 * normals], axis=1)  # (S, 2, 2 shift + 1, 2)
+    values = _sample(gray, across[..., 0], across[..., 1])
+    absent = p.polarity * (values[:, 0] - values[:, 1]) < p.min_step
+    pairs = absent[:, :-1] & absent[:, 1:]
+    for row, e in enumerate(np.flatnonzero(searched)):
+        gaps = np.flatnonzero(pairs[row])
+        if len(gaps) == 0:
+            moved[e] = ends[e] + shift * outward[e]
+        elif gaps[0] > 0:
+            moved[e] = ends[e] + (t[gaps[0]] - 0.5) * outward[e]
+    return moved
+
+
+def _moved_segments(gray, lines, segments, others, p: MovingEdgeParameters) -> np.ndarray:
+    """The previous extremities (A, 2, 2, 2) of A legs' limbs projected on their new lines
+    (A, 2, 3), then moved to where the edges end (:func:`_seek_extremities`; ``others``: per
+    leg, the other legs' silhouette edges)."""
+    nu = lines[..., :2] / np.linalg.norm(lines[..., :2], axis=-1, keepdims=True)  # (A, 2, 2)
+    ends = (
+        segments
+        - signed_line_distance(lines[..., None, :], segments)[..., None] * (nu[..., None, :])
+    )
+    along = ends[..., 1, :] - ends[..., 0, :]
+    along /= np.linalg.norm(along, axis=-1, keepdims=True)
+    outward = np.stack([-along, along], axis=-2)  # (A, 2, 2 ends, 2)
+    normals = np.broadcast_to(nu[..., None, :], outward.shape)
+    per_end = [leg for leg in others for _ in range(2 * LIMBS_PER_LEG)]
+    moved = _seek_extremities(
+        gray, ends.reshape(-1, 2), outward.reshape(-1, 2), normals.reshape(-1, 2), per_end, p
+    )
+    return moved.reshape(segments.shape)
 
 
 def restart_invalid(tracks: LimbTracks, prediction: LimbTracks) -> LimbTracks:
@@ -427,12 +491,11 @@ def track_limbs(
     legs = len(limbs)
     status = np.full(legs, LegStatus.VALID, dtype=int)
     silhouettes = _silhouette_edges(previous.segments)
+    measured = _measure_limbs(gray, limbs, segments, silhouettes, p)
+    accepted, accepted_others = [], []
     for i in range(legs):
         others = np.delete(silhouettes, i, axis=0)
-        fits = [
-            _measure_limb(gray, limbs[i, j], segments[i, j], others, p)
-            for j in range(LIMBS_PER_LEG)
-        ]
+        fits = measured[i]
         failures = [fit[0] for fit in fits if fit[0] != LegStatus.VALID]
         status[i] = min(failures, default=LegStatus.VALID)  # the first reason of the list
         if status[i] != LegStatus.VALID:
@@ -450,6 +513,10 @@ def track_limbs(
             status[i] = LegStatus.LOST
             continue
         limbs[i] = new
-        for j in range(LIMBS_PER_LEG):
-            segments[i, j] = _moved_segment(gray, new[j], segments[i, j], others, p)
+        accepted.append(i)
+        accepted_others.append(others)
+    if accepted:
+        segments[accepted] = _moved_segments(
+            gray, limbs[accepted], segments[accepted], accepted_others, p
+        )
     return LimbTracks(limbs, segments, status)

@@ -45,7 +45,8 @@ from pydrake.systems.framework import LeafSystem
 
 from drake_servo.math.pose import pose_from_coordinates
 
-# Render labels of the scene (ground truth for tests only: extraction never reads labels).
+# Render labels of the scene: ground truth for tests, and what an unlit image is coloured from
+# (:func:`unlit_colours`); extraction never reads labels.
 BASE_PLATE_LABEL = 100
 PLATFORM_PLATE_LABEL = 101
 TARGET_PLATE_LABEL = 102
@@ -98,6 +99,39 @@ class SceneAppearance:
 
 
 DEFAULT_APPEARANCE = SceneAppearance()
+
+# Shadings of the rendered image: "lit", the render engine's colour image (diffuse surfaces under
+# its lights); "unlit", each surface its diffuse colour (from the engine's label image).
+SHADINGS = ("lit", "unlit")
+# Render labels run from 0 to 32767 (RenderLabel's reserved values at the top).
+LABEL_COUNT = 32768
+
+
+def check_shading(shading: str) -> None:
+    """Refuse an unknown shading (ValueError, one line)."""
+    if shading not in SHADINGS:
+        raise ValueError(f"unknown shading {shading!r}; available: {', '.join(SHADINGS)}")
+
+
+def unlit_colours(leg_count: int, appearance: SceneAppearance = DEFAULT_APPEARANCE) -> np.ndarray:
+    """The colour of every render label in an unlit image, RGBA 8-bit packed in one uint32 per
+    label (LABEL_COUNT): the diffuse colour of the surfaces that carry it (legs, plates, target
+    plate and dots), the background's for every other label (nothing seen)."""
+    rgba = np.empty((LABEL_COUNT, 4), dtype=np.uint8)
+    rgba[:] = _rgba8(appearance.background)
+    for label, rgb in (
+        *((leg_label(i), appearance.leg) for i in range(leg_count)),
+        (BASE_PLATE_LABEL, appearance.base_plate),
+        (PLATFORM_PLATE_LABEL, appearance.platform_plate),
+        (TARGET_PLATE_LABEL, appearance.target_plate),
+        (TARGET_DOT_LABEL, appearance.target_dot),
+    ):
+        rgba[label] = _rgba8(rgb)
+    return rgba.view(np.uint32)[:, 0]
+
+
+def _rgba8(rgb) -> np.ndarray:
+    return np.round(255.0 * np.array([*rgb, 1.0])).astype(np.uint8)
 
 
 @dc.dataclass(frozen=True)

@@ -19,6 +19,7 @@ from drake_servo.features.limb_tracking import (
 )
 from drake_servo.features.limbs import LIMBS_PER_LEG
 from drake_servo.math.lines import cylinder_limbs, image_line_from_camera_line
+from drake_servo.systems import declare_cached_value
 
 # Values per leg of the limbs (2 normals) and of the segments (2 limbs × 2 ends × (u, v)).
 LIMB_VALUES = 3 * LIMBS_PER_LEG
@@ -65,7 +66,11 @@ class LimbPredictor(LeafSystem):
             self._pose = self.DeclareVectorInputPort("joint_positions", model.actuator_count)
         else:
             self._pose = self.DeclareVectorInputPort("platform_pose", model.dof)
-        ticket = {self._pose.ticket()}
+        # One prediction per pose for both outputs.
+        self._tracks = declare_cached_value(
+            self, "predicted limb tracks", self._prediction, {self._pose.ticket()}
+        )
+        ticket = {self._tracks.ticket()}
         self.DeclareVectorOutputPort(
             "predicted_limbs", LIMB_VALUES * n, self._calc_limbs, prerequisites_of_calc=ticket
         )
@@ -83,10 +88,10 @@ class LimbPredictor(LeafSystem):
         return predicted_limb_tracks(self.model, self.camera, x)
 
     def _calc_limbs(self, context, output) -> None:
-        output.SetFromVector(self._prediction(context).limbs.reshape(-1))
+        output.SetFromVector(self._tracks.Eval(context).limbs.reshape(-1))
 
     def _calc_segments(self, context, output) -> None:
-        output.SetFromVector(self._prediction(context).segments.reshape(-1))
+        output.SetFromVector(self._tracks.Eval(context).segments.reshape(-1))
 
 
 class LimbExtractor(LeafSystem):
@@ -157,7 +162,13 @@ class LimbExtractor(LeafSystem):
 
     def _update(self, context, discrete_state) -> None:
         tracks = self.tracks(context)
-        if self._predicted_limbs.HasValue(context) and self._predicted_segments.HasValue(context):
+        # The prediction is read only where a leg is to be restarted.
+        restart = not tracks.valid.all()
+        if (
+            restart
+            and self._predicted_limbs.HasValue(context)
+            and self._predicted_segments.HasValue(context)
+        ):
             n = self.leg_count
             prediction = LimbTracks(
                 limbs=self._predicted_limbs.Eval(context).reshape(n, LIMBS_PER_LEG, 3),

@@ -25,6 +25,12 @@ times finer (:class:`TargetSupersampler`; its pixels are those of the whole imag
 finer, to the renderer's rounding), the rest of the image at one sample per pixel: the target's PnP
 is what needs the finer sampling (docs/rendering.md), the limb tracking's errors at point sampling
 are already a few hundredths of a pixel.
+
+With ``shading="unlit"`` each surface shows its diffuse colour, without the engine's lights: the
+image is the engine's label image coloured by label (rendering.scene.unlit_colours;
+:class:`UnlitColoring`), supersampled and area-averaged as the lit one. The same silhouettes at
+a fraction of the cost: Drake's GL engine runs its lighting shader (five light slots) at every
+covered pixel, which on Mesa's llvmpipe is most of a lit frame's cost (docs/rendering.md §Speed).
 """
 
 from __future__ import annotations
@@ -51,7 +57,7 @@ from pydrake.geometry import (
 )
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, OutputPort
-from pydrake.systems.sensors import CameraInfo, ImageRgba8U, RgbdSensor
+from pydrake.systems.sensors import CameraInfo, ImageLabel16I, ImageRgba8U, RgbdSensor
 
 from drake_servo.rendering.engines import display_available, resolve_render_engine
 from drake_servo.rendering.scene import (
@@ -59,7 +65,9 @@ from drake_servo.rendering.scene import (
     RobotGeometry,
     RobotScenePoses,
     SceneAppearance,
+    check_shading,
     register_robot_geometry,
+    unlit_colours,
 )
 from drake_servo.robots.camera import PinholeCamera
 
@@ -220,6 +228,39 @@ class AreaSampler(LeafSystem):
         )
 
 
+def unlit_pixels(labels: ImageLabel16I, colours: np.ndarray) -> np.ndarray:
+    """The unlit RGBA pixels (h, w, 4) of a label image: each pixel the colour its label has in
+    ``colours`` (rendering.scene.unlit_colours)."""
+    label = np.asarray(labels.data)[..., 0]
+    return colours[label].view(np.uint8).reshape(*label.shape, 4)
+
+
+class UnlitColoring(LeafSystem):
+    """The unlit colour image of a label image (:func:`unlit_pixels`).
+
+    Input ``label_image`` (ImageLabel16I) and output ``color_image`` (ImageRgba8U), both
+    ``width`` × ``height``; ``colours``: rendering.scene.unlit_colours.
+    """
+
+    def __init__(self, width: int, height: int, colours: np.ndarray) -> None:
+        super().__init__()
+        self.width, self.height, self._colours = width, height, colours
+        self._labels = self.DeclareAbstractInputPort(
+            "label_image", AbstractValue.Make(ImageLabel16I(width, height))
+        )
+        self.DeclareAbstractOutputPort(
+            "color_image",
+            lambda: AbstractValue.Make(ImageRgba8U(width, height)),
+            self._calc,
+            prerequisites_of_calc={self._labels.ticket()},
+        )
+
+    def _calc(self, context, output) -> None:
+        image = output.get_mutable_value()
+        image.resize(self.width, self.height)
+        image.mutable_data[:] = unlit_pixels(self._labels.Eval(context), self._colours)
+
+
 class TargetSupersampler(LeafSystem):
     """The camera's image with the target's window rendered ``factor`` times finer and each of
     its pixels the mean of its ``factor`` × ``factor`` subpixels (AreaSampler's integration,
@@ -244,6 +285,8 @@ class TargetSupersampler(LeafSystem):
         target_points_P: the dots' centres in P (N×3).
         dot_radius: the dots' radius, m.
         factor: subpixels per pixel side in the window.
+        colours: for an unlit image, the colour of each render label
+            (rendering.scene.unlit_colours); None: lit.
     """
 
     def __init__(
@@ -254,9 +297,10 @@ class TargetSupersampler(LeafSystem):
         target_points_P: np.ndarray,
         dot_radius: float,
         factor: int,
+        colours: np.ndarray | None = None,
     ) -> None:
         super().__init__()
-        self.camera, self.factor = camera, factor
+        self.camera, self.factor, self._colours = camera, factor, colours
         self._target_frame, self._world_frame = target_frame, world_frame
         self._points_P = np.asarray(target_points_P, dtype=float)
         self._dot_radius = float(dot_radius)
@@ -317,13 +361,18 @@ class TargetSupersampler(LeafSystem):
         if window is None:
             return
         column, row, width, height = window
-        fine = query.RenderColorImage(
-            ColorRenderCamera(render_camera_core(self.window_camera(*window)), show_window=False),
-            self._world_frame,
-            self.camera.X_BC,
+        fine_camera = ColorRenderCamera(
+            render_camera_core(self.window_camera(*window)), show_window=False
         )
+        if self._colours is None:
+            fine = np.asarray(
+                query.RenderColorImage(fine_camera, self._world_frame, self.camera.X_BC).data
+            )
+        else:
+            labels = query.RenderLabelImage(fine_camera, self._world_frame, self.camera.X_BC)
+            fine = unlit_pixels(labels, self._colours)
         pixels[row : row + height, column : column + width] = cv2.resize(
-            np.asarray(fine.data), (width, height), interpolation=cv2.INTER_AREA
+            fine, (width, height), interpolation=cv2.INTER_AREA
         )
 
 
@@ -376,6 +425,7 @@ def add_rendered_camera(
     supersampling: int = 1,
     renderer: str = "vtk",
     supersampling_region: str = "image",
+    shading: str = "lit",
 ) -> RenderedCamera:
     """Add the robot's scene (TRUE geometry), a renderer and the sensor (TRUE camera).
 
@@ -391,15 +441,26 @@ def add_rendered_camera(
         renderer: Drake's render engine, "auto", "vtk" or "gl" (module docstring).
         supersampling_region: "image" (the whole image supersampled) or "target" (the
             target's window only: :class:`TargetSupersampler`).
+        shading: "lit" (the engine's colour image) or "unlit" (each surface its diffuse
+            colour, from the engine's label image: module docstring).
     """
     check_supersampling_region(supersampling_region)
+    check_shading(shading)
+    colours = None if shading == "lit" else unlit_colours(model.leg_count, appearance)
     scene_graph, geometry, poses = add_robot_scene(
         builder, model, camera, platform_pose, appearance, name, supersampling
     )
     whole = supersampling if supersampling_region == "image" else 1
     fine = camera.scaled(whole) if whole > 1 else camera
     sensor = add_camera_sensor(builder, scene_graph, fine, appearance.background, name, renderer)
-    color_image = area_sampled(builder, sensor.color_image_output_port(), camera, whole, name)
+    rendered = sensor.color_image_output_port()
+    if colours is not None:
+        coloring = builder.AddNamedSystem(
+            f"{name}_unlit_coloring", UnlitColoring(fine.width, fine.height, colours)
+        )
+        builder.Connect(sensor.label_image_output_port(), coloring.get_input_port())
+        rendered = coloring.get_output_port()
+    color_image = area_sampled(builder, rendered, camera, whole, name)
     if supersampling_region == "target" and supersampling > 1:
         window = builder.AddNamedSystem(
             f"{name}_target_supersampler",
@@ -410,6 +471,7 @@ def add_rendered_camera(
                 model.target_points_P,
                 model.target_dot_radius,
                 supersampling,
+                colours,
             ),
         )
         builder.Connect(color_image, window.GetInputPort("color_image"))
