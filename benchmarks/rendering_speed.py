@@ -51,8 +51,25 @@ from drake_servo.systems.limb_extractor import LimbExtractor, grey_image, predic
 from drake_servo.systems.rendered_camera import add_rendered_camera, build_rendered_camera
 
 
+def unlit_render_cost(model, camera, poses, renderer: str) -> float:
+    """Median ms per frame of the unlit image (label image and its colouring), point sampled."""
+    diagram = build_rendered_camera(model, camera, renderer=renderer, shading="unlit")
+    context = diagram.CreateDefaultContext()
+    pose_input, color = diagram.GetInputPort("platform_pose"), diagram.GetOutputPort("color_image")
+    pose_input.FixValue(context, poses[0])
+    color.Eval(context)  # the renderer's first frame is slower
+    times = []
+    for x in poses[1:]:
+        pose_input.FixValue(context, x)
+        start = time.perf_counter()
+        color.Eval(context)
+        times.append(1e3 * (time.perf_counter() - start))
+    return statistics.median(times)
+
+
 def block_costs(model, camera, poses, renderer: str) -> dict[str, float]:
-    """Median ms per frame of each block, the blocks evaluated one after the other."""
+    """Median ms per frame of each block, the blocks evaluated one after the other; the unlit
+    render and the NumPy-only tracking for comparison."""
     diagram = build_rendered_camera(model, camera, renderer=renderer)
     context = diagram.CreateDefaultContext()
     poser = diagram.GetSubsystemByName("rendered_camera_poses")
@@ -102,11 +119,12 @@ def block_costs(model, camera, poses, renderer: str) -> dict[str, float]:
             ("tracking", end - after_prediction),
         ):
             times[name].append(1e3 * duration)
-    return {name: statistics.median(values) for name, values in times.items()}
+    costs = {name: statistics.median(values) for name, values in times.items()}
+    return {**costs, "render, unlit": unlit_render_cost(model, camera, poses, renderer)}
 
 
 # Timed for comparison only: not part of a frame's cost.
-COMPARISONS = ("tracking, NumPy only",)
+COMPARISONS = ("tracking, NumPy only", "render, unlit")
 
 
 def simulated_frames_per_second(model, camera, start, goal, frames: int, renderer: str) -> float:

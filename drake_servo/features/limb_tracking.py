@@ -393,16 +393,22 @@ def _measure_limbs(gray, limbs, segments, silhouettes, p: MovingEdgeParameters):
     searched = [search for row in searches for search in row if search[0] is None]
     if searched:
         counts = [len(search[3]) for search in searched]
-        sites = np.concatenate([search[3] for search in searched])
-        nu = np.repeat([search[1] for search in searched], counts, axis=0)
-        tau = np.repeat([search[2] for search in searched], counts, axis=0)
-        points, found = edge_points(gray, sites, nu, tau, p)
+        points, found = edge_points(
+            gray,
+            np.concatenate([search[3] for search in searched]),
+            np.repeat([search[1] for search in searched], counts, axis=0),
+            np.repeat([search[2] for search in searched], counts, axis=0),
+            p,
+        )
         bounds = np.cumsum([0, *counts])
+        # Each searched limb's edge points, in the order of ``searched``.
         edges = iter((points[a:b], found[a:b]) for a, b in itertools.pairwise(bounds))
     return [
         [
-            (status, None, None) if status is not None else _fit_limb(sites, tau, *next(edges), p)
-            for status, _, tau, sites in row
+            (status, None, None)
+            if status is not None
+            else _fit_limb(limb_sites, tau, *next(edges), p)
+            for status, _, tau, limb_sites in row
         ]
         for row in searches
     ]
