@@ -29,6 +29,7 @@ from drake_servo.analysis.linearization import linearize_at_goal
 from drake_servo.analysis.montecarlo import MonteCarloStudy, ParameterErrors, run_batch
 from drake_servo.diagrams.scenario import Scenario, make_setup
 from drake_servo.diagrams.servo import build_servo_diagram
+from drake_servo.systems import pydrake_frees_systems
 
 PAGE = os.sysconf("SC_PAGE_SIZE")
 
@@ -146,10 +147,12 @@ def main() -> None:
     print(f"kept per sample in one process:   {per_sample:7.0f} kB (batches of {size})")
     if args.skip_study:
         return
-    print(
-        f"drake-servo montecarlo --samples {args.samples} (workers replaced every "
-        f"{montecarlo.SAMPLES_PER_WORKER} samples):"
+    replaced = (
+        "each worker runs the whole study"
+        if pydrake_frees_systems()
+        else f"workers replaced every {montecarlo.SAMPLES_PER_WORKER} samples"
     )
+    print(f"drake-servo montecarlo --samples {args.samples} ({replaced}):")
     for workers in (1, args.workers):
         with tempfile.TemporaryDirectory() as folder:
             command = [

@@ -66,8 +66,10 @@ def test_sample_inputs_depend_only_on_seed_and_index():
 
 def test_same_seed_same_results_with_one_two_workers_and_dask(tmp_path, monkeypatch):
     serial = run_study(STUDY, tmp_path / "serial.db", workers=1, progress=None)
-    # Workers replaced every 2 samples (montecarlo.SAMPLES_PER_WORKER): the results do not move.
+    # Workers replaced every 2 samples (montecarlo.SAMPLES_PER_WORKER, as where pydrake keeps
+    # every diagram): the results do not move.
     monkeypatch.setattr(montecarlo, "SAMPLES_PER_WORKER", 2)
+    monkeypatch.setattr(montecarlo, "pydrake_frees_systems", lambda: False)
     run_study(STUDY, tmp_path / "pool.db", workers=2, progress=None)
     gc.collect()  # the earlier tests' pydrake objects: not in Dask's threads (montecarlo.run_study)
     with (

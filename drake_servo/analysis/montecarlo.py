@@ -45,6 +45,7 @@ from drake_servo.robots.description import (
     with_shifted_base_points,
 )
 from drake_servo.robots.model import ParallelRobotModel
+from drake_servo.systems import pydrake_frees_systems
 
 
 @dc.dataclass
@@ -483,11 +484,12 @@ def read_export(path: str | Path):
 
 
 # Running -------------------------------------------------------------------------------------
-# A worker is replaced after about this many samples (whole batches). pydrake never frees a
-# Python LeafSystem whose port or cache callbacks refer to it (RobotLocomotion/drake#22515,
-# #24162; drake 1.51 not even one without callbacks), so every diagram built stays in memory,
-# about 1.2 MB per sample (mostly its linearization's AutoDiffXd copy): benchmarks/memory.py.
-# A fresh pool from the fork server costs ~0.1 s against the ~4 s of a worker's samples.
+# Where pydrake keeps every diagram built (drake 1.51: it never frees a Python LeafSystem whose
+# port callbacks refer to it, RobotLocomotion/drake#22515, #24162), about 0.6 MB per sample
+# (benchmarks/memory.py), a worker is replaced after about this many samples (whole batches).
+# Where it frees them (drake 1.58, systems.pydrake_frees_systems: the blocks hold no cycle it
+# hides), a worker runs the whole study, unless the study's plant is the dynamic one (its
+# RobotMultibody holds the plant's joints, whose references to the plant pydrake hides).
 SAMPLES_PER_WORKER = 128
 
 
@@ -505,7 +507,8 @@ def run_study(
 
     ``executor``: any concurrent.futures.Executor (e.g. a Dask client's ``get_executor()``);
     without one, a local pool of ``workers`` processes (1 included: a serial study runs in one
-    child process, replaced every SAMPLES_PER_WORKER samples, so that its memory stays bounded).
+    child process; where pydrake keeps every diagram, replaced every SAMPLES_PER_WORKER samples,
+    so that its memory stays bounded).
     """
     # Collected here, in the calling thread: pydrake objects left by earlier runs of this
     # process, if a garbage collection in another thread (an executor's, Dask's) destroyed them,
@@ -520,7 +523,11 @@ def run_study(
     text = study.to_json()
     start = time.perf_counter()
     if executor is None:
-        per_worker = max(1, SAMPLES_PER_WORKER // study.batch_size)
+        per_worker = (
+            max(1, len(batches))
+            if pydrake_frees_systems() and study.plant == "kinematic"
+            else max(1, SAMPLES_PER_WORKER // study.batch_size)
+        )
         results = _local_pool_results(text, batches, max(1, workers), per_worker)
     else:
         futures = [executor.submit(run_batch, text, batch) for batch in batches]

@@ -20,8 +20,9 @@ import threading
 import time
 from concurrent.futures import ProcessPoolExecutor
 
-# Imported once in the fork server, so that every worker starts with them loaded.
-PRELOADED_MODULES = ["drake_servo.analysis.montecarlo", "drake_servo.analysis.simulation"]
+# Imported once in the fork server, so that every worker starts with them loaded (warm_start:
+# the study modules, with the kernels and AutoDiffXd blocks a first sample loads).
+PRELOADED_MODULES = ["drake_servo.analysis.warm_start"]
 
 
 def _exit_with(client: int) -> None:

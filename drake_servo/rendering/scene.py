@@ -44,6 +44,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import LeafSystem
 
 from drake_servo.math.pose import pose_from_coordinates
+from drake_servo.systems import unowned
 
 # Render labels of the scene: ground truth for tests, and what an unlit image is coloured from
 # (:func:`unlit_colours`); extraction never reads labels.
@@ -329,7 +330,7 @@ class RobotScenePoses(LeafSystem):
         self.DeclareAbstractOutputPort(
             "geometry_pose",
             lambda: AbstractValue.Make(FramePoseVector()),
-            self._calc_poses,
+            unowned(self._calc_poses),
             prerequisites_of_calc={self._pose.ticket()},
         )
 

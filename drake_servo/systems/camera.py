@@ -87,7 +87,7 @@ def AnalyticCamera_(T):
             self._legs_C = declare_cached_value(
                 self,
                 "observed elements in the camera frame",
-                lambda context: model.legs(self._coordinates(context), X_FB=camera.X_CB_arrays),
+                self._legs_in_camera,
                 ticket,
             )
             legs_ticket = {self._legs_C.ticket()}
@@ -112,6 +112,9 @@ def AnalyticCamera_(T):
 
         def _coordinates(self, context):
             return self._pose.Eval(context).reshape(*self.samples, self.model.dof)
+
+        def _legs_in_camera(self, context):
+            return self.model.legs(self._coordinates(context), X_FB=self.camera.X_CB_arrays)
 
         def _calc_limbs(self, context, output):
             limbs = image_limbs_of_legs(self.model, self.camera, self._legs_C.Eval(context))

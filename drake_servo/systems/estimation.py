@@ -19,7 +19,7 @@ from drake_servo.features.limbs import LIMBS_PER_LEG
 from drake_servo.features.tasks import Measurements
 from drake_servo.math.scalar import matvec
 from drake_servo.robots.model import frame_arrays
-from drake_servo.systems import sample_axes, template_system
+from drake_servo.systems import sample_axes, template_system, unowned
 
 # The twist between controller and IK: see controller.TWIST_PORT.
 TWIST_ORIGIN_C = np.zeros(3)
@@ -142,7 +142,7 @@ def KinematicsEstimation_(T):
             self.DeclareAbstractOutputPort(
                 ESTIMATED_KINEMATICS_PORT,
                 lambda: Value[object](),
-                self._calc_kinematics,
+                unowned(self._calc_kinematics),
                 prerequisites_of_calc={
                     port.ticket() for port in (self._limbs, self._u, self._q, self._target)
                 },

@@ -49,7 +49,7 @@ def KinematicPlant_(T):
             self._kinematics = declare_cached_value(
                 self,
                 "kinematics at the state",
-                lambda context: model.joint_kinematics(self._pose(context)),
+                self._joint_kinematics,
                 {self.xc_ticket()},
             )
             self.DeclareVectorOutputPort(
@@ -71,6 +71,9 @@ def KinematicPlant_(T):
         def _pose(self, context):
             x = context.get_continuous_state_vector().CopyToVector()
             return x.reshape(*self.samples, self.model.dof)
+
+        def _joint_kinematics(self, context):
+            return self.model.joint_kinematics(self._pose(context))
 
         def DoCalcTimeDerivatives(self, context, derivatives):
             x = self._pose(context)

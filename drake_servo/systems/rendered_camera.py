@@ -70,6 +70,7 @@ from drake_servo.rendering.scene import (
     unlit_colours,
 )
 from drake_servo.robots.camera import PinholeCamera
+from drake_servo.systems import unowned
 
 RENDERER = "renderer"
 # Depth range rendered (m): everything of a desktop robot seen from a metre or two.
@@ -215,7 +216,7 @@ class AreaSampler(LeafSystem):
         self.DeclareAbstractOutputPort(
             "color_image",
             lambda: AbstractValue.Make(ImageRgba8U(width, height)),
-            self._calc,
+            unowned(self._calc),
             prerequisites_of_calc={self._fine.ticket()},
         )
 
@@ -251,7 +252,7 @@ class UnlitColoring(LeafSystem):
         self.DeclareAbstractOutputPort(
             "color_image",
             lambda: AbstractValue.Make(ImageRgba8U(width, height)),
-            self._calc,
+            unowned(self._calc),
             prerequisites_of_calc={self._labels.ticket()},
         )
 
@@ -314,7 +315,7 @@ class TargetSupersampler(LeafSystem):
         self.DeclareAbstractOutputPort(
             "color_image",
             lambda: AbstractValue.Make(ImageRgba8U(camera.width, camera.height)),
-            self._calc,
+            unowned(self._calc),
             prerequisites_of_calc={self._image.ticket(), self._query.ticket()},
         )
 

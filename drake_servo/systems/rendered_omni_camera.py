@@ -39,6 +39,7 @@ from drake_servo.rendering.scene import (
     SceneAppearance,
 )
 from drake_servo.robots.camera import PinholeCamera, UnifiedCamera
+from drake_servo.systems import unowned
 from drake_servo.systems.rendered_camera import (
     add_renderer,
     add_robot_scene,
@@ -152,7 +153,7 @@ class OmniRemap(LeafSystem):
         self.DeclareAbstractOutputPort(
             "color_image",
             lambda: AbstractValue.Make(ImageRgba8U(camera.width, camera.height)),
-            self._calc,
+            unowned(self._calc),
             prerequisites_of_calc={port.ticket() for port in self._faces},
         )
 
