@@ -160,6 +160,27 @@ def test_ill_conditioned_decides_as_the_condition_number_does(rng):
         assert np.isinf(condition_numbers(singular)) or condition_numbers(singular) > limit
 
 
+def test_ill_conditioned_decides_a_batch_as_the_condition_numbers_do(rng):
+    """A batch's bound (a stack of matrices, the batched loops) skips the SVD only where it proves
+    a matrix well conditioned: each decision is its SVD's, mixed in one stack and with a singular
+    matrix among them (then every matrix goes to the SVD)."""
+    limit = 1e6
+    targets = (1.0, 10.0, 1e3, limit / 3, limit * 0.999, limit * 1.001, 3 * limit, 1e12)
+    stack = []
+    for target in targets * 4:
+        U, _ = np.linalg.qr(rng.normal(size=(36, 6)))
+        V, _ = np.linalg.qr(rng.normal(size=(6, 6)))
+        stack.append(U @ np.diag(np.geomspace(1.0, 1.0 / target, 6)) @ V)
+    stack = np.array(stack)
+    expected = condition_numbers(stack) > limit
+    assert 0 < expected.sum() < len(stack)
+    np.testing.assert_array_equal(ill_conditioned(stack, limit), expected)
+    with_singular = np.concatenate([stack, np.zeros((1, 36, 6))])
+    np.testing.assert_array_equal(ill_conditioned(with_singular, limit), [*expected, True])
+    square = stack[:, :6, :]
+    np.testing.assert_array_equal(ill_conditioned(square, limit), condition_numbers(square) > limit)
+
+
 def test_pose_and_leg_kernels_match_their_formulas(rng):
     for _ in range(50):
         x, V = rng.normal(size=6), rng.normal(size=6)

@@ -211,11 +211,36 @@ def condition_numbers(A: np.ndarray) -> np.ndarray:
 
 def ill_conditioned(A: np.ndarray, limit: float) -> np.ndarray:
     """Whether the condition number of (each matrix of) ``A`` exceeds ``limit``:
-    ``condition_numbers(A) > limit``, decided for one float matrix without an SVD where a cheap
-    bound shows it well under the limit (math.kernels.condition_number_exceeds)."""
+    ``condition_numbers(A) > limit``, decided without an SVD where a cheap bound shows a float
+    matrix well under the limit: for one matrix in math.kernels.condition_number_exceeds, for a
+    stack (a batch of loops) here, the SVD only for the matrices the bound leaves undecided."""
     if compiled := kernels_for(A, ndim=2):
         return np.asarray(compiled.condition_number_exceeds(A, limit))
+    if A.ndim > 2 and is_float_array(A):
+        decided = _well_conditioned_by_bound(A, limit)
+        result = np.zeros(A.shape[:-2], dtype=bool)
+        if not decided.all():
+            result[~decided] = condition_numbers(A[~decided]) > limit
+        return result
     return condition_numbers(A) > limit
+
+
+def _well_conditioned_by_bound(A: np.ndarray, limit: float) -> np.ndarray:
+    """Per matrix of the float stack ``A``: whether cond₂(A)² = cond₂(AᵀA) ≤ ‖AᵀA‖₁ ‖(AᵀA)⁻¹‖₁
+    (at most √n times too large in cond₂(A)) is under (limit/2)², a margin for its own rounding
+    (the bound of math.kernels.condition_number_exceeds); False where AᵀA is singular."""
+    B = transposed(A) @ A
+    try:
+        B_inverse = np.linalg.inv(B)
+    except np.linalg.LinAlgError:  # one matrix singular to working precision: the SVD decides
+        return np.zeros(A.shape[:-2], dtype=bool)
+
+    def one_norm(M: np.ndarray) -> np.ndarray:
+        return np.abs(M).sum(axis=-2).max(axis=-1)
+
+    with np.errstate(over="ignore", invalid="ignore"):
+        bound = one_norm(B) * one_norm(B_inverse)
+    return np.isfinite(bound) & (np.sqrt(bound) <= 0.5 * limit)
 
 
 def condition_number(A: np.ndarray) -> float:
