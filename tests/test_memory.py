@@ -1,10 +1,7 @@
 """pydrake keeps nothing of the project's diagrams once they are used (where pydrake frees Python
 systems at all, drake 1.58; drake 1.51 keeps every one, and studies replace their workers there):
-a callback that pydrake holds in C++ must not hold its system (systems.unowned, CachedValue).
-
-Not the dynamic plant yet: its RobotMultibody keeps the MultibodyPlant's joints and bodies, whose
-references to their plant pydrake hides from the collector, so a Monte Carlo study on the
-dynamic plant still replaces its workers (analysis.montecarlo.run_study)."""
+a callback that pydrake holds in C++ must not hold its system (systems.unowned, CachedValue), nor
+a RobotMultibody the plant's elements (dynamics.multibody.PlantElement)."""
 
 import gc
 
@@ -43,10 +40,20 @@ def leaves_nothing(action) -> bool:
         Scenario(law="limbs", duration=0.5),
         Scenario(law="pose", duration=0.5),
         Scenario(robot="par4", law="directions", duration=0.5),
+        Scenario(law="limbs", plant="dynamic", duration=0.2),
+        Scenario(robot="par4", law="limbs", plant="dynamic", duration=0.2),
         Scenario(law="limbs", camera="rendered", renderer="vtk", supersampling=1, duration=0.1),
         Scenario(law="pose", camera="rendered", renderer="vtk", duration=0.1),
     ],
-    ids=["limbs", "pose", "par4-directions", "rendered-limbs", "rendered-pose"],
+    ids=[
+        "limbs",
+        "pose",
+        "par4-directions",
+        "dynamic",
+        "par4-dynamic",
+        "rendered-limbs",
+        "rendered-pose",
+    ],
 )
 def test_a_simulated_loop_is_freed(scenario):
     assert leaves_nothing(lambda: simulate(scenario))

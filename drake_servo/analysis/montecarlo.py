@@ -488,8 +488,7 @@ def read_export(path: str | Path):
 # port callbacks refer to it, RobotLocomotion/drake#22515, #24162), about 0.6 MB per sample
 # (benchmarks/memory.py), a worker is replaced after about this many samples (whole batches).
 # Where it frees them (drake 1.58, systems.pydrake_frees_systems: the blocks hold no cycle it
-# hides), a worker runs the whole study, unless the study's plant is the dynamic one (its
-# RobotMultibody holds the plant's joints, whose references to the plant pydrake hides).
+# hides, dynamics.multibody.PlantElement), a worker runs the whole study.
 SAMPLES_PER_WORKER = 128
 
 
@@ -525,7 +524,7 @@ def run_study(
     if executor is None:
         per_worker = (
             max(1, len(batches))
-            if pydrake_frees_systems() and study.plant == "kinematic"
+            if pydrake_frees_systems()
             else max(1, SAMPLES_PER_WORKER // study.batch_size)
         )
         results = _local_pool_results(text, batches, max(1, workers), per_worker)

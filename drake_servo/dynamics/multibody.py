@@ -33,6 +33,7 @@ from pydrake.multibody.plant import DiscreteContactApproximation, MultibodyPlant
 from pydrake.multibody.tree import (
     FixedOffsetFrame,
     JacobianWrtVariable,
+    Joint,
     ModelInstanceIndex,
     PdControllerGains,
     PrismaticJoint,
@@ -91,6 +92,47 @@ def _disc_moments(mass: float, radius: float, thickness: float) -> list[float]:
     return [transverse, transverse, 0.5 * mass * radius**2]
 
 
+class PlantElement:
+    """A joint, body or frame of a MultibodyPlant, held by its index and looked up in the plant
+    at each use (its attributes are the element's). pydrake's element objects keep their plant
+    alive through a reference that Python's collector cannot see, so a RobotMultibody holding
+    them would keep its plant, and the diagram that owns it (dynamics.plant.DynamicPlant), for
+    ever (tests/test_memory.py)."""
+
+    __slots__ = ("_index", "_lookup")
+
+    def __init__(self, plant: MultibodyPlant, element) -> None:
+        if isinstance(element, PlantElement):
+            element = element.element()
+        kind = (
+            "joint"
+            if isinstance(element, Joint)
+            else "body"
+            if isinstance(element, RigidBody)
+            else "frame"
+        )
+        self._lookup = getattr(plant, f"get_{kind}")
+        self._index = element.index()
+
+    def element(self):
+        """The pydrake element itself (to pass to pydrake; do not keep it)."""
+        return self._lookup(self._index)
+
+    def __getattr__(self, name: str):
+        if name.startswith("_"):  # not the element's (and not yet set while copied)
+            raise AttributeError(name)
+        return getattr(self.element(), name)
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, PlantElement) and self._key() == other._key()
+
+    def __hash__(self) -> int:
+        return hash(self._key())
+
+    def _key(self) -> tuple:
+        return self._lookup.__name__, int(self._index)
+
+
 @dc.dataclass
 class RobotMultibody:
     """The robot's bodies and joints in a MultibodyPlant, and the maps between its state and the
@@ -121,7 +163,7 @@ class RobotMultibody:
     hinges: list = dc.field(default_factory=list)
     hinge_frames: list = dc.field(default_factory=list)
     nacelle_joints: list = dc.field(default_factory=list)
-    rpy_joint: RpyFloatingJoint | None = None
+    rpy_joint: PlantElement | None = None
     couplers: list = dc.field(default_factory=list)
     closures: list = dc.field(default_factory=list)
     frictions: list = dc.field(default_factory=list)
@@ -281,7 +323,24 @@ def robot_multibody(
     if friction:
         _add_friction(robot, dynamics)
     plant.Finalize()
+    _hold_by_index(robot)
     return robot
+
+
+def _hold_by_index(robot: RobotMultibody) -> None:
+    """Replace the robot's pydrake elements by PlantElement handles (see there why)."""
+
+    def held(element):
+        return PlantElement(robot.plant, element)
+
+    robot.actuated = [held(j) for j in robot.actuated]
+    robot.hinges = [(held(a), held(b)) for a, b in robot.hinges]
+    robot.hinge_frames = [held(f) for f in robot.hinge_frames]
+    robot.nacelle_joints = [held(j) for j in robot.nacelle_joints]
+    robot.rpy_joint = None if robot.rpy_joint is None else held(robot.rpy_joint)
+    robot.couplers = [(held(j), held(of), ratio) for j, of, ratio in robot.couplers]
+    robot.closures = [(held(a), p_A, held(b), p_B) for a, p_A, b, p_B in robot.closures]
+    robot.brakes = [held(j) for j in robot.brakes]
 
 
 # Coulomb friction and its breakaway are a brake on the joint: an actuator with Drake's implicit
