@@ -119,7 +119,22 @@ def test_robot_stands_still_under_gravity_with_its_joint_loops_holding(name):
     assert report.closure_m < CLOSURE_TOLERANCE
 
 
-@pytest.mark.parametrize(("robot", "law"), PAIRS)
+# CI time (15 s a pair): the default run takes every robot once, the laws in turn; the other
+# pairs are slow-marked (the dynamics study runs them all, docs/dynamics.md).
+FOLLOWED_BY_DEFAULT = {
+    (r, law if (r, law) in PAIRS else "limbs")
+    for k, r in enumerate(ROBOTS)
+    for law in [("limbs", "directions", "pose")[k % 3]]
+}
+
+
+@pytest.mark.parametrize(
+    ("robot", "law"),
+    [
+        pytest.param(*pair, marks=[] if pair in FOLLOWED_BY_DEFAULT else pytest.mark.slow)
+        for pair in PAIRS
+    ],
+)
 def test_dynamic_loop_follows_the_kinematic_loop_at_a_low_gain(robot, law):
     """Without friction, at λ = 0.5, the same law on the two plants: within 1 mm and 0.2°."""
     scenario = Scenario(
@@ -230,7 +245,11 @@ def test_the_rendered_camera_servoes_the_dynamic_plant():
     assert 0.3 < ratio < 0.45
 
 
-@pytest.mark.parametrize(("latency", "kinematic_gain_period"), [(0, 2.0), (1, 1.0)])
+@pytest.mark.parametrize(
+    ("latency", "kinematic_gain_period"),
+    # latency 1 slow-marked (CI time, 45 s; the dynamics study runs both, docs/dynamics.md)
+    [(0, 2.0), pytest.param(1, 1.0, marks=pytest.mark.slow)],
+)
 def test_the_predicted_stability_limit_of_the_dynamic_sampled_loop_holds_in_simulation(
     latency, kinematic_gain_period
 ):

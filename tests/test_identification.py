@@ -202,8 +202,8 @@ def test_calibrate_nacelle_writes_a_robot_file_the_loop_runs_on(tmp_path, capsys
         ("gough-stewart", "joint-invariant", 5e-3),
         ("gough-stewart", "pose-joint", 2e-2),
         ("par4", "nacelle", 1e-1),
-        ("gough-stewart-omni", "joint-invariant", 1e-3),
-        # slow-marked (CI time): the omni study runs it (docs/omni.md)
+        # slow-marked (CI time, 1–2 min each): the omni study runs both (docs/omni.md)
+        pytest.param("gough-stewart-omni", "joint-invariant", 1e-3, marks=pytest.mark.slow),
         pytest.param("gough-stewart-omni", "pose-joint", 3e-2, marks=pytest.mark.slow),
     ],
 )

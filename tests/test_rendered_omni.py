@@ -174,9 +174,10 @@ def test_an_omni_cameras_limbs_and_desired_limbs_are_drawn_along_their_great_cir
         assert np.max(np.abs(camera.limb_features.lifted(seen) @ n)) < 1e-12
 
 
-# The limb law's run is slow-marked (CI time; the omni study runs it, docs/omni.md): the pose
-# law's also records frames and a video.
-@pytest.mark.parametrize("law", [pytest.param("limbs", marks=pytest.mark.slow), "pose"])
+# Both runs are slow-marked (CI time: 1–2 min each on this machine; the omni study runs them,
+# docs/omni.md); the pose law's also records frames and a video.
+@pytest.mark.slow
+@pytest.mark.parametrize("law", ["limbs", "pose"])
 def test_the_rendered_omni_loops_converge(law, tmp_path):
     """The limb and pose laws through rendered omni images: within 1 mm and 0.1° (issue 19's
     acceptance), every leg and the target measured at every frame; the pose law's run records
