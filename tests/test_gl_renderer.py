@@ -56,7 +56,12 @@ print(resolve_render_engine("auto"), *(np.abs(image - images[0]).mean() for imag
 @pytest.fixture(scope="module")
 def display():
     """An Xvfb server of its own for the module: its DISPLAY."""
-    number = 90 + os.getpid() % 100
+    # The first free display from one that depends on the process (two test processes, -n 2).
+    number = next(
+        n
+        for n in range(90 + os.getpid() % 100, 400)
+        if not Path(f"/tmp/.X11-unix/X{n}").exists() and not Path(f"/tmp/.X{n}-lock").exists()
+    )
     server = subprocess.Popen(
         [XVFB, f":{number}", "-screen", "0", "1280x1024x24", "-nolisten", "tcp"],
         stdout=subprocess.DEVNULL,
