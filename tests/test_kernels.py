@@ -12,7 +12,13 @@ import cv2
 import numpy as np
 import pytest
 
-from drake_servo.diagrams.scenario import Scenario, make_setup
+from drake_servo.analysis.montecarlo import (
+    MonteCarloStudy,
+    ParameterErrors,
+    sample_inputs,
+    sample_setup,
+)
+from drake_servo.diagrams.scenario import Scenario, make_setup, stacked_setup
 from drake_servo.diagrams.servo import build_servo_diagram
 from drake_servo.features import limb_tracking
 from drake_servo.features.limbs import ImageLineLimbs, SphereLimbs, limb_servo_matrix
@@ -25,6 +31,7 @@ from drake_servo.math.lines import (
 )
 from drake_servo.math.pose import coordinate_rates, rotation_from_rpy
 from drake_servo.math.scalar import (
+    batch_kernels_for,
     condition_numbers,
     ill_conditioned,
     kernels_disabled,
@@ -203,6 +210,70 @@ def test_pose_and_leg_kernels_match_their_formulas(rng):
         assert_same(nacelle.attachment_points, x)
 
 
+SAMPLES = 5  # loops of a batch
+
+
+def test_the_batch_kernels_apply_to_a_leading_sample_axis_with_shared_values_broadcast():
+    compiled, (a, shared) = batch_kernels_for((np.zeros((4, 6, 3)), 2), (np.ones((3, 3)), 2))
+    assert compiled is kernels
+    assert shared.shape == (4, 3, 3) and a.shape == (4, 6, 3)
+    assert batch_kernels_for((np.zeros((6, 3)), 2)) is None  # one loop: its own kernels
+    assert batch_kernels_for((np.zeros((4, 6, 3)), 2), (np.zeros((5, 3, 3)), 2)) is None
+    assert batch_kernels_for((np.zeros((4, 6, 3), dtype=object), 2)) is None  # AutoDiffXd
+    with kernels_disabled():
+        assert batch_kernels_for((np.zeros((4, 6, 3)), 2)) is None
+
+
+def test_the_batch_kernels_match_their_formulas(rng):
+    """Each formula on a batch of loops (a leading sample axis, some values shared by the batch)
+    with the batch kernels and without, to 1e-12."""
+    S = SAMPLES
+    for features in (ImageLineLimbs(CAMERA_K), SphereLimbs(CAMERA_K, 0.8)):
+        for dof in (6, 4, 3):
+            arguments = (
+                unit_rows(rng, S, 6, 2),
+                unit_rows(rng, S, 6, 2),
+                features,
+                unit_rows(rng, S, 6),
+                rng.normal(size=(S, 6, 3)) + np.array([0.0, 0.0, 2.0]),
+                rng.normal(size=(S, 6, 3, dof)),
+                rng.normal(size=(S, 6, 3, dof)),
+            )
+            assert_same(limb_servo_matrix, *arguments)
+    per_sample_K = ImageLineLimbs(np.stack([CAMERA_K + k for k in range(S)]))
+    assert_same(limb_servo_matrix, arguments[0], arguments[1], per_sample_K, *arguments[3:])
+    x = rng.normal(size=(S, 6))
+    x[:, 4] = np.clip(x[:, 4], -1.2, 1.2)
+    assert_same(rotation_from_rpy, x[:, 3:])
+    p_FA2, p_FA1 = rng.normal(size=(S, 6, 3)), rng.normal(size=(S, 6, 3))
+    for p_FR in (rng.normal(size=3), rng.normal(size=(S, 1, 3)), rng.normal(size=(S, 6, 3))):
+        assert_same(rigid_nacelle_point_velocity_matrix, p_FA2, p_FR)
+    u, G1 = unit_rows(rng, S, 6), rng.normal(size=(S, 6, 3))
+    for dof in (6, 4, 3):
+        G12 = rng.normal(size=(S, 6, 3, dof))
+        assert_same(actuated_joint_rate_row, u, G1, G12)
+        assert_same(direction_interaction, u, rng.uniform(0.5, 2.0, (S, 6)), G1, G12)
+        assert_same(direction_interaction, u, 1.3, G1, G12)
+    R = rotation_from_rpy(rng.normal(size=(S, 3)))
+    assert_same(_in_frame, p_FA1, R, rng.normal(size=(S, 3)))
+    assert_same(_in_frame, p_FA1, R[0], rng.normal(size=3))
+    nacelle = RigidNacelle(list(rng.normal(size=(6, 3))), [None] * 6)
+    assert_same(nacelle.attachment_points, x)
+
+
+def test_ill_conditioned_decides_a_batch_by_the_kernels_as_without(rng):
+    limit = 1e6
+    stack = []
+    for target in (1.0, 1e3, limit * 0.999, limit * 1.001, 1e12) * 2:
+        U, _ = np.linalg.qr(rng.normal(size=(36, 6)))
+        V, _ = np.linalg.qr(rng.normal(size=(6, 6)))
+        stack.append(U @ np.diag(np.geomspace(1.0, 1.0 / target, 6)) @ V)
+    stack = np.array([*stack, np.zeros((36, 6))])
+    fast, reference = both_ways(ill_conditioned, stack, limit)
+    np.testing.assert_array_equal(fast, reference)
+    np.testing.assert_array_equal(fast, [*(condition_numbers(stack[:-1]) > limit), True])
+
+
 def test_pinhole_visibility_kernel_matches_the_formula(rng):
     camera = PinholeCamera(CAMERA_K, 1024, 780, None)
     points = rng.normal(size=(2000, 3)) * [1.0, 1.0, 1.0] + [0.0, 0.0, 0.5]
@@ -365,9 +436,22 @@ def test_every_block_matches_the_numpy_formulas_on_every_robot_and_law(robot):
             checked += 1
 
 
+def counted_kernels(monkeypatch, names) -> dict[str, int]:
+    """Calls of each named kernel from now on (the kernels wrapped in counters)."""
+    calls: dict[str, int] = {}
+    for name in names:
+        kernel = getattr(kernels, name)
+
+        def counted(*arguments, _kernel=kernel, _name=name):
+            calls[_name] = calls.get(_name, 0) + 1
+            return _kernel(*arguments)
+
+        monkeypatch.setattr(kernels, name, counted)
+    return calls
+
+
 def test_the_gough_stewart_limb_loop_takes_the_kernels(monkeypatch):
     """The float loop goes through the kernels it was made for (none silently bypassed)."""
-    calls: dict[str, int] = {}
     names = (
         "cylinder_limbs",
         "normalized_row_products",
@@ -385,18 +469,39 @@ def test_the_gough_stewart_limb_loop_takes_the_kernels(monkeypatch):
         "directions_between",
         "rigid_attachment_points",
     )
-    for name in names:
-        kernel = getattr(kernels, name)
-
-        def counted(*arguments, _kernel=kernel, _name=name):
-            calls[_name] = calls.get(_name, 0) + 1
-            return _kernel(*arguments)
-
-        monkeypatch.setattr(kernels, name, counted)
+    calls = counted_kernels(monkeypatch, names)
     setup, diagram, context = loop("gough-stewart", "limbs")
     context.SetContinuousState(setup.start)
     diagram.EvalTimeDerivatives(context)
     assert set(calls) == set(names)
+
+
+BATCH_KERNELS = tuple(name for name in dir(kernels) if name.startswith("batch_"))
+
+
+def test_batches_of_gough_stewart_loops_take_the_batch_kernels_and_match_without(monkeypatch):
+    """Batches of loops with other estimates and starts (Monte Carlo batches), one per law, go
+    through every batch kernel, and their blocks give what they give without kernels (1e-12,
+    the solved ones 1e-12 · cond(L̂) as above)."""
+    calls = counted_kernels(monkeypatch, BATCH_KERNELS)
+    for law in LAWS:
+        study = MonteCarloStudy(law=law, samples=SAMPLES, errors=ParameterErrors(base_point_m=0.01))
+        setups = [sample_setup(study, sample_inputs(study, i)) for i in range(SAMPLES)]
+        batch = stacked_setup(setups)
+        diagram = build_servo_diagram(batch, with_loggers=False)
+        context = diagram.CreateDefaultContext()
+        fast = loop_values(batch, diagram, context, batch.start.reshape(-1))
+        with kernels_disabled():
+            reference = loop_values(batch, diagram, context, batch.start.reshape(-1))
+        controller = diagram.GetSubsystemByName("controller")
+        cond = condition_numbers(
+            controller.interaction_matrix(controller.GetMyContextFromRoot(context))
+        ).max()
+        for name, value in reference.items():
+            solved = name in ("derivatives", f"controller.{TWIST_PORT}") or "inverse" in name
+            tolerance = TOLERANCE * (cond if solved else 1.0)
+            assert relative_error(fast[name], value) < tolerance, (law, name)
+    assert set(calls) == set(BATCH_KERNELS)
 
 
 def test_the_true_legs_are_kept_for_one_pose_only_and_read_only():

@@ -30,6 +30,7 @@ from drake_servo.math.lines import (
 )
 from drake_servo.math.rotation import rotation_from_theta_u, skew
 from drake_servo.math.scalar import (
+    batch_kernels_for,
     cross,
     dot,
     kernels_for,
@@ -188,6 +189,14 @@ def limb_error(n_im: np.ndarray, n_im_desired: np.ndarray) -> np.ndarray:
     return cross(n_im, n_im_desired)
 
 
+def _kernel_intrinsics(limb_features: LimbFeatures) -> tuple[np.ndarray, np.ndarray, bool]:
+    """(K, K⁻¹, whether the features are image lines) as the limb servo kernels take them (K
+    twice for sphere normals, which do not use it)."""
+    image_lines = isinstance(limb_features, ImageLineLimbs)
+    K = np.asarray(limb_features.K, dtype=float)
+    return K, intrinsic_matrix_inverse(K) if image_lines else K, image_lines
+
+
 def limb_servo_matrix(
     limbs: np.ndarray,
     desired_limbs: np.ndarray,
@@ -214,11 +223,27 @@ def limb_servo_matrix(
     """
     compiled = kernels_for(limbs, desired_limbs, ndim=3) and kernels_for(u_C, p_CA2, ndim=2)
     if compiled and kernels_for(G12, M, ndim=3):
-        image_lines = isinstance(limb_features, ImageLineLimbs)
-        K = np.asarray(limb_features.K, dtype=float)
-        K_inverse = intrinsic_matrix_inverse(K) if image_lines else K
+        K, K_inverse, image_lines = _kernel_intrinsics(limb_features)
         return compiled.limb_servo_matrix(
             limbs, desired_limbs, K, K_inverse, image_lines, u_C, p_CA2, G12, M
+        )
+    batch = batch_kernels_for(
+        (limbs, 3), (desired_limbs, 3), (u_C, 2), (p_CA2, 2), (G12, 3), (M, 3)
+    )
+    if batch:
+        compiled, (limbs, desired_limbs, u_C, p_CA2, G12, M) = batch
+        K, K_inverse, image_lines = _kernel_intrinsics(limb_features)
+        intrinsics = (len(limbs), 3, 3)
+        return compiled.batch_limb_servo_matrix(
+            limbs,
+            desired_limbs,
+            np.broadcast_to(K, intrinsics),
+            np.broadcast_to(K_inverse, intrinsics),
+            image_lines,
+            u_C,
+            p_CA2,
+            G12,
+            M,
         )
     n_C, feature_rate = limb_features.camera_normals_and_rate(limbs)
     L_C = limb_velocity_matrix(

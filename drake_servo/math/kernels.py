@@ -320,6 +320,84 @@ def rigid_attachment_points(platform_points, x):
     return points_in_frame(platform_points, R, x[:3])
 
 
+# Batches of loops (math.scalar.batch_kernels_for): each one-loop kernel above applied per sample,
+# every argument with a leading sample axis (shared values broadcast by the caller).
+
+
+@_jit
+def batch_limb_servo_matrix(limbs, desired, K, K_inverse, image_lines, u_C, p_CA2, G12, M):
+    """:func:`limb_servo_matrix` of each loop: N (samples, 6·legs, dof)."""
+    N = np.empty((limbs.shape[0], 6 * limbs.shape[1], G12.shape[3]))
+    for s in range(limbs.shape[0]):
+        N[s] = limb_servo_matrix(
+            limbs[s], desired[s], K[s], K_inverse[s], image_lines, u_C[s], p_CA2[s], G12[s], M[s]
+        )
+    return N
+
+
+@_jit
+def batch_condition_number_exceeds(A, limit):
+    """:func:`condition_number_exceeds` of each matrix (samples, m, n): (samples,)."""
+    exceeds = np.empty(A.shape[0], dtype=np.bool_)
+    for s in range(A.shape[0]):
+        exceeds[s] = condition_number_exceeds(A[s], limit)
+    return exceeds
+
+
+@_jit
+def batch_rotation_from_rpy(rpy):
+    """:func:`rotation_from_rpy` of each roll-pitch-yaw vector (samples, 3): (samples, 3, 3)."""
+    R = np.empty((rpy.shape[0], 3, 3))
+    for s in range(rpy.shape[0]):
+        R[s] = rotation_from_rpy(rpy[s])
+    return R
+
+
+@_jit
+def batch_rigid_nacelle_point_velocity_matrix(p_FA2, p_FR):
+    """:func:`rigid_nacelle_point_velocity_matrix` of each loop: (samples, n, 3, 6)."""
+    G12 = np.empty((p_FA2.shape[0], p_FA2.shape[1], 3, 6))
+    for s in range(p_FA2.shape[0]):
+        G12[s] = rigid_nacelle_point_velocity_matrix(p_FA2[s], p_FR[s])
+    return G12
+
+
+@_jit
+def batch_actuated_joint_rate_rows(u, G1, G12):
+    """:func:`actuated_joint_rate_rows` of each loop: (samples, n, dof)."""
+    rows = np.empty((u.shape[0], u.shape[1], G12.shape[3]))
+    for s in range(u.shape[0]):
+        rows[s] = actuated_joint_rate_rows(u[s], G1[s], G12[s])
+    return rows
+
+
+@_jit
+def batch_direction_interaction(u, length, G1, G12):
+    """:func:`direction_interaction` of each loop: (samples, n, 3, dof)."""
+    M = np.empty((u.shape[0], u.shape[1], 3, G12.shape[3]))
+    for s in range(u.shape[0]):
+        M[s] = direction_interaction(u[s], length[s], G1[s], G12[s])
+    return M
+
+
+@_jit
+def batch_points_in_frame(p_B, R_FB, p_FB):
+    """:func:`points_in_frame` of each loop: (samples, n, 3)."""
+    p_F = np.empty(p_B.shape)
+    for s in range(p_B.shape[0]):
+        p_F[s] = points_in_frame(p_B[s], R_FB[s], p_FB[s])
+    return p_F
+
+
+@_jit
+def batch_rigid_attachment_points(platform_points, x):
+    """:func:`rigid_attachment_points` of each loop: (samples, n, 3)."""
+    points = np.empty(platform_points.shape)
+    for s in range(x.shape[0]):
+        points[s] = rigid_attachment_points(platform_points[s], x[s])
+    return points
+
+
 # The limb tracker's (features.limb_tracking) --------------------------------------------------
 
 

@@ -12,7 +12,12 @@ from pydrake.autodiffutils import AutoDiffXd
 from pydrake.math import RigidTransform_, RollPitchYaw_, RotationMatrix_
 
 from drake_servo.math.rotation import theta_u_from_rotation
-from drake_servo.math.scalar import is_float_array, kernels_for, matrix_from_entries
+from drake_servo.math.scalar import (
+    batch_kernels_for,
+    is_float_array,
+    kernels_for,
+    matrix_from_entries,
+)
 
 # Drake's instantiations per scalar, looked up once: a template lookup costs more than the call.
 _RIGID_TRANSFORM = {T: RigidTransform_[T] for T in (float, AutoDiffXd)}
@@ -69,6 +74,8 @@ def rotation_from_rpy(rpy: np.ndarray) -> np.ndarray:
     rpy = np.asarray(rpy)
     if compiled := kernels_for(rpy, ndim=1):
         return compiled.rotation_from_rpy(rpy)
+    if batch := batch_kernels_for((rpy, 1)):
+        return batch[0].batch_rotation_from_rpy(*batch[1])
     cr, cp, cy = np.cos(rpy[..., 0]), np.cos(rpy[..., 1]), np.cos(rpy[..., 2])
     sr, sp, sy = np.sin(rpy[..., 0]), np.sin(rpy[..., 1]), np.sin(rpy[..., 2])
     return matrix_from_entries(

@@ -35,6 +35,36 @@ def kernels_for(*arrays: np.ndarray, ndim: int) -> ModuleType | None:
     for a in arrays:  # identity tests: this runs tens of times per loop evaluation
         if type(a) is not np.ndarray or a.dtype.type is not np.float64 or a.ndim != ndim:
             return None
+    return _kernels()
+
+
+def batch_kernels_for(
+    *arguments: tuple[np.ndarray, int],
+) -> tuple[ModuleType, list[np.ndarray]] | None:
+    """The compiled float kernels for a batch of loops (math.kernels' ``batch_`` kernels, each
+    its one-loop kernel applied per sample) and their arguments, when they apply: ``arguments``
+    are (array, axes of one loop's value) pairs, every array float64, the first with a leading
+    sample axis and each other with the same one or none (a value the batch shares, broadcast
+    here); else None (the NumPy formula)."""
+    if not _KERNELS["enabled"]:
+        return None
+    first, core = arguments[0]
+    if type(first) is not np.ndarray or first.ndim != core + 1:
+        return None
+    samples = first.shape[0]
+    arrays = []
+    for a, core in arguments:
+        if type(a) is not np.ndarray or a.dtype.type is not np.float64:
+            return None
+        if a.ndim == core:
+            a = np.broadcast_to(a, (samples, *a.shape))
+        elif a.ndim != core + 1 or a.shape[0] != samples:
+            return None
+        arrays.append(a)
+    return _kernels(), arrays
+
+
+def _kernels() -> ModuleType:
     if "module" not in _KERNELS:
         from drake_servo.math import kernels
 
@@ -216,6 +246,8 @@ def ill_conditioned(A: np.ndarray, limit: float) -> np.ndarray:
     stack (a batch of loops) here, the SVD only for the matrices the bound leaves undecided."""
     if compiled := kernels_for(A, ndim=2):
         return np.asarray(compiled.condition_number_exceeds(A, limit))
+    if A.ndim == 3 and (batch := batch_kernels_for((A, 2))):
+        return batch[0].batch_condition_number_exceeds(*batch[1], limit)
     if A.ndim > 2 and is_float_array(A):
         decided = _well_conditioned_by_bound(A, limit)
         result = np.zeros(A.shape[:-2], dtype=bool)

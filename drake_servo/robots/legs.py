@@ -14,7 +14,7 @@ import dataclasses as dc
 import numpy as np
 
 from drake_servo.math.rotation import skew
-from drake_servo.math.scalar import IDENTITY_3, dot, kernels_for, norm, outer
+from drake_servo.math.scalar import IDENTITY_3, batch_kernels_for, dot, kernels_for, norm, outer
 
 
 @dc.dataclass(frozen=True)
@@ -53,6 +53,8 @@ def rigid_nacelle_point_velocity_matrix(p_FA2: np.ndarray, p_FR: np.ndarray) -> 
     compiled = kernels_for(p_FA2, ndim=2) and kernels_for(p_FR, ndim=p_FR.ndim)
     if compiled and p_FR.ndim <= 2 and p_FR.size in (3, p_FA2.size):  # one R, or one per leg
         return compiled.rigid_nacelle_point_velocity_matrix(p_FA2, p_FR.reshape(-1, 3))
+    if batch := batch_kernels_for((p_FA2, 2), (p_FR.reshape(-1, 3) if p_FR.ndim == 1 else p_FR, 2)):
+        return batch[0].batch_rigid_nacelle_point_velocity_matrix(*batch[1])
     S = -skew(p_FA2 - p_FR)
     G12 = np.empty((*S.shape[:-1], 6), dtype=S.dtype)
     G12[..., :3] = IDENTITY_3
@@ -64,6 +66,8 @@ def actuated_joint_rate_row(u: np.ndarray, G1: np.ndarray, G12: np.ndarray) -> n
     """q̇0i = −(u_iᵀ G^1_2i τ)/(u_iᵀ G_1i) (3.30): the row of D_inv for a one-actuator leg."""
     if (compiled := kernels_for(u, G1, ndim=2)) and kernels_for(G12, ndim=3):
         return compiled.actuated_joint_rate_rows(u, G1, G12)
+    if batch := batch_kernels_for((u, 2), (G1, 2), (G12, 3)):
+        return batch[0].batch_actuated_joint_rate_rows(*batch[1])
     return -(u[..., None, :] @ G12)[..., 0, :] / dot(u, G1)[..., None]
 
 
@@ -72,5 +76,9 @@ def direction_interaction(u: np.ndarray, length, G1: np.ndarray, G12: np.ndarray
     if (compiled := kernels_for(u, G1, ndim=2)) and kernels_for(G12, ndim=3):
         lengths = np.broadcast_to(np.asarray(length, dtype=float), u.shape[:1])
         return compiled.direction_interaction(u, lengths, G1, G12)
+    if batch := batch_kernels_for((u, 2), (G1, 2), (G12, 3)):
+        compiled, (u, G1, G12) = batch
+        lengths = np.broadcast_to(np.asarray(length, dtype=float), u.shape[:2])
+        return compiled.batch_direction_interaction(u, lengths, G1, G12)
     projector = IDENTITY_3 - outer(G1, u) / dot(u, G1)[..., None, None]
     return projector @ G12 / np.asarray(length)[..., None, None]

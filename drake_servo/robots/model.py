@@ -23,6 +23,7 @@ from drake_servo.math.pose import (
 )
 from drake_servo.math.scalar import (
     IDENTITY_3,
+    batch_kernels_for,
     condition_number,
     cross,
     dot,
@@ -68,6 +69,8 @@ def _in_frame(p_B: np.ndarray, R_FB: np.ndarray, p_FB: np.ndarray) -> np.ndarray
     """Points (S..., legs, 3) of B expressed in F."""
     if (compiled := kernels_for(p_B, R_FB, ndim=2)) and kernels_for(p_FB, ndim=1):
         return compiled.points_in_frame(p_B, R_FB, p_FB)
+    if batch := batch_kernels_for((p_B, 2), (R_FB, 2), (p_FB, 1)):
+        return batch[0].batch_points_in_frame(*batch[1])
     return p_B @ transposed(R_FB) + p_FB[..., None, :]
 
 

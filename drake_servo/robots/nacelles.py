@@ -12,6 +12,7 @@ import numpy as np
 
 from drake_servo.math.pose import rotation_from_rpy
 from drake_servo.math.scalar import (
+    batch_kernels_for,
     cross,
     kernels_for,
     left_pseudo_inverse,
@@ -85,6 +86,9 @@ class RigidNacelle(Nacelle):
     def attachment_points(self, x):
         if compiled := kernels_for(x, ndim=1):
             return compiled.rigid_attachment_points(self.platform_points, x)
+        if batch := batch_kernels_for((x, 1), (self.platform_points, 2)):
+            compiled, (x, platform_points) = batch
+            return compiled.batch_rigid_attachment_points(platform_points, x)
         R = rotation_from_rpy(x[..., 3:6])
         return self.platform_points @ transposed(R) + x[..., None, :3]
 
