@@ -10,11 +10,19 @@ import pytest
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.systems.analysis import Simulator
 
+from drake_servo.analysis import simulation
+from drake_servo.analysis.montecarlo import (
+    MonteCarloStudy,
+    ParameterErrors,
+    sample_inputs,
+    sample_setup,
+)
 from drake_servo.analysis.simulation import simulate, simulate_batch
 from drake_servo.diagrams.scenario import (
     LAWS,
     Scenario,
     ScenarioError,
+    ServoSetup,
     make_setup,
     stacked_setup,
 )
@@ -141,6 +149,73 @@ def test_a_batch_over_its_wall_time_limit_runs_its_loops_alone():
     rng = np.random.default_rng(5)
     for result in simulate_batch(scenario, [estimated(reference, rng) for _ in range(2)]):
         assert "s of wall time" in result.summary["failure"]
+
+
+def alone_counted(monkeypatch) -> list[ServoSetup]:
+    """The set-ups that simulate_batch runs alone from now on."""
+    ran: list[ServoSetup] = []
+
+    def counted(scenario, setup, *arguments, _simulate=simulation.simulate, **options):
+        ran.append(setup)
+        return _simulate(scenario, setup, *arguments, **options)
+
+    monkeypatch.setattr(simulation, "simulate", counted)
+    return ran
+
+
+def assert_as_alone(results, scenario, setups):
+    for together, setup in zip(results, setups, strict=True):
+        alone = simulate(scenario, setup).summary
+        mine = together.summary
+        assert (mine["outcome"], mine["failure"]) == (alone["outcome"], alone["failure"])
+        for key in ("final_translation_error_m", "final_rotation_error_rad"):
+            assert mine[key] == pytest.approx(alone[key], rel=0.02)
+
+
+def test_a_loop_whose_joints_leave_their_range_runs_alone_and_the_others_stay_batched(
+    monkeypatch,
+):
+    """Samples 160–165 of a study with 3 cm base-point and 0.02 rad camera errors: sample 162
+    drives a joint out of its range at t = 1.48 s (the batch went on past it and crawled there,
+    until its wall-time limit sent every loop alone). It is taken out at that step and run alone;
+    the five others run again as a batch; every result is the one its loop gives alone."""
+    study = MonteCarloStudy(
+        samples=256, seed=1, duration=10.0, errors=ParameterErrors(0.03, camera_rotation_rad=0.02)
+    )
+    setups = [sample_setup(study, sample_inputs(study, i)) for i in range(160, 166)]
+    ran = alone_counted(monkeypatch)
+    results = simulate_batch(study.scenario(), setups)
+    assert ran == [setups[2]]
+    assert "outside" in results[2].summary["failure"]
+    assert_as_alone(results, study.scenario(), setups)
+
+
+def test_a_loop_that_holds_the_batchs_steps_down_is_taken_out(monkeypatch):
+    """With the crawl criterion made to hold at once (any 4 steps), the batch takes out the loop
+    whose Euler step errs most, the one started farthest from its goal, restarts without it, and
+    after MAX_BATCH_RESTARTS runs the last loops alone: every result as alone."""
+    monkeypatch.setattr(simulation, "CRAWL_STEPS", 3)
+    monkeypatch.setattr(simulation, "CRAWL_FRACTION", 10.0)
+    monkeypatch.setattr(simulation, "MAX_BATCH_RESTARTS", 1)
+    scenario = Scenario(duration=10.0)
+    reference = make_setup(scenario)
+    offsets = (0.002, 0.03, 0.005)
+    setups = [
+        dc.replace(reference, start=reference.goal + np.r_[offset, 0.0, 0.0, 0.0, 0.0, 0.0])
+        for offset in offsets
+    ]
+    holders = []
+
+    def recorded(*arguments, _holder=simulation._step_holder):
+        holders.append(_holder(*arguments))
+        return holders[-1]
+
+    monkeypatch.setattr(simulation, "_step_holder", recorded)
+    ran = alone_counted(monkeypatch)
+    results = simulate_batch(scenario, setups)
+    assert holders == [1, 1]  # the farthest start, then the farther of the two left
+    assert len(ran) == len(setups)  # one restart allowed, and it crawled too: all alone
+    assert_as_alone(results, scenario, setups)
 
 
 def test_a_rendered_camera_does_not_batch():

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import collections
 import dataclasses as dc
 import time
 from collections.abc import Callable
@@ -255,6 +256,19 @@ def _result(
     return SimulationResult(summary=summary, logs=logs, setup=setup)
 
 
+# A batch crawls when its last CRAWL_STEPS steps together cover less than CRAWL_FRACTION of its
+# duration (a healthy ten-second batch takes about 20 steps in all): one loop holds them down (a
+# leg at the border of the image, a near-singular configuration). That loop is taken out to run
+# alone and the others start again as a batch, as after a loop's singular configuration or a loop
+# whose joints left their range; after MAX_BATCH_RESTARTS restarts, every loop left runs alone.
+# The criteria count steps, not seconds: the batches stay reproducible.
+CRAWL_FRACTION = 1e-2
+CRAWL_STEPS = 50
+MAX_BATCH_RESTARTS = 8
+# The trial step, as a fraction of the duration, by which _step_holder finds the loop to blame.
+HOLDER_TRIAL_STEP = 1e-3
+
+
 def simulate_batch(scenario: Scenario, setups: list[ServoSetup]) -> list[SimulationResult]:
     """Run the loops of set-ups that differ only in their estimates, starts and noise seeds
     together: one diagram whose blocks evaluate every loop at once (diagrams.scenario.
@@ -262,49 +276,99 @@ def simulate_batch(scenario: Scenario, setups: list[ServoSetup]) -> list[Simulat
     :func:`simulate` gives it within the integrator's accuracy (the batch takes the steps of its
     most demanding loop, so each loop is integrated at least as accurately as alone).
 
-    A loop that its controller stopped or whose joints left their range, and every loop of a
-    batch that met an error (a singular or unreachable configuration) or the wall-time limit,
-    is run again alone with :func:`simulate`: its result and failure are then simulate's.
+    A loop that its controller stopped is run again alone with :func:`simulate`: its result and
+    failure are then simulate's. So is a loop whose joints left their range, that met a singular
+    configuration or that held the batch's steps down (CRAWL_STEPS), the others starting again
+    without it; and every loop of a batch that met another error or the wall-time limit.
     """
     if len(setups) == 1:
         return [simulate(scenario, setups[0])]
     require_observable(setups[0])  # the true geometry's property, shared by the batch
-    batch = stacked_setup(setups)
-    diagram = build_servo_diagram(batch)
+    wall_start = time.perf_counter()
+    members = list(range(len(setups)))
+    together: list[SimulationResult | None] = []
+    for _ in range(MAX_BATCH_RESTARTS + 1):
+        ran = _simulate_together(scenario, [setups[k] for k in members], wall_start)
+        if ran is None:  # no loop to blame: every loop alone
+            break
+        if isinstance(ran, list):
+            together = ran
+            break
+        members = [k for i, k in enumerate(members) if i not in ran]
+        if len(members) <= 1:
+            break
+    by_member = dict(zip(members, together, strict=False))
+    return [by_member.get(k) or simulate(scenario, setups[k]) for k in range(len(setups))]
+
+
+def _simulate_together(
+    scenario: Scenario, setups: list[ServoSetup], wall_start: float
+) -> list[SimulationResult | None] | set[int] | None:
+    """One batched run of ``setups``: per loop its result, or None where it must run alone (its
+    controller stopped it); or the loops to take out (joints out of range, a singular
+    configuration, the steps held down); or None when the batch failed otherwise."""
+    count = len(setups)
+    diagram = build_servo_diagram(stacked_setup(setups))
     simulator = Simulator(diagram)
     ApplySimulatorConfig(scenario.simulator, simulator)
-    wall_start = time.perf_counter()
     limit = scenario.max_wall_time_s
+    duration = default_duration(scenario)
+    model = setups[0].model  # the true robot, shared by the batch
+    plant = diagram.GetSubsystemByName("plant")
+    joints = plant.GetOutputPort("joint_positions")
+    step_times: collections.deque[float] = collections.deque(maxlen=CRAWL_STEPS + 1)
+    taken_out: set[int] = set()
 
     def monitor(root_context):
         if limit is not None and time.perf_counter() - wall_start > limit:
             return EventStatus.ReachedTermination(diagram, "wall-time limit")
+        q = joints.Eval(plant.GetMyContextFromRoot(root_context)).reshape(count, -1)
+        taken_out.update(np.flatnonzero(~model.joints_in_range(q)).tolist())
+        step_times.append(root_context.get_time())
+        crawling = step_times[-1] - step_times[0] < CRAWL_FRACTION * duration
+        if not taken_out and len(step_times) == step_times.maxlen and crawling:
+            holder = _step_holder(diagram, root_context, count, HOLDER_TRIAL_STEP * duration)
+            taken_out.update([] if holder is None else [holder])
+        if taken_out or (len(step_times) == step_times.maxlen and crawling):
+            return EventStatus.ReachedTermination(diagram, "loops to take out of the batch")
         return EventStatus.Succeeded()
 
     simulator.set_monitor(monitor)
     simulator.Initialize()
-    duration = default_duration(scenario)
     try:
         simulator.AdvanceTo(duration)
-        finished = simulator.get_context().get_time() >= duration  # not stopped by the monitor
-    except (SingularConfigurationError, ValueError):  # a loop met a singular configuration, …
-        finished = False
-    if not finished:
-        return [simulate(scenario, setup) for setup in setups]
+    except SingularConfigurationError as error:  # a loop met a singular configuration
+        return None if error.sample is None else {error.sample}
+    except ValueError:  # a loop met an unreachable configuration, …
+        return None
     context = simulator.get_context()
+    if context.get_time() < duration:  # stopped by the monitor
+        return taken_out or None
     logs = _logs(diagram, context, setups[0])
-    count = len(setups)
     wall_time = (time.perf_counter() - wall_start) / count
     run = _Run(context.get_time(), wall_time, simulator.get_num_steps_taken(), None)
-    results = []
+    results: list[SimulationResult | None] = []
     for k, setup in enumerate(setups):
         own = {
             name: SignalLog(log.times, log.values.reshape(len(log.times), count, -1)[:, k])
             for name, log in logs.items()
         }
         stopped = np.any(own["status_log"].values < 0.5)
-        if stopped or not np.all(setup.model.joints_in_range(own["joint_log"].values)):
-            results.append(simulate(scenario, setup))
-        else:
-            results.append(_result(scenario, setup, own, run, {}))
+        results.append(None if stopped else _result(scenario, setup, own, run, {}))
     return results
+
+
+def _step_holder(diagram, context, count: int, step: float) -> int | None:
+    """The loop of a batch that holds its steps down: the one whose Euler step of ``step`` s
+    errs most, by the change of its ẋ over that step (per loop, max |f(x + h f(x)) − f(x)|);
+    None when the trial state cannot be evaluated."""
+    rates = diagram.EvalTimeDerivatives(context).CopyToVector()
+    trial = context.Clone()
+    trial.SetContinuousState(context.get_continuous_state_vector().CopyToVector() + step * rates)
+    try:
+        change = diagram.EvalTimeDerivatives(trial).CopyToVector() - rates
+    except SingularConfigurationError as error:
+        return error.sample
+    except ValueError:
+        return None
+    return int(np.argmax(np.abs(change).reshape(count, -1).max(axis=1)))

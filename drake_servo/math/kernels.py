@@ -171,15 +171,53 @@ def solve(A, b):
 
 
 @_jit
-def _one_norm(A):
-    n = A.shape[1]
-    largest = 0.0
-    for k in range(n):
+def _gram_condition_bound(A):
+    """‖AᵀA‖₁ ‖(AᵀA)⁻¹‖₁ (≥ cond₂(A)²) by explicit loops: the Gram matrix B = AᵀA, its Cholesky
+    factor B = C Cᵀ and B⁻¹ = C⁻ᵀ C⁻¹ column by column; inf where the factorisation meets a
+    pivot that is not positive (AᵀA singular to working precision)."""
+    m, n = A.shape
+    B = np.zeros((n, n))
+    for r in range(m):
+        for i in range(n):
+            a = A[r, i]
+            for j in range(i + 1):
+                B[i, j] += a * A[r, j]
+    C = np.zeros((n, n))
+    for j in range(n):
+        pivot = B[j, j]
+        for k in range(j):
+            pivot -= C[j, k] * C[j, k]
+        if not pivot > 0.0:
+            return np.inf
+        C[j, j] = np.sqrt(pivot)
+        for i in range(j + 1, n):
+            entry = B[i, j]
+            for k in range(j):
+                entry -= C[i, k] * C[j, k]
+            C[i, j] = entry / C[j, j]
+    B_norm = 0.0
+    for j in range(n):  # ‖B‖₁, B symmetric (its lower triangle stored)
         column = 0.0
-        for r in range(A.shape[0]):
-            column += abs(A[r, k])
-        largest = max(largest, column)
-    return largest
+        for i in range(n):
+            column += abs(B[i, j] if i >= j else B[j, i])
+        B_norm = max(B_norm, column)
+    inverse_norm = 0.0
+    y = np.empty(n)
+    for j in range(n):  # column j of B⁻¹: C y = e_j, then Cᵀ x = y
+        for i in range(n):
+            entry = 1.0 if i == j else 0.0
+            for k in range(i):
+                entry -= C[i, k] * y[k]
+            y[i] = entry / C[i, i]
+        column = 0.0
+        for i in range(n - 1, -1, -1):
+            entry = y[i]
+            for k in range(i + 1, n):
+                entry -= C[k, i] * y[k]
+            y[i] = entry / C[i, i]
+            column += abs(y[i])
+        inverse_norm = max(inverse_norm, column)
+    return B_norm * inverse_norm
 
 
 @_jit
@@ -188,13 +226,7 @@ def condition_number_exceeds(A, limit):
     cond₂(A)² = cond₂(AᵀA) ≤ ‖AᵀA‖₁ ‖(AᵀA)⁻¹‖₁ (at most √n times too large in cond₂(A)): when
     it is under limit/2 (a margin for its own rounding), A is well conditioned without an SVD;
     otherwise the SVD decides."""
-    A = np.ascontiguousarray(A)
-    B = A.T @ A
-    bound = np.inf
-    try:  # noqa: SIM105 (numba has no contextlib.suppress)
-        bound = _one_norm(B) * _one_norm(np.linalg.inv(B))
-    except Exception:  # singular to working precision: the SVD decides
-        pass
+    bound = _gram_condition_bound(A)
     if np.isfinite(bound) and np.sqrt(bound) <= 0.5 * limit:
         return False
     return condition_number(A) > limit

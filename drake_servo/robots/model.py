@@ -52,7 +52,12 @@ class UnreachablePoseError(ValueError):
 
 
 class SingularConfigurationError(ValueError):
-    """A configuration where the inverse kinematic matrix D_inv is (nearly) singular."""
+    """A configuration where the inverse kinematic matrix D_inv is (nearly) singular; ``sample``:
+    which loop of a batch met it (None for one loop)."""
+
+    def __init__(self, message: str, sample: int | None = None) -> None:
+        super().__init__(message)
+        self.sample = sample
 
 
 def frame_arrays(X_FB) -> tuple[np.ndarray, np.ndarray]:

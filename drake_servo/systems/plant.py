@@ -86,7 +86,8 @@ def KinematicPlant_(T):
                     raise SingularConfigurationError(
                         f"the plant reached a singular configuration at t = "
                         f"{context.get_time():.4g} s, pose {np.round(x[worst], 6).tolist()}: "
-                        f"cond(D_inv) = {cond[worst]:.3g}"
+                        f"cond(D_inv) = {cond[worst]:.3g}",
+                        sample=int(np.ravel_multi_index(worst, cond.shape)) if worst else None,
                     )
                 twist = solve(D, q_dot)
             else:
