@@ -5,7 +5,11 @@ alone, the baseline of the batches). Then the margins of one batch, both ways: t
 state matrices (goal_state_matrices) against Drake's Linearize of every sample's loop.
 
     python benchmarks/montecarlo_speed.py [--samples 1000] [--workers 2] [--batch-size 64]
-        [--robot gough-stewart] [--law limbs] [--no-joint-sensors]
+        [--robot gough-stewart] [--law limbs] [--no-joint-sensors] [--seed 0]
+        [--base-point-error 0.01] [--camera-rotation-error 0]
+
+Larger errors (e.g. ``--seed 1 --base-point-error 0.03 --camera-rotation-error 0.02``) drive
+some loops out of their joint ranges, which their batches take out (docs/montecarlo.md §Batches).
 """
 
 from __future__ import annotations
@@ -60,15 +64,20 @@ def main() -> None:
     arguments.add_argument("--robot", default="gough-stewart")
     arguments.add_argument("--law", default="limbs")
     arguments.add_argument("--no-joint-sensors", action="store_true")
+    arguments.add_argument("--seed", type=int, default=0)
+    arguments.add_argument("--base-point-error", type=float, default=0.01, help="m (std)")
+    arguments.add_argument("--camera-rotation-error", type=float, default=0.0, help="rad (std)")
     args = arguments.parse_args()
     study = MonteCarloStudy(
         robot=args.robot,
         law=args.law,
         joint_sensors=not args.no_joint_sensors,
         samples=args.samples,
-        seed=0,
+        seed=args.seed,
         duration=10.0,
-        errors=ParameterErrors(base_point_m=0.01),
+        errors=ParameterErrors(
+            base_point_m=args.base_point_error, camera_rotation_rad=args.camera_rotation_error
+        ),
         batch_size=args.batch_size,
     )
     with tempfile.TemporaryDirectory() as folder:
