@@ -325,11 +325,14 @@ def _simulate_together(
         q = joints.Eval(plant.GetMyContextFromRoot(root_context)).reshape(count, -1)
         taken_out.update(np.flatnonzero(~model.joints_in_range(q)).tolist())
         step_times.append(root_context.get_time())
-        crawling = step_times[-1] - step_times[0] < CRAWL_FRACTION * duration
-        if not taken_out and len(step_times) == step_times.maxlen and crawling:
+        crawling = (
+            len(step_times) == step_times.maxlen
+            and step_times[-1] - step_times[0] < CRAWL_FRACTION * duration
+        )
+        if crawling and not taken_out:
             holder = _step_holder(diagram, root_context, count, HOLDER_TRIAL_STEP * duration)
             taken_out.update([] if holder is None else [holder])
-        if taken_out or (len(step_times) == step_times.maxlen and crawling):
+        if taken_out or crawling:
             return EventStatus.ReachedTermination(diagram, "loops to take out of the batch")
         return EventStatus.Succeeded()
 
