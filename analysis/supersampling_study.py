@@ -1,7 +1,9 @@
 """How much anti-aliasing the rendered loops need (issue 17): every pinhole robot's laws through
 rendered images with point sampling, with supersampling 2 over the whole image, and, for the pose
 law, with supersampling 2 over the target's window only (drake_servo.systems.rendered_camera),
-and unlit with supersampling 2 where the law measures (its default region), from the robot
+unlit with supersampling 2 where the law measures (its default region), and lit with
+multisampling 2 over the whole image (each pixel shaded once, its subsamples giving the
+coverage: ``Scenario.antialiasing="multisampling"``), from the robot
 file's start (λ = 2.5, 5 s, 30 frames/s), beside the same loop with the analytic
 camera sampled at the same frame rate (what the law reaches in that time without pixels); the
 final errors against the rendered loops' criterion, 1 mm and 0.1° (docs/rendering.md). The
@@ -28,12 +30,21 @@ HERE = Path(__file__).resolve().parent
 DOCS = HERE.parent / "docs"
 GAIN, DURATION, FRAME_RATE = 2.5, 5.0, 30.0
 LAWS = ("limbs", "directions", "pose")
-# (supersampling, region, shading) of each rendered column; region None: the law's default.
-SAMPLINGS = ((1, "image", "lit"), (2, "image", "lit"), (2, "target", "lit"), (2, None, "unlit"))
+# (supersampling, region, shading, antialiasing) of each rendered column; region None: the
+# law's default.
+SAMPLINGS = (
+    (1, "image", "lit", "supersampling"),
+    (2, "image", "lit", "supersampling"),
+    (2, "target", "lit", "supersampling"),
+    (2, None, "unlit", "supersampling"),
+    (2, "image", "lit", "multisampling"),
+)
+ANALYTIC = (None, None, None, None)
 HEADER = (
     "| robot | law | analytic camera | point sampling | supersampling 2, whole image "
-    "| supersampling 2, target's window | unlit, supersampling 2, where the law measures |\n"
-    "| --- | --- | --- | --- | --- | --- | --- |"
+    "| supersampling 2, target's window | unlit, supersampling 2, where the law measures "
+    "| multisampling 2, whole image |\n"
+    "| --- | --- | --- | --- | --- | --- | --- | --- |"
 )
 # The rendered loops' criterion (docs/rendering.md).
 TRANSLATION_MM, ROTATION_DEG = 1.0, 0.1
@@ -54,11 +65,12 @@ def cases(renderer: str) -> list[dict]:
             "supersampling": s,
             "region": region,
             "shading": shading,
+            "antialiasing": antialiasing,
             "renderer": renderer,
         }
         for robot in robots
         for law in LAWS
-        for s, region, shading in ((None, None, None), *SAMPLINGS)
+        for s, region, shading, antialiasing in (ANALYTIC, *SAMPLINGS)
         if region != "target" or law == "pose"
     ]
 
@@ -81,6 +93,7 @@ def run(case: dict) -> dict:
             supersampling=case["supersampling"],
             supersampling_region=case["region"],
             shading=case["shading"],
+            antialiasing=case["antialiasing"],
             renderer=case["renderer"],
             **common,
         )
@@ -98,17 +111,25 @@ def run(case: dict) -> dict:
 
 
 def _key(result: dict) -> tuple:
-    """(robot, law, supersampling, region, shading) of a result; the unlit column's region is
-    the law's default (None)."""
-    shading = result.get("shading")
-    return (result["robot"], result["law"], result["supersampling"], result["region"], shading)
+    """(robot, law, supersampling, region, shading, antialiasing) of a result; the unlit
+    column's region is the law's default (None)."""
+    return (
+        result["robot"],
+        result["law"],
+        result["supersampling"],
+        result["region"],
+        result["shading"],
+        result["antialiasing"],
+    )
 
 
-def _name(s, region, shading) -> str:
+def _name(s, region, shading, antialiasing) -> str:
     if s is None:
         return "the analytic camera"
     if shading == "unlit":
         return f"unlit supersampling {s}"
+    if antialiasing == "multisampling":
+        return f"multisampling {s} ({region})"
     return "point sampling" if s == 1 else f"supersampling {s} ({region})"
 
 
@@ -129,7 +150,7 @@ def page(results: list[dict], workers: int) -> str:
     rows, reasons = [], {}
     for robot, law in dict.fromkeys((r["robot"], r["law"]) for r in results):
         cells = []
-        for sampling in ((None, None, None), *SAMPLINGS):
+        for sampling in (ANALYTIC, *SAMPLINGS):
             result = by_key.get((robot, law, *sampling))
             cells.append("–" if result is None else _cell(result))
             if result is not None:
@@ -146,7 +167,7 @@ def page(results: list[dict], workers: int) -> str:
     renderer = results[0]["renderer"]
     counted = [
         (sampling, [r for r in results if _key(r)[2:] == sampling])
-        for sampling in ((None, None, None), *SAMPLINGS)
+        for sampling in (ANALYTIC, *SAMPLINGS)
     ]
     meeting = ", ".join(
         f"{sum(_cell(r).startswith('**') for r in runs)} of {len(runs)} with {_name(*sampling)}"
@@ -160,19 +181,40 @@ def page(results: list[dict], workers: int) -> str:
     )
     point = {(r["robot"], r["law"]): r for r in ran if r["supersampling"] == 1}
     whole = {
-        (r["robot"], r["law"]): r
-        for r in ran
-        if _key(r)[2:] == (2, "image", "lit") and r["law"] != "pose"
+        (r["robot"], r["law"]): r for r in ran if _key(r)[2:] == SAMPLINGS[1] and r["law"] != "pose"
     }
-    unlit = {(r["robot"], r["law"]): r for r in ran if _key(r)[2:] == SAMPLINGS[-1]}
+    unlit = {(r["robot"], r["law"]): r for r in ran if _key(r)[2:] == SAMPLINGS[3]}
     same = [
         (whole_or_window, unlit[k])
         for k, whole_or_window in (
             *whole.items(),
-            *(((r["robot"], r["law"]), r) for r in ran if _key(r)[2:] == (2, "target", "lit")),
+            *(((r["robot"], r["law"]), r) for r in ran if _key(r)[2:] == SAMPLINGS[2]),
         )
         if k in unlit
     ]
+    supersampled = {(r["robot"], r["law"]): r for r in results if _key(r)[2:] == SAMPLINGS[1]}
+    multisampled = [
+        (supersampled[(r["robot"], r["law"])], r)
+        for r in results
+        if _key(r)[2:] == SAMPLINGS[4] and (r["robot"], r["law"]) in supersampled
+        if "refused" not in r
+    ]
+    multi_meets = sum(_cell(b).startswith("**") for _, b in multisampled)
+    super_meets = sum(_cell(a).startswith("**") for a, _ in multisampled)
+    limb_examples = ", ".join(
+        f"the {a['robot']}'s {a['final_translation_mm']:.2f} mm / {a['final_rotation_deg']:.3f}° "
+        f"supersampled, {b['final_translation_mm']:.2f} mm / {b['final_rotation_deg']:.3f}° "
+        "multisampled"
+        for a, b in multisampled
+        if b["law"] == "limbs" and b["robot"] in ("gough-stewart", "par4", "space")
+        if not (a.get("failure") or b.get("failure"))
+    )
+    verdicts_differ = ", ".join(
+        f"{b['robot']} {b['law']} ({_cell(a).strip('*')} supersampled, {_cell(b).strip('*')} "
+        "multisampled)"
+        for a, b in multisampled
+        if _cell(a).startswith("**") != _cell(b).startswith("**")
+    )
     unlit_meets = sum(_cell(b).startswith("**") for _, b in same)
     lit_meets = sum(_cell(a).startswith("**") for a, _ in same)
     leg_pairs = [(point[k], whole[k]) for k in whole if k in point]
@@ -193,7 +235,8 @@ robot file's start, λ = {GAIN:g}, {DURATION:g} s, {FRAME_RATE:g} frames/s: the 
 and rotation errors with point sampling (supersampling 1), with supersampling 2 over the whole
 image, and for the pose law with supersampling 2 over the target's window only (the rest of the
 image at point sampling; docs/rendering.md), all lit, then unlit with supersampling 2 where the
-law measures (the whole image for the leg laws, the target's window for the pose law); first,
+law measures (the whole image for the leg laws, the target's window for the pose law), and lit
+with multisampling 2 over the whole image (below); first,
 the same loop with the analytic camera sampled
 at the same frame rate, what the law reaches in that time without pixels (a law slower than that
 on a robot is not converged there yet). In bold: within the rendered loops' criterion,
@@ -222,6 +265,18 @@ whose errors there are those of the whole supersampled image at a fraction of it
 Unlit (`Scenario.shading="unlit"`: each surface its diffuse colour, from the engine's label image),
 with supersampling 2 where the law measures: {unlit_meets} of {len(same)} runs within the
 criterion, against {lit_meets} of the same {len(same)} lit.
+
+Multisampling (`Scenario.antialiasing="multisampling"`, ours), lit, over the whole image: each
+pixel is shaded once, at its centre (the engine's colour image at the camera's resolution), and
+its 2 × 2 subsamples (the label image twice as fine) give each surface's coverage, as a GPU's
+multisample anti-aliasing resolves an image (systems.rendered_camera.multisampled_pixels). The
+edges are those of the supersampled image; the shading inside a pixel is its centre's.
+{multi_meets} of {len(multisampled)} runs within the criterion, against {super_meets} of the same
+{len(multisampled)} supersampled over the whole image; {
+        f"the verdicts differ for {verdicts_differ}"
+        if verdicts_differ
+        else "every run's verdict is the same"
+    }. The limbs law: {limb_examples}.
 
 Made by `python analysis/supersampling_study.py --workers {workers}` (also writes
 `docs/supersampling.json`); `tests/test_docs.py` checks that this page is the one the JSON gives.

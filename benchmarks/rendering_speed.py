@@ -15,9 +15,10 @@ frames/s) with the Simulator, which adds the framework's own overhead. The targe
 + PnP) is timed on the same frames. Last, the whole rendered closed loop (render, extraction,
 controller, IK, plant; ``drake-servo simulate --camera rendered``) of the Gough-Stewart runs
 ``--frames`` frames at 30 frames/s at both sizes: the limb law with point sampling and with
-supersampling 2 (its default, over the whole image), lit and unlit (``--shading unlit``), the
-pose law with supersampling 2 over the target's window (its default), lit and unlit, and over
-the whole image.
+supersampling 2 (its default, over the whole image), lit and unlit (``--shading unlit``), with
+GL also multisampled 2 (``--antialiasing multisampling``: each pixel shaded once, its 2 × 2
+subsamples' labels giving the coverage), the pose law with supersampling 2 over the target's
+window (its default), lit and unlit, and over the whole image.
 """
 
 from __future__ import annotations
@@ -148,19 +149,33 @@ def simulated_frames_per_second(model, camera, start, goal, frames: int, rendere
     return frames / (time.perf_counter() - begin)
 
 
-# The rendered closed loops timed: (law, supersampling, region, shading).
+# The rendered closed loops timed: (law, supersampling, region, shading, antialiasing).
 CLOSED_LOOPS = (
-    ("limbs", 1, "image", "lit"),
-    ("limbs", 2, "image", "lit"),
-    ("limbs", 2, "image", "unlit"),
-    ("pose", 2, "target", "lit"),
-    ("pose", 2, "target", "unlit"),
-    ("pose", 2, "image", "lit"),
+    ("limbs", 1, "image", "lit", "supersampling"),
+    ("limbs", 2, "image", "lit", "supersampling"),
+    ("limbs", 2, "image", "unlit", "supersampling"),
+    ("limbs", 2, "image", "lit", "multisampling"),
+    ("pose", 2, "target", "lit", "supersampling"),
+    ("pose", 2, "target", "unlit", "supersampling"),
+    ("pose", 2, "image", "lit", "supersampling"),
 )
 
 
+def closed_loop_name(law: str, supersampling: int, region: str, shading: str, antialiasing: str):
+    """The name of a closed loop of CLOSED_LOOPS in the report."""
+    sampling = "multisampling" if antialiasing == "multisampling" else "supersampling"
+    return f"{law}, {sampling} {supersampling} ({region}), {shading}"
+
+
 def closed_loop_frames_per_second(
-    frames: int, law: str, supersampling: int, region: str, shading: str, renderer: str, camera
+    frames: int,
+    law: str,
+    supersampling: int,
+    region: str,
+    shading: str,
+    antialiasing: str,
+    renderer: str,
+    camera,
 ) -> float:
     """Frames per wall second of the rendered Gough-Stewart loop of ``law`` (30 frames/s) seen
     by ``camera`` (the robot file's, or scaled)."""
@@ -170,6 +185,7 @@ def closed_loop_frames_per_second(
         supersampling=supersampling,
         supersampling_region=region,
         shading=shading,
+        antialiasing=antialiasing,
         renderer=renderer,
         frame_rate_hz=30.0,
         duration=(frames - 1) / 30.0,
@@ -215,10 +231,11 @@ def main() -> None:
                 model, cam, start, goal, args.frames, renderer
             ),
             "closed_loop_frames_per_second": {
-                f"{law}, supersampling {s} ({region}), {shading}": closed_loop_frames_per_second(
-                    args.frames, law, s, region, shading, renderer, cam
+                closed_loop_name(*loop): closed_loop_frames_per_second(
+                    args.frames, *loop, renderer, cam
                 )
-                for law, s, region, shading in CLOSED_LOOPS
+                for loop in CLOSED_LOOPS
+                if loop[-1] != "multisampling" or renderer == "gl"
             },
         }
     if args.json:

@@ -37,7 +37,7 @@ from drake_servo.rendering.engines import RENDER_ENGINES
 from drake_servo.rendering.scene import SHADINGS
 from drake_servo.robots.description import RobotFileError, available_robots
 from drake_servo.robots.model import SingularConfigurationError, UnreachablePoseError
-from drake_servo.systems.rendered_camera import SUPERSAMPLING_REGIONS
+from drake_servo.systems.rendered_camera import ANTIALIASINGS, SUPERSAMPLING_REGIONS
 
 # Exit statuses, the same for every subcommand.
 EXIT_DONE = 0  # the job did what it says
@@ -273,6 +273,15 @@ def _add_scenario_options(parser: argparse.ArgumentParser) -> None:
         "surface its diffuse colour: the same silhouettes, rendered several times faster)",
     )
     parser.add_argument(
+        "--antialiasing",
+        default=None,
+        choices=ANTIALIASINGS,
+        help="rendered pinhole camera: supersampling (default: every subsample shaded) or "
+        "multisampling (each pixel shaded once, its subsamples giving each surface's coverage, "
+        "as a GPU's MSAA: the supersampled edges at about the point-sampled cost; lit, the "
+        "whole image)",
+    )
+    parser.add_argument(
         "--plant",
         default="kinematic",
         choices=PLANTS,
@@ -308,6 +317,8 @@ def _check_scenario_options(args: argparse.Namespace) -> None:
         raise BadInputError("--renderer applies to --camera rendered only")
     if args.shading is not None and not rendered:
         raise BadInputError("--shading applies to --camera rendered only")
+    if args.antialiasing is not None and not rendered:
+        raise BadInputError("--antialiasing applies to --camera rendered only")
     if args.supersampling_region is not None and not rendered:
         raise BadInputError("--supersampling-region applies to --camera rendered only")
     if args.no_friction and args.plant != "dynamic":
@@ -336,6 +347,7 @@ def _scenario(args: argparse.Namespace) -> Scenario:
         supersampling=args.supersampling or 2,
         supersampling_region=args.supersampling_region,
         shading=args.shading or "lit",
+        antialiasing=args.antialiasing or "supersampling",
         renderer=args.renderer or "auto",
         plant=args.plant,
         friction=not args.no_friction,
@@ -413,7 +425,8 @@ def _rendering(summary: dict) -> str:
     """How a rendered run's images were made, for its summary line."""
     s, region = summary["supersampling"], summary["supersampling_region"]
     where = "the whole image" if region == "image" else "the target's window"
-    sampling = "point sampling" if s == 1 else f"supersampling {s} in {where}"
+    kind = summary.get("antialiasing") or "supersampling"
+    sampling = "point sampling" if s == 1 else f"{kind} {s} in {where}"
     unlit = ", unlit" if summary["shading"] == "unlit" else ""
     return f" ({summary['renderer'].upper()} renderer{unlit}, {sampling})"
 

@@ -1,7 +1,8 @@
 """RenderEngineGl (issue 17), the faster of Drake's two render engines, which needs an X display:
 under Xvfb (Debian's xvfb; skipped where it is not installed) the rendered camera's tests of the
 pixel convention, the extraction accuracy over 100 poses, the LimbExtractor's tracking and the
-target's supersampled window pass with it, and its image of the Gough-Stewart at the goal is
+target's supersampled window, and the multisampled images, extraction and loop
+(tests/test_multisampling.py) pass with it, and its image of the Gough-Stewart at the goal is
 VTK's (mean difference < 1/255). With a display, VTK renders through it and both engines live in
 one process, VTK's first (drake_servo.systems.rendered_camera), and "auto" takes GL."""
 
@@ -84,7 +85,10 @@ pytestmark = pytest.mark.skipif(XVFB is None, reason="Xvfb is not installed (Deb
 
 def test_the_rendered_camera_tests_pass_with_the_gl_engine(display):
     environment = {**os.environ, "DISPLAY": display, "DRAKE_SERVO_TEST_RENDERER": "gl"}
-    chosen = "principal_point or accuracy_100 or extractor_tracks or whole_image_supersampled_there"
+    chosen = (
+        "principal_point or accuracy_100 or extractor_tracks or whole_image_supersampled_there "
+        "or multisampl"
+    )
     result = subprocess.run(
         [
             sys.executable,
@@ -97,6 +101,7 @@ def test_the_rendered_camera_tests_pass_with_the_gl_engine(display):
             chosen,
             str(HERE / "test_rendered_extraction.py"),
             str(HERE / "test_supersampling_region.py"),
+            str(HERE / "test_multisampling.py"),
         ],
         env=environment,
         capture_output=True,

@@ -222,6 +222,7 @@ def _result(
         "supersampling": setup.supersampling if setup.rendered_camera else None,
         "supersampling_region": setup.supersampling_region if setup.rendered_camera else None,
         "shading": setup.shading if setup.rendered_camera else None,
+        "antialiasing": setup.antialiasing if setup.rendered_camera else None,
         "gain": setup.gain,
         "adaptive_gain": list(setup.adaptive_gain) or None,
         "joint_sensors": setup.joint_sensors,

@@ -115,11 +115,15 @@ def measure_in_image(grey: np.ndarray, model, camera, x) -> tuple:
 
 
 def camera_options(setup: ServoSetup, target_measured: bool) -> dict:
-    """The rendered camera's supersampling, region, engine and shading for ``setup``: with the
-    region "target" and the target not measured, nothing is supersampled."""
+    """The rendered camera's supersampling, region, engine, shading and anti-aliasing for
+    ``setup``: with the region "target" and the target not measured, nothing is supersampled."""
     region = setup.supersampling_region
     supersampling = setup.supersampling if target_measured or region == "image" else 1
-    pinhole = {"supersampling_region": region, "shading": setup.shading}
+    pinhole = {
+        "supersampling_region": region,
+        "shading": setup.shading,
+        "antialiasing": setup.antialiasing,
+    }
     return {
         "supersampling": supersampling,
         "renderer": setup.renderer,

@@ -27,7 +27,11 @@ from drake_servo.systems.camera import (
     analytic_target_pose,
     analytic_target_visibility,
 )
-from drake_servo.systems.rendered_camera import check_supersampling_region
+from drake_servo.systems.rendered_camera import (
+    ANTIALIASINGS,
+    check_antialiasing,
+    check_supersampling_region,
+)
 
 LAWS = ("limbs", "directions", "pose")
 
@@ -107,6 +111,12 @@ class Scenario:
             (diffuse surfaces under its lights), or "unlit", each surface its diffuse colour
             (from the engine's label image: the same silhouettes, rendered several times
             faster; systems.rendered_camera).
+        antialiasing: how a rendered pinhole camera's supersampled image is anti-aliased:
+            "supersampling", every subsample shaded and each pixel their mean; or
+            "multisampling", each pixel shaded once, at its centre, and its subsamples giving
+            each surface's coverage, as a GPU's MSAA (lit, over the whole image;
+            systems.rendered_camera.multisampled_pixels): the supersampled edges at about the
+            point-sampled shading's cost.
         plant: "kinematic", joints that follow their velocity set-points exactly
             (systems.plant.KinematicPlant); "dynamic", the robot file's MultibodyPlant behind
             the joints' velocity loops (dynamics.plant.DynamicPlant; its ``dynamics`` section).
@@ -144,6 +154,7 @@ class Scenario:
     supersampling_region: str | None = None
     renderer: str = "auto"
     shading: str = "lit"
+    antialiasing: str = "supersampling"
     plant: str = "kinematic"
     friction: bool = True
     frame_rate_hz: float | None = None
@@ -184,6 +195,7 @@ class ServoSetup:
     supersampling_region: str = "image"
     renderer: str = "vtk"  # the engine used: "vtk" or "gl"
     shading: str = "lit"
+    antialiasing: str = "supersampling"
     plant: str = "kinematic"
     friction: bool = True
     observed_legs: tuple[int, ...] = ()  # 0-based; () = every leg
@@ -261,9 +273,17 @@ def stacked_setup(setups: list[ServoSetup]) -> ServoSetup:
 
 
 def check_rendered_omni(
-    joint_sensors: bool, supersampling_region: str | None, shading: str = "lit"
+    joint_sensors: bool,
+    supersampling_region: str | None,
+    shading: str = "lit",
+    antialiasing: str = "supersampling",
 ) -> None:
     """What a rendered omnidirectional camera cannot do, refused in one line."""
+    if antialiasing != "supersampling":
+        raise ScenarioError(
+            f"antialiasing {antialiasing!r} applies to a pinhole camera: an omnidirectional "
+            "camera's cube of views is supersampled"
+        )
     if shading != "lit":
         raise ScenarioError(
             f"shading {shading!r} applies to a pinhole camera: an omnidirectional camera's "
@@ -410,6 +430,8 @@ def make_setup(scenario: Scenario) -> ServoSetup:
         if scenario.supersampling_region is not None:
             check_supersampling_region(scenario.supersampling_region)
         check_shading(scenario.shading)
+        if scenario.antialiasing not in ANTIALIASINGS:
+            check_antialiasing(scenario.antialiasing, "image", scenario.shading, "gl")
     except ValueError as error:
         raise ScenarioError(str(error)) from None
     renderer = "vtk"
@@ -445,10 +467,15 @@ def make_setup(scenario: Scenario) -> ServoSetup:
     dof = ParallelRobotModel(description).dof
     region = scenario.supersampling_region
     if rendered and description.camera.model != "pinhole":
-        check_rendered_omni(scenario.joint_sensors, region, scenario.shading)
+        check_rendered_omni(scenario.joint_sensors, region, scenario.shading, scenario.antialiasing)
     if region is None:
         pinhole = description.camera.model == "pinhole"
         region = "target" if pinhole and scenario.law == "pose" else "image"
+    if rendered and description.camera.model == "pinhole":
+        try:
+            check_antialiasing(scenario.antialiasing, region, scenario.shading, renderer)
+        except ValueError as error:
+            raise ScenarioError(str(error)) from None
     if scenario.plant == "dynamic" and description.dynamics is None:
         raise ScenarioError(
             f"the {description.name} robot file has no 'dynamics' section: it runs with the "
@@ -485,6 +512,7 @@ def make_setup(scenario: Scenario) -> ServoSetup:
         supersampling_region=region,
         renderer=renderer,
         shading=scenario.shading,
+        antialiasing=scenario.antialiasing,
         plant=scenario.plant,
         friction=bool(scenario.friction),
         observed_legs=observed_legs,

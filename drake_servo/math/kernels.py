@@ -1,5 +1,6 @@
-"""Compiled float kernels (numba) of the analytic loop's hottest formulas, for one loop, and of
-the limb tracker's per-limb arithmetic (features.limb_tracking), for one limb.
+"""Compiled float kernels (numba) of the analytic loop's hottest formulas, for one loop, of
+the limb tracker's per-limb arithmetic (features.limb_tracking), for one limb, and the rendered
+camera's multisample resolve (systems.rendered_camera.multisampled_pixels), for one image.
 
 The scalar-generic NumPy formulas stay the definitions: they serve AutoDiffXd (``Linearize``),
 batches of loops and every other caller. When the values are plain floats of one loop (no sample
@@ -532,3 +533,63 @@ def robust_line(points, iterations):
         centre[0], centre[1], normal[0], normal[1] = _weighted_line(points, weights)
         r = (points[:, 0] - centre[0]) * normal[0] + (points[:, 1] - centre[1]) * normal[1]
     return centre, normal, r, weights > 0.0
+
+
+# The rendered camera's (systems.rendered_camera) -------------------------------------------------
+
+
+@_jit
+def _mixed_row(labels, fine_labels, r, mixed):
+    """mixed[c] ← whether a subsample of pixel (r, c) sees another label than its centre."""
+    w = labels.shape[1]
+    s = fine_labels.shape[0] // labels.shape[0]
+    centre = labels[r]
+    if s == 2 and fine_labels.shape[1] % 2 == 0:  # a pair of subsamples as one 32-bit word
+        pattern = centre.view(np.uint16)
+        upper = fine_labels[2 * r].view(np.uint32)
+        lower = fine_labels[2 * r + 1].view(np.uint32)
+        for c in range(w):
+            both = np.uint32(pattern[c]) * np.uint32(0x10001)
+            mixed[c] = (upper[c] != both) | (lower[c] != both)
+        return
+    mixed[:] = False
+    for i in range(s):
+        row = fine_labels[s * r + i]
+        for j in range(s):
+            for c in range(w):
+                mixed[c] |= row[s * c + j] != centre[c]
+
+
+@_jit
+def multisampled_pixels(colour, labels, fine_labels, fallback, offsets):
+    """systems.rendered_camera.multisampled_pixels: the (h, w, 4) image resolved from the colour
+    and labels at the pixel centres (h, w, 4), (h, w), the subsamples' labels (s·h, s·w), the
+    colours of the labels (LABEL_COUNT, 4) and each subsample's neighbour offsets (s², n, 2)."""
+    h, w = labels.shape
+    s = fine_labels.shape[0] // h
+    count = s * s
+    out = colour.copy()
+    total = np.empty(4, dtype=np.int64)
+    mixed = np.empty(w, dtype=np.bool_)
+    for r in range(h):
+        _mixed_row(labels, fine_labels, r, mixed)
+        for c in range(w):
+            if not mixed[c]:
+                continue
+            total[:] = 0
+            for k in range(count):
+                wanted = fine_labels[s * r + k // s, s * c + k % s]
+                source_r, source_c = -1, -1
+                for m in range(offsets.shape[1]):
+                    rr, cc = r + offsets[k, m, 0], c + offsets[k, m, 1]
+                    if 0 <= rr < h and 0 <= cc < w and labels[rr, cc] == wanted:
+                        source_r, source_c = rr, cc
+                        break
+                for channel in range(4):
+                    if source_r >= 0:
+                        total[channel] += colour[source_r, source_c, channel]
+                    else:
+                        total[channel] += fallback[wanted, channel]
+            for channel in range(4):
+                out[r, c, channel] = (total[channel] + count // 2) // count
+    return out

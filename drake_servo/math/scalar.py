@@ -38,6 +38,12 @@ def kernels_for(*arrays: np.ndarray, ndim: int) -> ModuleType | None:
     return _kernels()
 
 
+def image_kernels() -> ModuleType | None:
+    """The compiled kernels for an image formula (integer images, checked by the caller), or
+    None when they are turned off (:func:`kernels_disabled`: the NumPy formula)."""
+    return _kernels() if _KERNELS["enabled"] else None
+
+
 def batch_kernels_for(
     *arguments: tuple[np.ndarray, int],
 ) -> tuple[ModuleType, list[np.ndarray]] | None:

@@ -31,6 +31,14 @@ image is the engine's label image coloured by label (rendering.scene.unlit_colou
 :class:`UnlitColoring`), supersampled and area-averaged as the lit one. The same silhouettes at
 a fraction of the cost: Drake's GL engine runs its lighting shader (five light slots) at every
 covered pixel, which on Mesa's llvmpipe is most of a lit frame's cost (docs/rendering.md §Speed).
+
+With ``antialiasing="multisampling"`` (lit, the whole image, the GL engine) a supersampled image
+is resolved as a GPU's multisample anti-aliasing (MSAA) does: each pixel shaded once, at its
+centre (the colour and label images at the camera's resolution), its s × s subsamples' labels
+(the label image s times finer, the supersampled image's) giving each surface's coverage
+(:func:`multisampled_pixels`, :class:`Multisampler`). The edges are the supersampled image's at
+about the point-sampled image's shading cost; inside a pixel the shading is its centre's. VTK's
+colour image is already smoothed by its FXAA pass, which the resolve would blur twice: refused.
 """
 
 from __future__ import annotations
@@ -59,6 +67,7 @@ from pydrake.math import RigidTransform
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, OutputPort
 from pydrake.systems.sensors import CameraInfo, ImageLabel16I, ImageRgba8U, RgbdSensor
 
+from drake_servo.math.scalar import image_kernels
 from drake_servo.rendering.engines import display_available, resolve_render_engine
 from drake_servo.rendering.scene import (
     DEFAULT_APPEARANCE,
@@ -79,6 +88,10 @@ NEAR, FAR = 0.02, 20.0
 PIXEL_CENTRE_OFFSET = 0.5
 # Where supersampling applies: the whole image, or the target's window only.
 SUPERSAMPLING_REGIONS = ("image", "target")
+# How a supersampled image is anti-aliased: every subsample shaded ("supersampling"), or each
+# pixel shaded once and its subsamples giving each surface's coverage ("multisampling",
+# :func:`multisampled_pixels`).
+ANTIALIASINGS = ("supersampling", "multisampling")
 # The target's window: pixels beyond the dots' projected discs (VTK's FXAA blurs the window's own
 # border), and the step its sides are rounded up to (the engines keep a render target per size).
 TARGET_WINDOW_MARGIN_PX = 4
@@ -164,6 +177,33 @@ def check_supersampling_region(region: str) -> None:
         raise ValueError(
             f"unknown supersampling region {region!r}; available: "
             f"{', '.join(SUPERSAMPLING_REGIONS)}"
+        )
+
+
+def check_antialiasing(
+    antialiasing: str, supersampling_region: str, shading: str, renderer: str
+) -> None:
+    """Refuse an unknown anti-aliasing, and multisampling where it does not apply (ValueError,
+    one line); ``renderer``: the engine used, "vtk" or "gl"."""
+    if antialiasing not in ANTIALIASINGS:
+        raise ValueError(
+            f"unknown antialiasing {antialiasing!r}; available: {', '.join(ANTIALIASINGS)}"
+        )
+    if antialiasing == "multisampling" and supersampling_region != "image":
+        raise ValueError(
+            "antialiasing 'multisampling' applies to the whole image (supersampling region "
+            f"'image'), not {supersampling_region!r}"
+        )
+    if antialiasing == "multisampling" and shading != "lit":
+        raise ValueError(
+            "antialiasing 'multisampling' applies to a lit image: an unlit one is coloured by "
+            "surface, and its supersampling is the same image"
+        )
+    if antialiasing == "multisampling" and renderer != "gl":
+        raise ValueError(
+            "antialiasing 'multisampling' needs the GL engine (renderer 'gl', an X display): "
+            "VTK's colour image is already smoothed by its FXAA pass, which the resolve would "
+            "blur twice"
         )
 
 
@@ -260,6 +300,110 @@ class UnlitColoring(LeafSystem):
         image = output.get_mutable_value()
         image.resize(self.width, self.height)
         image.mutable_data[:] = unlit_pixels(self._labels.Eval(context), self._colours)
+
+
+# Neighbourhood (pixels each side) where a multisampled subsample looks for a pixel centre that
+# sees its surface (:func:`multisampled_pixels`).
+MULTISAMPLE_REACH = 2
+
+
+def subsample_neighbour_offsets(factor: int) -> np.ndarray:
+    """(factor², (2·MULTISAMPLE_REACH + 1)², 2) int64: for each subsample k of a pixel (row
+    k // factor, column k % factor of its factor × factor block), the (row, column) offsets of
+    the pixels around it, nearest centre first (ties in row-major order)."""
+    reach = np.arange(-MULTISAMPLE_REACH, MULTISAMPLE_REACH + 1)
+    offsets = np.stack(np.meshgrid(reach, reach, indexing="ij"), axis=-1).reshape(-1, 2)
+    position = (np.arange(factor) + 0.5) / factor - 0.5  # a subsample's, from its pixel centre
+    order = []
+    for k in range(factor * factor):
+        at = np.array([position[k // factor], position[k % factor]])
+        order.append(offsets[np.argsort(((offsets - at) ** 2).sum(axis=1), kind="stable")])
+    return np.stack(order)
+
+
+def multisampled_pixels(
+    colour: np.ndarray, labels: np.ndarray, fine_labels: np.ndarray, colours: np.ndarray
+) -> np.ndarray:
+    """A multisampled image (h, w, 4) uint8: each pixel shaded once, at its centre, and its s × s
+    subsamples giving each surface's coverage, as a GPU's multisample anti-aliasing (MSAA)
+    resolves it.
+
+    ``colour`` (h, w, 4) and ``labels`` (h, w) are the engine's colour and label images at the
+    pixel centres, ``fine_labels`` (s·h, s·w) the label image s times finer (the subsamples, the
+    supersampled image's), ``colours`` the colour of each render label
+    (rendering.scene.unlit_colours). A pixel whose subsamples all see the surface its centre sees
+    keeps its colour; in the others, a subsample takes the colour of the nearest pixel centre
+    within MULTISAMPLE_REACH pixels that sees its surface (its own centre first when it does;
+    :func:`subsample_neighbour_offsets`), or its surface's diffuse colour when none does, and the
+    pixel is the mean of its subsamples' colours (rounded half up).
+    """
+    colour, labels, fine_labels = (np.ascontiguousarray(a) for a in (colour, labels, fine_labels))
+    h, w = labels.shape
+    factor = fine_labels.shape[0] // h
+    rgba = colours.view(np.uint8).reshape(-1, 4)
+    offsets = subsample_neighbour_offsets(factor)
+    if kernels := image_kernels():
+        return kernels.multisampled_pixels(colour, labels, fine_labels, rgba, offsets)
+    count = factor * factor
+    blocks = fine_labels.reshape(h, factor, w, factor).transpose(0, 2, 1, 3).reshape(h, w, count)
+    rows, cols = np.nonzero(np.any(blocks != labels[..., None], axis=-1))
+    total = np.zeros((rows.size, 4), dtype=np.int64)
+    for k in range(count):
+        wanted = blocks[rows, cols, k]
+        found = rgba[wanted].astype(np.int64)
+        pending = np.ones(rows.size, dtype=bool)
+        for row_offset, column_offset in offsets[k]:
+            r, c = rows + row_offset, cols + column_offset
+            match = pending & (r >= 0) & (r < h) & (c >= 0) & (c < w)
+            match[match] = labels[r[match], c[match]] == wanted[match]
+            found[match] = colour[r[match], c[match]]
+            pending &= ~match
+        total += found
+    out = colour.copy()
+    out[rows, cols] = (total + count // 2) // count
+    return out
+
+
+class Multisampler(LeafSystem):
+    """The camera's multisampled image (:func:`multisampled_pixels`).
+
+    Inputs ``color_image`` (ImageRgba8U) and ``label_image`` (ImageLabel16I), the camera's size,
+    and ``fine_label_image`` (ImageLabel16I, ``factor`` times finer); output ``color_image``
+    (ImageRgba8U); ``colours``: rendering.scene.unlit_colours.
+    """
+
+    def __init__(self, width: int, height: int, factor: int, colours: np.ndarray) -> None:
+        super().__init__()
+        self.width, self.height, self.factor, self._colours = width, height, factor, colours
+        self._colour = self.DeclareAbstractInputPort(
+            "color_image", AbstractValue.Make(ImageRgba8U(width, height))
+        )
+        self._labels = self.DeclareAbstractInputPort(
+            "label_image", AbstractValue.Make(ImageLabel16I(width, height))
+        )
+        self._fine_labels = self.DeclareAbstractInputPort(
+            "fine_label_image", AbstractValue.Make(ImageLabel16I(factor * width, factor * height))
+        )
+        self.DeclareAbstractOutputPort(
+            "color_image",
+            lambda: AbstractValue.Make(ImageRgba8U(width, height)),
+            unowned(self._calc),
+            prerequisites_of_calc={
+                self._colour.ticket(),
+                self._labels.ticket(),
+                self._fine_labels.ticket(),
+            },
+        )
+
+    def _calc(self, context, output) -> None:
+        image = output.get_mutable_value()
+        image.resize(self.width, self.height)
+        image.mutable_data[:] = multisampled_pixels(
+            np.asarray(self._colour.Eval(context).data),
+            np.asarray(self._labels.Eval(context).data)[..., 0],
+            np.asarray(self._fine_labels.Eval(context).data)[..., 0],
+            self._colours,
+        )
 
 
 class TargetSupersampler(LeafSystem):
@@ -427,6 +571,7 @@ def add_rendered_camera(
     renderer: str = "vtk",
     supersampling_region: str = "image",
     shading: str = "lit",
+    antialiasing: str = "supersampling",
 ) -> RenderedCamera:
     """Add the robot's scene (TRUE geometry), a renderer and the sensor (TRUE camera).
 
@@ -444,15 +589,44 @@ def add_rendered_camera(
             target's window only: :class:`TargetSupersampler`).
         shading: "lit" (the engine's colour image) or "unlit" (each surface its diffuse
             colour, from the engine's label image: module docstring).
+        antialiasing: "supersampling" (every subsample shaded) or "multisampling" (each pixel
+            shaded once, the subsamples' labels giving the coverage: :class:`Multisampler`;
+            lit, the whole image).
     """
     check_supersampling_region(supersampling_region)
     check_shading(shading)
+    renderer = resolve_render_engine(renderer)
+    check_antialiasing(antialiasing, supersampling_region, shading, renderer)
     colours = None if shading == "lit" else unlit_colours(model.leg_count, appearance)
     scene_graph, geometry, poses = add_robot_scene(
         builder, model, camera, platform_pose, appearance, name, supersampling
     )
     whole = supersampling if supersampling_region == "image" else 1
     fine = camera.scaled(whole) if whole > 1 else camera
+    if antialiasing == "multisampling" and whole > 1:
+        sensor = add_camera_sensor(
+            builder, scene_graph, camera, appearance.background, name, renderer
+        )
+        subsamples = add_sensor(builder, scene_graph, fine, f"{name}_subsamples")
+        multisampler = builder.AddNamedSystem(
+            f"{name}_multisampler",
+            Multisampler(
+                camera.width, camera.height, whole, unlit_colours(model.leg_count, appearance)
+            ),
+        )
+        builder.Connect(sensor.color_image_output_port(), multisampler.GetInputPort("color_image"))
+        builder.Connect(sensor.label_image_output_port(), multisampler.GetInputPort("label_image"))
+        builder.Connect(
+            subsamples.label_image_output_port(), multisampler.GetInputPort("fine_label_image")
+        )
+        return RenderedCamera(
+            sensor,
+            scene_graph,
+            poses,
+            geometry,
+            multisampler.get_output_port(),
+            sensor.label_image_output_port(),
+        )
     sensor = add_camera_sensor(builder, scene_graph, fine, appearance.background, name, renderer)
     rendered = sensor.color_image_output_port()
     if colours is not None:

@@ -1,0 +1,183 @@
+"""Multisampled rendering (issue 17): each pixel shaded once, at its centre, and its subsamples'
+labels giving each surface's coverage (drake_servo.systems.rendered_camera, antialiasing=
+"multisampling"), and the loops it feeds.
+
+The extraction's accuracy in multisampled images is checked with the lit one's criteria here;
+the GL engine runs these tests too (tests/test_gl_renderer.py).
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+from drake_servo.analysis.simulation import simulate
+from drake_servo.cli import main
+from drake_servo.diagrams.rendered import camera_options
+from drake_servo.diagrams.scenario import Scenario, ScenarioError, make_setup
+from drake_servo.math.scalar import kernels_disabled
+from drake_servo.rendering.scene import LABEL_COUNT, unlit_colours
+from drake_servo.robots.camera import PinholeCamera
+from drake_servo.robots.description import available_robots, load_robot_description
+from drake_servo.robots.model import ParallelRobotModel
+from drake_servo.systems.rendered_camera import (
+    build_rendered_camera,
+    multisampled_pixels,
+    subsample_neighbour_offsets,
+)
+from tests.test_rendered_extraction import check_study, robot_seen_from, run_study
+
+RENDERER = os.environ.get("DRAKE_SERVO_TEST_RENDERER", "vtk")
+# Multisampling needs the GL engine: tests/test_gl_renderer.py runs these tests under Xvfb.
+needs_gl = pytest.mark.skipif(RENDERER != "gl", reason="multisampling renders with GL")
+
+
+def _colours(**rgba) -> np.ndarray:
+    """Label colours packed as unlit_colours: every label grey 50, then ``rgba`` {label: …}."""
+    table = np.full((LABEL_COUNT, 4), 50, dtype=np.uint8)
+    for label, value in rgba.items():
+        table[int(label[1:])] = value
+    return table.view(np.uint32)[:, 0]
+
+
+def test_a_multisampled_pixel_is_the_coverage_weighted_mean_of_its_surfaces_centre_colours():
+    """By hand, a 3 × 3 image (factor 2) whose right column is surface 2 and the rest surface
+    1, the edge a quarter of a pixel into the middle column: that column's right subsamples see
+    surface 2 and take the colour of the nearest centre that sees it, the right pixel's; the
+    top-left subsample sees a surface no centre within reach sees (3): its diffuse colour; the
+    mean rounds half up; pixels whose subsamples all see their centre's surface keep their
+    colour."""
+    left, right, diffuse = (10, 21, 30, 255), (201, 100, 51, 255), (90, 90, 90, 255)
+    colour = np.zeros((3, 3, 4), dtype=np.uint8)
+    colour[:, :2], colour[:, 2] = left, right
+    labels = np.array([[1, 1, 2]] * 3, dtype=np.int16)
+    fine = np.ones((6, 6), dtype=np.int16)
+    fine[:, 3:] = 2
+    fine[0, 0] = 3
+    colours = _colours(l3=diffuse)
+    result = multisampled_pixels(colour, labels, fine, colours)
+    with kernels_disabled():
+        np.testing.assert_array_equal(multisampled_pixels(colour, labels, fine, colours), result)
+    middle = (2 * np.array(left) + 2 * np.array(right) + 2) // 4
+    assert middle[0] == 106  # 105.5 rounded up
+    np.testing.assert_array_equal(result[:, 1], [middle] * 3)
+    np.testing.assert_array_equal(result[0, 0], (3 * np.array(left) + np.array(diffuse) + 2) // 4)
+    np.testing.assert_array_equal(result[1:, 0], colour[1:, 0])
+    np.testing.assert_array_equal(result[:, 2], colour[:, 2])
+
+
+def test_the_neighbour_order_is_nearest_centre_first():
+    offsets = subsample_neighbour_offsets(2)
+    assert offsets.shape == (4, 25, 2)
+    np.testing.assert_array_equal(offsets[0, 0], (0, 0))  # the own centre first
+    # Subsample (0, 0) sits up-left of its centre: its next pixels are the upper and left ones.
+    assert {tuple(o) for o in offsets[0, 1:3]} == {(-1, 0), (0, -1)}
+    assert tuple(offsets[3, 3]) == (1, 1)  # (1, 1): the lower-right pixel before (-1, 0)
+    for k in range(4):
+        assert len({tuple(o) for o in offsets[k]}) == 25
+
+
+@pytest.mark.parametrize("factor", [2, 3])
+def test_the_kernel_is_the_numpy_formula_on_rendered_frames(factor):
+    """The compiled resolve (math.kernels.multisampled_pixels) equals the NumPy formula, to the
+    bit, on rendered Gough-Stewart and Par4 frames (factor 2's pairs of subsamples read as one
+    word, factor 3's the general loop)."""
+    for name in ("gough-stewart", "par4"):
+        d = load_robot_description(name)
+        model, camera = ParallelRobotModel(d), PinholeCamera.from_description(d.camera)
+        coarse = build_rendered_camera(model, camera, renderer=RENDERER)
+        fine = build_rendered_camera(model, camera.scaled(factor), renderer=RENDERER)
+        images = []
+        for diagram in (coarse, fine):
+            context = diagram.CreateDefaultContext()
+            diagram.GetInputPort("platform_pose").FixValue(context, np.asarray(d.start))
+            colour = np.asarray(diagram.GetOutputPort("color_image").Eval(context).data).copy()
+            label = np.asarray(diagram.GetOutputPort("label_image").Eval(context).data)[..., 0]
+            images.append((colour, label.copy()))
+        (colour, labels), (_, fine_labels) = images
+        colours = unlit_colours(model.leg_count)
+        compiled = multisampled_pixels(colour, labels, fine_labels, colours)
+        with kernels_disabled():
+            formula = multisampled_pixels(colour, labels, fine_labels, colours)
+        np.testing.assert_array_equal(compiled, formula)
+        assert np.any(compiled != colour)
+
+
+def _image(diagram, x) -> np.ndarray:
+    context = diagram.CreateDefaultContext()
+    diagram.GetInputPort("platform_pose").FixValue(context, np.asarray(x, float))
+    return np.asarray(diagram.GetOutputPort("color_image").Eval(context).data)[..., :3].copy()
+
+
+@needs_gl
+@pytest.mark.parametrize(
+    "name",
+    [n for n in available_robots() if load_robot_description(n).camera.model == "pinhole"],
+)
+def test_the_multisampled_image_is_nearly_the_supersampled_one(name):
+    """At the start of every pinhole robot, the multisampled image (factor 2) differs from the
+    supersampled one by a small fraction of point sampling's difference: the same coverage,
+    the shading at the pixel centre instead of the subsamples' mean."""
+    d = load_robot_description(name)
+    model, camera = ParallelRobotModel(d), PinholeCamera.from_description(d.camera)
+    x = d.start
+    images = {
+        kind: _image(build_rendered_camera(model, camera, renderer=RENDERER, **options), x)
+        for kind, options in (
+            ("point", {}),
+            ("super", {"supersampling": 2}),
+            ("multi", {"supersampling": 2, "antialiasing": "multisampling"}),
+        )
+    }
+    to_super = {k: np.abs(images[k].astype(int) - images["super"]).mean() for k in images}
+    print(name, to_super)
+    assert to_super["multi"] < 0.25 * to_super["point"], to_super
+    assert to_super["multi"] < 0.15, to_super
+
+
+@needs_gl
+def test_extraction_accuracy_in_multisampled_images():
+    """The rendered extraction's criteria over the same 100 poses of the Gough-Stewart as the
+    point-sampled study (tests/test_rendered_extraction.py), multisampled."""
+    study = run_study(
+        robot_seen_from("gough-stewart"),
+        count=100,
+        seed=11,
+        supersampling=2,
+        antialiasing="multisampling",
+    )
+    check_study(study, occlusions=False)
+
+
+def test_multisampling_where_it_does_not_apply_is_refused_in_one_line(capsys):
+    with pytest.raises(ScenarioError, match="unknown antialiasing 'fxaa'"):
+        make_setup(Scenario(camera="rendered", antialiasing="fxaa"))
+    with pytest.raises(ScenarioError, match="applies to the whole image"):
+        make_setup(Scenario(law="pose", camera="rendered", antialiasing="multisampling"))
+    with pytest.raises(ScenarioError, match="applies to a lit image"):
+        make_setup(Scenario(camera="rendered", shading="unlit", antialiasing="multisampling"))
+    with pytest.raises(ScenarioError, match="applies to a pinhole camera"):
+        make_setup(
+            Scenario(robot="gough-stewart-omni", camera="rendered", antialiasing="multisampling")
+        )
+    with pytest.raises(ScenarioError, match="needs the GL engine"):
+        make_setup(Scenario(camera="rendered", renderer="vtk", antialiasing="multisampling"))
+    assert main(["simulate", "--antialiasing", "multisampling"]) != 0
+    assert "--antialiasing applies to --camera rendered only" in capsys.readouterr().err
+
+
+@needs_gl
+def test_the_multisampled_limb_loop_reaches_the_goal():
+    """The Gough-Stewart's limb law through multisampled images ends within the rendered
+    loops' criterion, 1 mm and 0.1° (λ = 2.5, 5 s), and its summary names the sampling."""
+    scenario = Scenario(
+        law="limbs", camera="rendered", antialiasing="multisampling", gain=2.5, duration=5.0
+    )
+    setup = make_setup(scenario)
+    assert camera_options(setup, target_measured=False)["antialiasing"] == "multisampling"
+    s = simulate(scenario, setup).summary
+    assert s["failure"] is None and s["antialiasing"] == "multisampling", s
+    assert s["final_translation_error_m"] < 1e-3, s
+    assert s["final_rotation_error_rad"] < np.radians(0.1), s
