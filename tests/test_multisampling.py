@@ -118,8 +118,9 @@ def _image(diagram, x) -> np.ndarray:
 )
 def test_the_multisampled_image_is_nearly_the_supersampled_one(name):
     """At the start of every pinhole robot, the multisampled image (factor 2) differs from the
-    supersampled one by a small fraction of point sampling's difference: the same coverage,
-    the shading at the pixel centre instead of the subsamples' mean."""
+    supersampled one by less than 15 % of point sampling's difference and 0.05 grey levels on
+    average (measured: 0.001–0.028, 1–9 %): the same coverage, the shading at the pixel centre
+    instead of the subsamples' mean."""
     d = load_robot_description(name)
     model, camera = ParallelRobotModel(d), PinholeCamera.from_description(d.camera)
     x = d.start
@@ -133,8 +134,8 @@ def test_the_multisampled_image_is_nearly_the_supersampled_one(name):
     }
     to_super = {k: np.abs(images[k].astype(int) - images["super"]).mean() for k in images}
     print(name, to_super)
-    assert to_super["multi"] < 0.25 * to_super["point"], to_super
-    assert to_super["multi"] < 0.15, to_super
+    assert to_super["multi"] < 0.15 * to_super["point"], to_super
+    assert to_super["multi"] < 0.05, to_super
 
 
 @needs_gl
