@@ -9,10 +9,10 @@ one process, VTK's first (drake_servo.systems.rendered_camera), and "auto" takes
 from __future__ import annotations
 
 import os
+import select
 import shutil
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -56,26 +56,24 @@ print(resolve_render_engine("auto"), *(np.abs(image - images[0]).mean() for imag
 
 @pytest.fixture(scope="module")
 def display():
-    """An Xvfb server of its own for the module: its DISPLAY."""
-    # The first free display from one that depends on the process (two test processes, -n 2).
-    number = next(
-        n
-        for n in range(90 + os.getpid() % 100, 400)
-        if not Path(f"/tmp/.X11-unix/X{n}").exists() and not Path(f"/tmp/.X{n}-lock").exists()
-    )
+    """An Xvfb server of its own for the module: its DISPLAY. Xvfb picks a free display number
+    itself and writes it to a pipe once it accepts connections (``-displayfd``), so two test
+    processes (-n 2) never race for one."""
+    read, write = os.pipe()
     server = subprocess.Popen(
-        [XVFB, f":{number}", "-screen", "0", "1280x1024x24", "-nolisten", "tcp"],
+        [XVFB, "-displayfd", str(write), "-screen", "0", "1280x1024x24", "-nolisten", "tcp"],
+        pass_fds=(write,),
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
-    socket = Path(f"/tmp/.X11-unix/X{number}")
-    deadline = time.monotonic() + 10.0
-    while not socket.exists() and time.monotonic() < deadline:
-        time.sleep(0.05)
+    os.close(write)
     try:
-        assert socket.exists(), "Xvfb did not start"
+        ready, _, _ = select.select([read], [], [], 10.0)
+        number = os.read(read, 64).decode().strip() if ready else ""
+        assert number.isdigit(), "Xvfb did not start"
         yield f":{number}"
     finally:
+        os.close(read)
         server.terminate()
         server.wait(timeout=10)
 
