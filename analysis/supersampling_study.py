@@ -209,6 +209,14 @@ def page(results: list[dict], workers: int) -> str:
         if b["law"] == "limbs" and b["robot"] in ("gough-stewart", "par4", "space")
         if not (a.get("failure") or b.get("failure"))
     )
+    ended = [(a, b) for a, b in multisampled if not (a.get("failure") or b.get("failure"))]
+    largest = ", ".join(
+        f"{b['robot']} {b['law']} {a['final_translation_mm']:.2f} → "
+        f"{b['final_translation_mm']:.2f} mm"
+        for a, b in sorted(
+            ended, key=lambda p: -abs(p[1]["final_translation_mm"] - p[0]["final_translation_mm"])
+        )[:3]
+    )
     verdicts_differ = ", ".join(
         f"{b['robot']} {b['law']} ({_cell(a).strip('*')} supersampled, {_cell(b).strip('*')} "
         "multisampled)"
@@ -276,7 +284,8 @@ edges are those of the supersampled image; the shading inside a pixel is its cen
         f"the verdicts differ for {verdicts_differ}"
         if verdicts_differ
         else "every run's verdict is the same"
-    }. The limbs law: {limb_examples}.
+    }, though single runs move (the largest changes, supersampled → multisampled: {largest}). The
+limbs law: {limb_examples}.
 
 Made by `python analysis/supersampling_study.py --workers {workers}` (also writes
 `docs/supersampling.json`); `tests/test_docs.py` checks that this page is the one the JSON gives.

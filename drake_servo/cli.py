@@ -278,8 +278,8 @@ def _add_scenario_options(parser: argparse.ArgumentParser) -> None:
         choices=ANTIALIASINGS,
         help="rendered pinhole camera: supersampling (default: every subsample shaded) or "
         "multisampling (each pixel shaded once, its subsamples giving each surface's coverage, "
-        "as a GPU's MSAA: the supersampled edges at about the point-sampled cost; lit, the "
-        "whole image)",
+        "as a GPU's MSAA: the supersampled edges at about the point-sampled shading cost; GL, "
+        "lit, the whole image)",
     )
     parser.add_argument(
         "--plant",

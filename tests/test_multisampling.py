@@ -17,7 +17,7 @@ from drake_servo.analysis.simulation import simulate
 from drake_servo.cli import main
 from drake_servo.diagrams.rendered import camera_options
 from drake_servo.diagrams.scenario import Scenario, ScenarioError, make_setup
-from drake_servo.math.scalar import kernels_disabled
+from drake_servo.math.scalar import image_kernels, kernels_disabled
 from drake_servo.rendering.scene import LABEL_COUNT, unlit_colours
 from drake_servo.robots.camera import PinholeCamera
 from drake_servo.robots.description import available_robots, load_robot_description
@@ -79,11 +79,67 @@ def test_the_neighbour_order_is_nearest_centre_first():
         assert len({tuple(o) for o in offsets[k]}) == 25
 
 
+@pytest.mark.parametrize("factor", [1, 2, 3, 4])
+@pytest.mark.parametrize(("height", "width"), [(1, 1), (3, 2), (5, 7)])
+def test_the_kernel_is_the_numpy_formula_on_random_labels(factor, height, width):
+    """On random images, odd sizes and every factor, with labels up to the background's (32766)
+    at the borders and subsample labels no centre sees (their diffuse colour), the compiled
+    resolve equals the NumPy formula to the bit."""
+    assert image_kernels() is not None, "the kernels are off: nothing would be compared"
+    rng = np.random.default_rng(factor * 100 + height * 10 + width)
+    colours = rng.integers(0, 256, (LABEL_COUNT, 4), dtype=np.uint8).view(np.uint32)[:, 0]
+    for _ in range(20):
+        choice = np.array([1, 2, 3, 32766], dtype=np.int16)
+        labels = rng.choice(choice[:3], (height, width)).astype(np.int16)
+        labels[0, :] = 32766
+        fine = np.repeat(np.repeat(labels, factor, axis=0), factor, axis=1)
+        flip = rng.random(fine.shape) < 0.3
+        fine[flip] = rng.choice(np.r_[choice, 7].astype(np.int16), int(flip.sum()))
+        colour = rng.integers(0, 256, (height, width, 4), dtype=np.uint8)
+        compiled = multisampled_pixels(colour, labels, fine, colours)
+        with kernels_disabled():
+            np.testing.assert_array_equal(
+                multisampled_pixels(colour, labels, fine, colours), compiled
+            )
+
+
+def test_other_label_types_or_sizes_are_refused():
+    colour = np.zeros((2, 3, 4), dtype=np.uint8)
+    labels = np.zeros((2, 3), dtype=np.int16)
+    colours = _colours()
+    with pytest.raises(ValueError, match="int16 labels"):
+        multisampled_pixels(colour, labels.astype(np.int32), np.zeros((4, 6), np.int32), colours)
+    with pytest.raises(ValueError, match=r"\(s·h, s·w\)"):
+        multisampled_pixels(colour, labels, np.zeros((4, 5), np.int16), colours)
+    with pytest.raises(ValueError, match=r"\(s·h, s·w\)"):
+        multisampled_pixels(colour, labels, np.zeros((5, 6), np.int16), colours)
+
+
+def test_a_pixels_subsamples_are_the_fine_images_block_about_its_centre():
+    """The fine camera (PinholeCamera.scaled) puts the factor × factor block of rows and columns
+    s·r … s·r + s − 1 about pixel (r, c)'s centre, which multisampled_pixels assumes: with factor
+    3, the middle subsample of each block sees what the pixel's centre sees almost everywhere
+    (rounding at edges), each other subsample of the block far less often."""
+    d = load_robot_description("gough-stewart")
+    model, camera = ParallelRobotModel(d), PinholeCamera.from_description(d.camera)
+    labels = []
+    for rendered in (camera, camera.scaled(3)):
+        diagram = build_rendered_camera(model, rendered, renderer=RENDERER)
+        context = diagram.CreateDefaultContext()
+        diagram.GetInputPort("platform_pose").FixValue(context, np.asarray(d.start))
+        labels.append(np.asarray(diagram.GetOutputPort("label_image").Eval(context).data)[..., 0])
+    coarse, fine = labels
+    differing = {(i, j): np.mean(fine[i::3, j::3] != coarse) for i in range(3) for j in range(3)}
+    assert differing[1, 1] < 1e-4, differing
+    assert min(v for k, v in differing.items() if k != (1, 1)) > 10 * max(differing[1, 1], 1e-5)
+
+
 @pytest.mark.parametrize("factor", [2, 3])
 def test_the_kernel_is_the_numpy_formula_on_rendered_frames(factor):
     """The compiled resolve (math.kernels.multisampled_pixels) equals the NumPy formula, to the
     bit, on rendered Gough-Stewart and Par4 frames (factor 2's pairs of subsamples read as one
     word, factor 3's the general loop)."""
+    assert image_kernels() is not None, "the kernels are off: nothing would be compared"
     for name in ("gough-stewart", "par4"):
         d = load_robot_description(name)
         model, camera = ParallelRobotModel(d), PinholeCamera.from_description(d.camera)
@@ -163,6 +219,8 @@ def test_multisampling_where_it_does_not_apply_is_refused_in_one_line(capsys):
         make_setup(
             Scenario(robot="gough-stewart-omni", camera="rendered", antialiasing="multisampling")
         )
+    with pytest.raises(ScenarioError, match="needs supersampling 2 or more"):
+        make_setup(Scenario(camera="rendered", supersampling=1, antialiasing="multisampling"))
     with pytest.raises(ScenarioError, match="needs the GL engine"):
         make_setup(Scenario(camera="rendered", renderer="vtk", antialiasing="multisampling"))
     assert main(["simulate", "--antialiasing", "multisampling"]) != 0

@@ -431,7 +431,7 @@ def make_setup(scenario: Scenario) -> ServoSetup:
             check_supersampling_region(scenario.supersampling_region)
         check_shading(scenario.shading)
         if scenario.antialiasing not in ANTIALIASINGS:
-            check_antialiasing(scenario.antialiasing, "image", scenario.shading, "gl")
+            check_antialiasing(scenario.antialiasing, "image", scenario.shading, "gl", 2)
     except ValueError as error:
         raise ScenarioError(str(error)) from None
     renderer = "vtk"
@@ -473,7 +473,9 @@ def make_setup(scenario: Scenario) -> ServoSetup:
         region = "target" if pinhole and scenario.law == "pose" else "image"
     if rendered and description.camera.model == "pinhole":
         try:
-            check_antialiasing(scenario.antialiasing, region, scenario.shading, renderer)
+            check_antialiasing(
+                scenario.antialiasing, region, scenario.shading, renderer, scenario.supersampling
+            )
         except ValueError as error:
             raise ScenarioError(str(error)) from None
     if scenario.plant == "dynamic" and description.dynamics is None:

@@ -544,7 +544,7 @@ def _mixed_row(labels, fine_labels, r, mixed):
     w = labels.shape[1]
     s = fine_labels.shape[0] // labels.shape[0]
     centre = labels[r]
-    if s == 2 and fine_labels.shape[1] % 2 == 0:  # a pair of subsamples as one 32-bit word
+    if s == 2:  # a pair of int16 subsample labels as one 32-bit word (the caller checks types)
         pattern = centre.view(np.uint16)
         upper = fine_labels[2 * r].view(np.uint32)
         lower = fine_labels[2 * r + 1].view(np.uint32)

@@ -118,14 +118,15 @@ class RenderedCamera:
     """The systems and ports :func:`add_rendered_camera` added.
 
     Args:
-        sensor: the RgbdSensor.
+        sensor: the RgbdSensor (with multisampling, the one at the camera's resolution).
         scene_graph: the SceneGraph holding the robot's geometry and the renderer.
         poses: the RobotScenePoses system that poses the geometry.
         geometry: the registered frames.
-        color_image: the camera's ImageRgba8U output (what extraction reads): the sensor's, or
-            its area-averaged image with supersampling.
-        label_image: the sensor's ImageLabel16I output (at the rendered resolution): ground
-            truth for tests only.
+        color_image: the camera's ImageRgba8U output (what extraction reads): the sensor's, its
+            area-averaged image with supersampling, or the multisampled image.
+        label_image: the sensor's ImageLabel16I output, ground truth for tests only: at the
+            rendered resolution (s times finer when the whole image is supersampled; the
+            camera's with multisampling, whose sensor renders at the camera's resolution).
     """
 
     sensor: RgbdSensor
@@ -181,7 +182,7 @@ def check_supersampling_region(region: str) -> None:
 
 
 def check_antialiasing(
-    antialiasing: str, supersampling_region: str, shading: str, renderer: str
+    antialiasing: str, supersampling_region: str, shading: str, renderer: str, supersampling: int
 ) -> None:
     """Refuse an unknown anti-aliasing, and multisampling where it does not apply (ValueError,
     one line); ``renderer``: the engine used, "vtk" or "gl"."""
@@ -189,10 +190,16 @@ def check_antialiasing(
         raise ValueError(
             f"unknown antialiasing {antialiasing!r}; available: {', '.join(ANTIALIASINGS)}"
         )
+    if antialiasing == "multisampling" and supersampling < 2:
+        raise ValueError(
+            f"antialiasing 'multisampling' needs supersampling 2 or more, got {supersampling!r}: "
+            "with one sample per pixel there is no coverage to resolve"
+        )
     if antialiasing == "multisampling" and supersampling_region != "image":
         raise ValueError(
-            "antialiasing 'multisampling' applies to the whole image (supersampling region "
-            f"'image'), not {supersampling_region!r}"
+            "antialiasing 'multisampling' applies to the whole image, not the supersampling "
+            f"region {supersampling_region!r}: ask for supersampling region 'image' "
+            "(--supersampling-region image)"
         )
     if antialiasing == "multisampling" and shading != "lit":
         raise ValueError(
@@ -340,6 +347,16 @@ def multisampled_pixels(
     colour, labels, fine_labels = (np.ascontiguousarray(a) for a in (colour, labels, fine_labels))
     h, w = labels.shape
     factor = fine_labels.shape[0] // h
+    if labels.dtype != np.int16 or fine_labels.dtype != np.int16 or colour.dtype != np.uint8:
+        raise ValueError(
+            "multisampled_pixels wants uint8 colours and int16 labels (Drake's images), got "
+            f"{colour.dtype}, {labels.dtype}, {fine_labels.dtype}"
+        )
+    if factor < 1 or fine_labels.shape != (factor * h, factor * w) or colour.shape != (h, w, 4):
+        raise ValueError(
+            f"multisampled_pixels: colour {colour.shape}, labels {labels.shape} and subsample "
+            f"labels {fine_labels.shape} are not (h, w, 4), (h, w) and (s·h, s·w)"
+        )
     rgba = colours.view(np.uint8).reshape(-1, 4)
     offsets = subsample_neighbour_offsets(factor)
     if kernels := image_kernels():
@@ -596,7 +613,7 @@ def add_rendered_camera(
     check_supersampling_region(supersampling_region)
     check_shading(shading)
     renderer = resolve_render_engine(renderer)
-    check_antialiasing(antialiasing, supersampling_region, shading, renderer)
+    check_antialiasing(antialiasing, supersampling_region, shading, renderer, supersampling)
     colours = None if shading == "lit" else unlit_colours(model.leg_count, appearance)
     scene_graph, geometry, poses = add_robot_scene(
         builder, model, camera, platform_pose, appearance, name, supersampling
