@@ -201,15 +201,14 @@ def page(results: list[dict], workers: int) -> str:
     ]
     multi_meets = sum(_cell(b).startswith("**") for _, b in multisampled)
     super_meets = sum(_cell(a).startswith("**") for a, _ in multisampled)
+    ended = [(a, b) for a, b in multisampled if not (a.get("failure") or b.get("failure"))]
     limb_examples = ", ".join(
         f"the {a['robot']}'s {a['final_translation_mm']:.2f} mm / {a['final_rotation_deg']:.3f}° "
         f"supersampled, {b['final_translation_mm']:.2f} mm / {b['final_rotation_deg']:.3f}° "
         "multisampled"
-        for a, b in multisampled
+        for a, b in ended
         if b["law"] == "limbs" and b["robot"] in ("gough-stewart", "par4", "space")
-        if not (a.get("failure") or b.get("failure"))
     )
-    ended = [(a, b) for a, b in multisampled if not (a.get("failure") or b.get("failure"))]
     largest = ", ".join(
         f"{b['robot']} {b['law']} {a['final_translation_mm']:.2f} → "
         f"{b['final_translation_mm']:.2f} mm"

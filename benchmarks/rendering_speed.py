@@ -163,8 +163,7 @@ CLOSED_LOOPS = (
 
 def closed_loop_name(law: str, supersampling: int, region: str, shading: str, antialiasing: str):
     """The name of a closed loop of CLOSED_LOOPS in the report."""
-    sampling = "multisampling" if antialiasing == "multisampling" else "supersampling"
-    return f"{law}, {sampling} {supersampling} ({region}), {shading}"
+    return f"{law}, {antialiasing} {supersampling} ({region}), {shading}"
 
 
 def closed_loop_frames_per_second(

@@ -425,8 +425,7 @@ def _rendering(summary: dict) -> str:
     """How a rendered run's images were made, for its summary line."""
     s, region = summary["supersampling"], summary["supersampling_region"]
     where = "the whole image" if region == "image" else "the target's window"
-    kind = summary.get("antialiasing") or "supersampling"
-    sampling = "point sampling" if s == 1 else f"{kind} {s} in {where}"
+    sampling = "point sampling" if s == 1 else f"{summary['antialiasing']} {s} in {where}"
     unlit = ", unlit" if summary["shading"] == "unlit" else ""
     return f" ({summary['renderer'].upper()} renderer{unlit}, {sampling})"
 

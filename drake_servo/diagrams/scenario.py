@@ -28,8 +28,8 @@ from drake_servo.systems.camera import (
     analytic_target_visibility,
 )
 from drake_servo.systems.rendered_camera import (
-    ANTIALIASINGS,
     check_antialiasing,
+    check_multisampling,
     check_supersampling_region,
 )
 
@@ -430,8 +430,7 @@ def make_setup(scenario: Scenario) -> ServoSetup:
         if scenario.supersampling_region is not None:
             check_supersampling_region(scenario.supersampling_region)
         check_shading(scenario.shading)
-        if scenario.antialiasing not in ANTIALIASINGS:
-            check_antialiasing(scenario.antialiasing, "image", scenario.shading, "gl", 2)
+        check_antialiasing(scenario.antialiasing)
     except ValueError as error:
         raise ScenarioError(str(error)) from None
     renderer = "vtk"
@@ -466,16 +465,14 @@ def make_setup(scenario: Scenario) -> ServoSetup:
         check_estimates(description, estimated, scenario.estimated_robot)
     dof = ParallelRobotModel(description).dof
     region = scenario.supersampling_region
-    if rendered and description.camera.model != "pinhole":
+    pinhole = description.camera.model == "pinhole"
+    if rendered and not pinhole:
         check_rendered_omni(scenario.joint_sensors, region, scenario.shading, scenario.antialiasing)
     if region is None:
-        pinhole = description.camera.model == "pinhole"
         region = "target" if pinhole and scenario.law == "pose" else "image"
-    if rendered and description.camera.model == "pinhole":
+    if rendered and pinhole and scenario.antialiasing == "multisampling":
         try:
-            check_antialiasing(
-                scenario.antialiasing, region, scenario.shading, renderer, scenario.supersampling
-            )
+            check_multisampling(scenario.supersampling, region, scenario.shading, renderer)
         except ValueError as error:
             raise ScenarioError(str(error)) from None
     if scenario.plant == "dynamic" and description.dynamics is None:

@@ -44,6 +44,7 @@ colour image is already smoothed by its FXAA pass, which the resolve would blur 
 from __future__ import annotations
 
 import dataclasses as dc
+import functools
 
 import cv2
 import numpy as np
@@ -181,32 +182,36 @@ def check_supersampling_region(region: str) -> None:
         )
 
 
-def check_antialiasing(
-    antialiasing: str, supersampling_region: str, shading: str, renderer: str, supersampling: int
-) -> None:
-    """Refuse an unknown anti-aliasing, and multisampling where it does not apply (ValueError,
-    one line); ``renderer``: the engine used, "vtk" or "gl"."""
+def check_antialiasing(antialiasing: str) -> None:
+    """Refuse an unknown anti-aliasing (ValueError, one line)."""
     if antialiasing not in ANTIALIASINGS:
         raise ValueError(
             f"unknown antialiasing {antialiasing!r}; available: {', '.join(ANTIALIASINGS)}"
         )
-    if antialiasing == "multisampling" and supersampling < 2:
+
+
+def check_multisampling(
+    supersampling: int, supersampling_region: str, shading: str, renderer: str
+) -> None:
+    """Refuse multisampling where it does not apply (ValueError, one line); ``renderer``: the
+    engine used, "vtk" or "gl"."""
+    if supersampling < 2:
         raise ValueError(
             f"antialiasing 'multisampling' needs supersampling 2 or more, got {supersampling!r}: "
             "with one sample per pixel there is no coverage to resolve"
         )
-    if antialiasing == "multisampling" and supersampling_region != "image":
+    if supersampling_region != "image":
         raise ValueError(
             "antialiasing 'multisampling' applies to the whole image, not the supersampling "
             f"region {supersampling_region!r}: ask for supersampling region 'image' "
             "(--supersampling-region image)"
         )
-    if antialiasing == "multisampling" and shading != "lit":
+    if shading != "lit":
         raise ValueError(
             "antialiasing 'multisampling' applies to a lit image: an unlit one is coloured by "
             "surface, and its supersampling is the same image"
         )
-    if antialiasing == "multisampling" and renderer != "gl":
+    if renderer != "gl":
         raise ValueError(
             "antialiasing 'multisampling' needs the GL engine (renderer 'gl', an X display): "
             "VTK's colour image is already smoothed by its FXAA pass, which the resolve would "
@@ -314,10 +319,12 @@ class UnlitColoring(LeafSystem):
 MULTISAMPLE_REACH = 2
 
 
+@functools.cache
 def subsample_neighbour_offsets(factor: int) -> np.ndarray:
-    """(factor², (2·MULTISAMPLE_REACH + 1)², 2) int64: for each subsample k of a pixel (row
-    k // factor, column k % factor of its factor × factor block), the (row, column) offsets of
-    the pixels around it, nearest centre first (ties in row-major order)."""
+    """(factor², (2·MULTISAMPLE_REACH + 1)², 2) int64, read-only (computed once per factor): for
+    each subsample k of a pixel (row k // factor, column k % factor of its factor × factor
+    block), the (row, column) offsets of the pixels around it, nearest centre first (ties in
+    row-major order)."""
     reach = np.arange(-MULTISAMPLE_REACH, MULTISAMPLE_REACH + 1)
     offsets = np.stack(np.meshgrid(reach, reach, indexing="ij"), axis=-1).reshape(-1, 2)
     position = (np.arange(factor) + 0.5) / factor - 0.5  # a subsample's, from its pixel centre
@@ -325,7 +332,9 @@ def subsample_neighbour_offsets(factor: int) -> np.ndarray:
     for k in range(factor * factor):
         at = np.array([position[k // factor], position[k % factor]])
         order.append(offsets[np.argsort(((offsets - at) ** 2).sum(axis=1), kind="stable")])
-    return np.stack(order)
+    ordered = np.stack(order)
+    ordered.flags.writeable = False
+    return ordered
 
 
 def multisampled_pixels(
@@ -612,15 +621,17 @@ def add_rendered_camera(
     """
     check_supersampling_region(supersampling_region)
     check_shading(shading)
+    check_antialiasing(antialiasing)
     renderer = resolve_render_engine(renderer)
-    check_antialiasing(antialiasing, supersampling_region, shading, renderer, supersampling)
+    if antialiasing == "multisampling":
+        check_multisampling(supersampling, supersampling_region, shading, renderer)
     colours = None if shading == "lit" else unlit_colours(model.leg_count, appearance)
     scene_graph, geometry, poses = add_robot_scene(
         builder, model, camera, platform_pose, appearance, name, supersampling
     )
     whole = supersampling if supersampling_region == "image" else 1
     fine = camera.scaled(whole) if whole > 1 else camera
-    if antialiasing == "multisampling" and whole > 1:
+    if antialiasing == "multisampling":
         sensor = add_camera_sensor(
             builder, scene_graph, camera, appearance.background, name, renderer
         )
