@@ -1,0 +1,30 @@
+"""What a wheel installs: every package of drake_servo/ and the robot files (a non-editable
+install runs from it alone; .ci/run installs the README's demo that way)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_the_wheel_holds_every_package_and_robot_file(tmp_path):
+    subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", str(ROOT), "-w", str(tmp_path)],
+        check=True,
+        capture_output=True,
+    )
+    (wheel,) = tmp_path.glob("drake_servo-*.whl")
+    names = set(zipfile.ZipFile(wheel).namelist())
+    packages = {
+        path.parent.relative_to(ROOT).as_posix()
+        for path in (ROOT / "drake_servo").rglob("__init__.py")
+    }
+    assert packages, "no package found"
+    missing = sorted(p for p in packages if f"{p}/__init__.py" not in names)
+    assert not missing, f"packages missing from the wheel: {missing}"
+    robots = {f"drake_servo/robot_files/{p.name}" for p in (ROOT / "robots").glob("*.yaml")}
+    assert robots and robots <= names, sorted(robots - names)
