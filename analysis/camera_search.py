@@ -22,7 +22,7 @@ import numpy as np
 
 from drake_servo.analysis.linearization import true_interaction_matrix
 from drake_servo.analysis.trials import path_image_margin
-from drake_servo.diagrams.scenario import Scenario, make_setup
+from drake_servo.diagrams.scenario import Scenario, resolve
 from drake_servo.robots.camera import PinholeCamera
 from drake_servo.robots.description import load_robot_description
 
@@ -43,7 +43,7 @@ def evaluate(base, description, position, look_at) -> tuple[float, float]:
     camera = PinholeCamera.from_description(
         dc.replace(description.camera, position_B=list(position), look_at_B=list(look_at))
     )
-    setup = dc.replace(base, camera=camera, estimated_camera=camera)
+    setup = base.with_camera(camera)
     margin = min(path_image_margin(setup.model, camera, a, b) for a, b in paths(setup, description))
     if not np.isfinite(margin):
         return margin, np.inf
@@ -61,7 +61,7 @@ def main() -> None:
     arguments.add_argument("--look-at", default="", help="x,y,z (default: the file's)")
     args = arguments.parse_args()
     description = load_robot_description(args.robot)
-    base = make_setup(Scenario(robot=args.robot, law=args.law))
+    base = resolve(Scenario(robot=args.robot, law=args.law))
     position = np.array(
         args.position.split(",") if args.position else description.camera.position_B, dtype=float
     )

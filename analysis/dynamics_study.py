@@ -26,7 +26,7 @@ from drake_servo.analysis.dynamic_plant import both_plants, configurations_about
 from drake_servo.analysis.dynamic_stability import stability_check
 from drake_servo.analysis.pools import map_in_pool
 from drake_servo.analysis.simulation import simulate
-from drake_servo.diagrams.scenario import Scenario, make_setup
+from drake_servo.diagrams.scenario import Scenario, resolve
 from drake_servo.dynamics.multibody import robot_multibody
 from drake_servo.robots.description import available_robots, load_robot_description
 from drake_servo.robots.model import ParallelRobotModel
@@ -114,9 +114,7 @@ def run(case: tuple[str, str, str]) -> dict:
         }
     if kind.startswith("stability"):
         latency = int(kind.split("-")[1])
-        setup = make_setup(
-            Scenario(robot=robot, law=law, sampled_camera=True, latency_frames=latency)
-        )
+        setup = resolve(Scenario(robot=robot, law=law, sampled_camera=True, latency_frames=latency))
         return {"kind": kind, **stability_check(setup)}
     summary = simulate(Scenario(robot=robot, law=law, plant="dynamic", friction=False)).summary
     return {

@@ -29,7 +29,7 @@ from drake_servo.analysis.dynamic_plant import DRIVES, P_LOOP_GAIN, friction_run
 from drake_servo.analysis.figures import save_figure
 from drake_servo.analysis.pools import map_in_pool
 from drake_servo.analysis.simulation import simulate
-from drake_servo.diagrams.scenario import Scenario, make_setup
+from drake_servo.diagrams.scenario import Scenario, resolve
 
 HERE = Path(__file__).resolve().parent
 ROBOT = "gough-stewart"
@@ -49,7 +49,7 @@ THESIS = {
 def run(case: tuple) -> dict:
     """One run, built inside the worker (diagrams cannot be pickled)."""
     drive, law, gain, factor = case
-    summary = simulate(*friction_run(ROBOT, law, gain, drive, factor, DURATION)).summary
+    summary = simulate(friction_run(ROBOT, law, gain, drive, factor, DURATION)).summary
     return {
         "drive": drive,
         "law": law,
@@ -104,7 +104,7 @@ def figures(results: list[dict], folder: Path) -> list[Path]:
 
 
 def page(results: list[dict], workers: int) -> str:
-    setup = make_setup(Scenario(robot=ROBOT))
+    setup = resolve(Scenario(robot=ROBOT))
     friction = setup.model.dynamics.friction
     loop = setup.model.dynamics.joint_loop
     by = {(r["drive"], r["law"], r["gain"], r["friction_factor"]): r for r in results}

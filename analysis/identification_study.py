@@ -39,7 +39,7 @@ from drake_servo.analysis.identification import (
     write_robot_file,
 )
 from drake_servo.analysis.pools import process_pool
-from drake_servo.diagrams.scenario import Scenario, make_setup
+from drake_servo.diagrams.scenario import Scenario, resolve
 
 ROBOTS = {
     "pose-joint": ("gough-stewart", "space"),
@@ -94,11 +94,11 @@ def run_case(
         write_robot_file(identified, report, path)
         scenario = Scenario(robot=robot, estimated_robot=str(path), duration=LOOP_DURATION_S)
         try:
-            setup = make_setup(scenario)
+            setup = resolve(scenario)
             row["margin"] = linearize_at_goal(setup).margin
             if not simulate_loop:
                 return row
-            summary = simulate(scenario, setup).summary
+            summary = simulate(setup).summary
             row.update(
                 converged=bool(summary["converged"]),
                 final_translation_error_m=summary["final_translation_error_m"],
@@ -253,7 +253,7 @@ def _nacelle_figures(sweep: dict) -> dict:
     """The numbers the nacelle page's text quotes: the Par4 nacelle's distance to the camera and
     the angle of a bar's limb planes there, and the noise sweep's errors at 0.2° and at its
     smallest noise."""
-    setup = make_setup(Scenario(robot="par4"))
+    setup = resolve(Scenario(robot="par4"))
     distance = float(
         np.linalg.norm(setup.camera.X_CB.multiply(setup.model.tool_pose(setup.goal)[1]))
     )
@@ -519,7 +519,7 @@ def _rendered_runs(stored: dict) -> list[dict]:
 def _camera_distance(robot: str) -> float:
     """Distance (m) from the camera to what the rendered page's sentence says it measures at
     the goal: the target (pose-and-joint robots) or the tool point (nacelle robots)."""
-    setup = make_setup(Scenario(robot=robot, law="pose"))
+    setup = resolve(Scenario(robot=robot, law="pose"))
     if robot in ROBOTS["pose-joint"]:
         point_B = setup.model.target_pose(setup.goal)[1]
     else:

@@ -32,8 +32,8 @@ from drake_servo.analysis.observability import (
     workspace_sample,
 )
 from drake_servo.analysis.simulation import simulate
-from drake_servo.diagrams.scenario import Scenario, ServoSetup, make_setup
-from drake_servo.features.tasks import leg_rows
+from drake_servo.diagrams.scenario import Scenario, ServoSetup, resolve
+from drake_servo.features.laws import leg_rows
 from drake_servo.math.scalar import condition_number
 from drake_servo.robots.description import available_robots
 from drake_servo.robots.model import UnreachablePoseError
@@ -94,9 +94,9 @@ def _runs_near_modes(setup: ServoSetup, modes, starts: int) -> tuple[int, int, i
     ):
         if not (within and seen):
             continue
-        near = dc.replace(setup, goal=mode)
+        near = setup.updated({"goal": list(mode)})
         for offset in shell_starts(near, NEAR_MODE_M, starts, rng, angle_per_metre=2.0):
-            result = simulate(scenario, dc.replace(setup, start=mode + offset))
+            result = simulate(setup.with_start(mode + offset))
             runs += 1
             final = result.logs["pose_log"].values[-1]
             converged += result.summary["outcome"] == "converged"
@@ -130,7 +130,7 @@ def minimal_sets_table(samples: int, seed: int) -> tuple[list[str], dict]:
     found = {}
     for robot in available_robots():
         for law in LEG_LAWS:
-            setup = make_setup(Scenario(robot=robot, law=law))
+            setup = resolve(Scenario(robot=robot, law=law))
             workspace = workspace_sample(setup, samples, seed)
             at_goal = minimal_leg_sets(setup, setup.goal)
             over = minimal_leg_sets(setup, workspace)
@@ -240,7 +240,7 @@ def wrong_pose_table(starts: int, mode_starts: int) -> tuple[list[str], list[str
     ]
     notes = []
     for robot, law, legs in WRONG_POSE_CASES:
-        setup = make_setup(Scenario(robot=robot, law=law, legs=list(legs)))
+        setup = resolve(Scenario(robot=robot, law=law, legs=list(legs)))
         observed = tuple(i - 1 for i in legs) or tuple(range(setup.model.leg_count))
         modes = assembly_modes(setup, setup.goal, observed, starts=mode_starts)
         others = modes.poses[1:]

@@ -20,7 +20,7 @@ import numpy as np
 from drake_servo.analysis.observability import observability
 from drake_servo.analysis.pools import map_in_pool
 from drake_servo.analysis.simulation import simulate
-from drake_servo.diagrams.scenario import Scenario, make_setup
+from drake_servo.diagrams.scenario import Scenario, resolve
 from drake_servo.robots.description import available_robots
 
 NOISE_DEG = 0.2
@@ -51,7 +51,7 @@ def main() -> None:
         (robot, law, seed)
         for robot in available_robots()
         for law in LAWS
-        if observability(make_setup(Scenario(robot=robot, law=law))).observable
+        if observability(resolve(Scenario(robot=robot, law=law))).observable
         for seed in range(args.seeds)
     ]
     results = map_in_pool(run, cases, args.workers, "runs", "limb noise")

@@ -42,7 +42,7 @@ from drake_servo.analysis.pools import map_in_pool
 from drake_servo.analysis.simulation import simulate
 from drake_servo.analysis.visibility import MAX_HIDDEN, visibility, workspace_sample
 from drake_servo.diagrams.rendered import measure_target
-from drake_servo.diagrams.scenario import Scenario, ScenarioError, check_pose, make_setup
+from drake_servo.diagrams.scenario import Scenario, ScenarioError, check_pose, resolve
 from drake_servo.features.limb_tracking import LegStatus
 from drake_servo.features.omni_limb_tracking import measure_sphere_limbs, predicted_sphere_limbs
 from drake_servo.features.target_detection import (
@@ -112,7 +112,7 @@ def visibility_results(poses: int) -> list[dict]:
 
 def random_starts(robot: str, law: str) -> list[list[float]]:
     """STARTS seeded starts about the goal at which the law's loop can start (check_pose)."""
-    setup = make_setup(Scenario(robot=robot, law=law))
+    setup = resolve(Scenario(robot=robot, law=law))
     model = setup.model
     half = np.r_[np.full(3, START_BOX[0]), np.full(model.dof - 3, START_BOX[1])]
     candidates, _ = workspace_sample(model, setup.goal, half, 10 * STARTS, SEED + len(law))
@@ -158,7 +158,7 @@ def linearizations() -> list[dict]:
     rows = []
     for _, omni in PAIRS:
         for law in LAWS:
-            result = linearize_at_goal(make_setup(Scenario(robot=omni, law=law, gain=GAIN)))
+            result = linearize_at_goal(resolve(Scenario(robot=omni, law=law, gain=GAIN)))
             rows.append(
                 {
                     "robot": omni,

@@ -30,7 +30,7 @@ from drake_servo.analysis.robustness import (
     with_base_points_shifted_in_camera,
 )
 from drake_servo.analysis.simulation import SimulationResult, simulate
-from drake_servo.diagrams.scenario import Scenario, make_setup
+from drake_servo.diagrams.scenario import Scenario, resolve
 from drake_servo.robots.description import (
     available_robots,
     load_robot_description,
@@ -108,7 +108,7 @@ def thesis_study() -> tuple[str, dict]:
     ]
     runs: dict = {}
     for index, loop in enumerate(LOOPS):
-        base = make_setup(loop.scenario())
+        base = resolve(loop.scenario())
         nominal = simulate(loop.scenario(), base)
         rows.append(_row(loop, "none", margin_along(base, shift("x_C"), 0.0), nominal, base))
         for axis in AXES + (EXTRA_AXES if index == 0 else ()):
@@ -129,7 +129,7 @@ def _row(loop: Loop, error: str, margin: float, clean: SimulationResult, setup) 
     if loop.law == "pose":
         noisy = "– (no limbs)"
     else:
-        noisy_setup = dc.replace(setup, limb_noise_deg=NOISE_DEG, noise_seed=1)
+        noisy_setup = setup.updated({"noise.limb_noise_deg": NOISE_DEG, "noise.seed": 1})
         noisy = _errors(simulate(loop.scenario(NOISE_DEG), noisy_setup).summary)
     return (
         f"| {loop.name} | {error} | {margin:.3g} | {'yes' if s['converged'] else 'no'} | "
@@ -183,7 +183,7 @@ def critical_table() -> str:
     ]
     for robot in available_robots():
         for law in ("limbs", "directions", "pose"):
-            setup = make_setup(Scenario(robot=robot, law=law))
+            setup = resolve(Scenario(robot=robot, law=law))
             if not observability(setup).observable:
                 continue
             cells = []

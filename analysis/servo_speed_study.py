@@ -37,7 +37,7 @@ from drake_servo.analysis.servo_speed import (
     speed_run,
     what_stops,
 )
-from drake_servo.diagrams.scenario import Scenario, make_setup
+from drake_servo.diagrams.scenario import Scenario, resolve
 from drake_servo.robots.description import available_robots
 
 HERE = Path(__file__).resolve().parent
@@ -63,7 +63,7 @@ def run(case: tuple) -> dict:
     if kind in ("run", "frictionless-run"):
         friction = kind == "run"
         return {"kind": kind, **speed_run(robot, law, rate, value, plant, LATENCY, friction)}
-    setup = make_setup(
+    setup = resolve(
         Scenario(
             robot=robot, law=law, sampled_camera=True, frame_rate_hz=rate, latency_frames=LATENCY
         )
@@ -71,7 +71,7 @@ def run(case: tuple) -> dict:
     if kind == "kinematic-limit":
         limit = largest_stable_gain_period(setup, LATENCY)
     else:
-        limit = largest_stable_gain(dc.replace(setup, friction=False)).largest_stable_gain_period
+        limit = largest_stable_gain(setup.updated({"plant.friction": False})).largest_stable_gain_period
     return {"kind": kind, "robot": robot, "law": law, "frame_rate_hz": rate, "gain_period": limit}
 
 

@@ -22,7 +22,7 @@ from pathlib import Path
 
 from drake_servo.analysis.pools import map_in_pool
 from drake_servo.analysis.simulation import simulate
-from drake_servo.diagrams.scenario import Scenario, ScenarioError, make_setup
+from drake_servo.diagrams.scenario import Scenario, ScenarioError, resolve
 from drake_servo.rendering.engines import RENDER_ENGINES, resolve_render_engine
 from drake_servo.robots.description import available_robots, load_robot_description
 
@@ -98,8 +98,8 @@ def run(case: dict) -> dict:
             **common,
         )
     try:
-        setup = make_setup(scenario)
-        summary = simulate(scenario, setup).summary
+        setup = resolve(scenario)
+        summary = simulate(setup).summary
     except ScenarioError as error:
         return {**case, "refused": str(error)}
     return {

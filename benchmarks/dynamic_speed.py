@@ -14,7 +14,7 @@ import statistics
 
 from drake_servo.analysis.dynamic_plant import rest_run
 from drake_servo.analysis.simulation import simulate
-from drake_servo.diagrams.scenario import Scenario, make_setup
+from drake_servo.diagrams.scenario import DynamicPlantConfig, Scenario, resolve
 
 
 def speed(scenario: Scenario, repeats: int) -> tuple[float, int]:
@@ -31,13 +31,13 @@ def main() -> None:
     args = arguments.parse_args()
     report = {"machine": f"{platform.machine()}, Python {platform.python_version()}"}
     for name, scenario in (
-        ("dynamic, friction", Scenario(plant="dynamic")),
-        ("dynamic, no friction", Scenario(plant="dynamic", friction=False)),
+        ("dynamic, friction", Scenario(plant=DynamicPlantConfig())),
+        ("dynamic, no friction", Scenario(plant=DynamicPlantConfig(friction=False))),
         ("kinematic", Scenario()),
     ):
         rate, steps = speed(scenario, args.repeats)
         report[name] = {"simulated_seconds_per_wall_second": rate, "steps": steps}
-    model = make_setup(Scenario()).model
+    model = resolve(Scenario()).model
     rests = [rest_run(model, 10.0) for _ in range(args.repeats)]
     wall = statistics.median(r.wall_time_s for r in rests)
     report["dynamic plant alone"] = {"simulated_seconds_per_wall_second": 10.0 / wall}

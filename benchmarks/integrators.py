@@ -17,7 +17,7 @@ import time
 import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
 
-from drake_servo.diagrams.scenario import Scenario, default_duration, make_setup
+from drake_servo.diagrams.scenario import Scenario, resolve
 from drake_servo.diagrams.servo import build_servo_diagram
 
 SAMPLE_PERIOD_S = 0.5
@@ -66,8 +66,8 @@ def main() -> None:
     arguments.add_argument("--json", action="store_true")
     args = arguments.parse_args()
     scenario = Scenario()
-    setup = make_setup(scenario)
-    duration = default_duration(scenario)
+    setup = resolve(scenario)
+    duration = scenario.duration
     reference = run(setup, duration, "runge_kutta5", 1e-12, 0.1)["states"]
     rows = []
     for scheme, accuracy, max_step in CASES:

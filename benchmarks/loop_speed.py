@@ -21,7 +21,7 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem, PortDataType
 
 from drake_servo.analysis.linearization import linearize_at_goal
 from drake_servo.analysis.simulation import simulate
-from drake_servo.diagrams.scenario import Scenario, make_setup
+from drake_servo.diagrams.scenario import Scenario, resolve
 from drake_servo.diagrams.servo import build_servo_diagram
 from drake_servo.math.scalar import kernels_disabled
 from drake_servo.systems.controller import TWIST_PORT
@@ -138,8 +138,8 @@ def main() -> None:
     args = arguments.parse_args()
 
     scenario = Scenario()
-    setup = make_setup(scenario)
-    runs = [simulate(scenario, setup).summary for _ in range(args.repeats)]
+    setup = resolve(scenario)
+    runs = [simulate(setup).summary for _ in range(args.repeats)]
     wall = statistics.median(r["wall_time_s"] for r in runs)
     steps = runs[0]["integrator_steps"]
     linearize_ms = statistics.median(

@@ -27,7 +27,7 @@ from pathlib import Path
 from drake_servo.analysis import montecarlo
 from drake_servo.analysis.linearization import linearize_at_goal
 from drake_servo.analysis.montecarlo import MonteCarloStudy, ParameterErrors, run_batch
-from drake_servo.diagrams.scenario import Scenario, make_setup
+from drake_servo.diagrams.scenario import LawConfig, Scenario, resolve
 from drake_servo.diagrams.servo import build_servo_diagram
 from drake_servo.systems import pydrake_frees_systems
 
@@ -123,7 +123,7 @@ def main() -> None:
     arguments.add_argument("--skip-study", action="store_true")
     args = arguments.parse_args()
     print(f"drake {version('drake')}, numpy {version('numpy')}")
-    setup = make_setup(Scenario(robot="gough-stewart", law="limbs"))
+    setup = resolve(Scenario(robot="gough-stewart", law=LawConfig(name="limbs")))
     build = growth_kb(lambda: build_servo_diagram(setup, with_loggers=False), args.builds)
     print(f"kept per diagram built:           {build:7.0f} kB")
     linearize = growth_kb(lambda: linearize_at_goal(setup), args.builds)

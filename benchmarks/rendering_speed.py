@@ -39,7 +39,14 @@ from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from drake_servo.analysis.simulation import simulate
-from drake_servo.diagrams.scenario import Scenario, make_setup
+from drake_servo.diagrams.scenario import (
+    LawConfig,
+    RenderedCameraConfig,
+    RunConfig,
+    SamplingConfig,
+    Scenario,
+    resolve,
+)
 from drake_servo.features.limb_tracking import restart_invalid, track_limbs
 from drake_servo.features.target_detection import estimate_target_pose
 from drake_servo.math.scalar import kernels_disabled
@@ -179,18 +186,19 @@ def closed_loop_frames_per_second(
     """Frames per wall second of the rendered Gough-Stewart loop of ``law`` (30 frames/s) seen
     by ``camera`` (the robot file's, or scaled)."""
     scenario = Scenario(
-        law=law,
-        camera="rendered",
-        supersampling=supersampling,
-        supersampling_region=region,
-        shading=shading,
-        antialiasing=antialiasing,
-        renderer=renderer,
-        frame_rate_hz=30.0,
-        duration=(frames - 1) / 30.0,
+        law=LawConfig(name=law),
+        camera=RenderedCameraConfig(
+            supersampling_region=region,
+            supersampling=supersampling,
+            antialiasing=antialiasing,
+            renderer=renderer,
+            shading=shading,
+        ),
+        sampling=SamplingConfig(frame_rate_hz=30.0),
+        run=RunConfig(duration=(frames - 1) / 30.0),
     )
-    setup = dc.replace(make_setup(scenario), camera=camera, estimated_camera=camera)
-    summary = simulate(scenario, setup).summary
+    setup = resolve(scenario).with_camera(camera)
+    summary = simulate(setup).summary
     return frames / summary["wall_time_s"]
 
 

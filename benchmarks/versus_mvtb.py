@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from drake_servo.analysis.simulation import simulate
-from drake_servo.diagrams.scenario import Scenario, make_setup
+from drake_servo.diagrams.scenario import Scenario, resolve
 from drake_servo.diagrams.servo import build_servo_diagram
 from drake_servo.math.scalar import kernels_disabled
 
@@ -122,7 +122,7 @@ def main() -> None:
     toolbox = Toolbox(toolbox_python(args.venv))
 
     scenario = Scenario()
-    setup = make_setup(scenario)
+    setup = resolve(scenario)
     diagram = build_servo_diagram(setup, with_loggers=False)
     context = diagram.CreateDefaultContext()
     rng = np.random.default_rng(0)
@@ -134,7 +134,7 @@ def main() -> None:
         with kernels_disabled():
             ours["loop evaluation, NumPy only"] = loop_evaluation_us(diagram, context, states)
         if k % STEP_EVERY == 0:  # an integrator step: the mean over one default run
-            summary = simulate(scenario, setup).summary
+            summary = simulate(setup).summary
             step = 1e6 * summary["wall_time_s"] / summary["integrator_steps"]
         ours["integrator step"] = step
         rounds.append({"ours": ours, "toolbox": toolbox.block()})

@@ -36,7 +36,15 @@ from drake_servo.analysis.montecarlo import (
 from drake_servo.analysis.observability import observability
 from drake_servo.analysis.simulation import simulate
 from drake_servo.analysis.trials import TrialReport, TrialRun, run_trial
-from drake_servo.diagrams.scenario import LAWS, Scenario, make_setup
+from drake_servo.diagrams.scenario import (
+    LAWS,
+    LawConfig,
+    RenderedCameraConfig,
+    RunConfig,
+    SamplingConfig,
+    Scenario,
+    resolve,
+)
 from drake_servo.diagrams.servo import build_servo_diagram
 from drake_servo.math.pose import COORDINATE_NAMES
 from drake_servo.robots.description import (
@@ -52,7 +60,7 @@ FIGURES = DOCS / "figures"
 
 def diagram_picture() -> None:
     """docs/figures/servo_diagram.dot, and its PNG when Graphviz is installed."""
-    diagram = build_servo_diagram(make_setup(Scenario()), with_loggers=False)
+    diagram = build_servo_diagram(resolve(Scenario()), with_loggers=False)
     dot_file = FIGURES / "servo_diagram.dot"
     dot_file.write_text(diagram.GetGraphvizString(max_depth=1))
     if shutil.which("dot"):
@@ -64,7 +72,7 @@ def diagram_picture() -> None:
 
 def robot_figures(name: str) -> None:
     """docs/figures/robots/<name>_{geometry,camera_view}.png."""
-    setup = make_setup(Scenario(robot=name))
+    setup = resolve(Scenario(robot=name))
     folder = FIGURES / "robots"
     for figure, suffix in (
         (plot_robot_geometry(setup.model, setup.camera, setup.goal), "geometry"),
@@ -78,12 +86,12 @@ def robot_page(name: str) -> str:
     """docs/robots/<name>.md: the robot's data, figures and laws, drawn from its file
     (tests/test_docs.py checks the shipped pages against it)."""
     description = load_robot_description(name)
-    setup = make_setup(Scenario(robot=name))
+    setup = resolve(Scenario(robot=name))
     model = setup.model
     coordinates = ", ".join(COORDINATE_NAMES[model.dof])
     laws = []
     for law in LAWS:
-        report = observability(make_setup(Scenario(robot=name, law=law)))
+        report = observability(resolve(Scenario(robot=name, law=LawConfig(name=law))))
         verdict = (
             "observable" if report.observable else f"rank {report.rank}: misses {report.describe()}"
         )
@@ -392,7 +400,11 @@ def rendered_frames() -> None:
     folder.mkdir(parents=True, exist_ok=True)
     for robot, law in RENDERED_RUNS:
         scenario = Scenario(
-            robot=robot, law=law, gain=2.5, duration=3.0, camera="rendered", frame_rate_hz=30.0
+            robot=robot,
+            law=LawConfig(name=law, gain=2.5),
+            camera=RenderedCameraConfig(),
+            sampling=SamplingConfig(frame_rate_hz=30.0),
+            run=RunConfig(duration=3.0),
         )
         with tempfile.TemporaryDirectory() as work:
             summary = simulate(scenario, recording=FrameRecording(Path(work), (0.0, 3.0))).summary

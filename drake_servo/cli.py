@@ -24,20 +24,27 @@ from drake_servo import __version__
 from drake_servo.diagrams.scenario import (
     CAMERAS,
     DEFAULT_TOLERANCE,
-    LAWS,
+    MAX_FRAME_RATE_HZ,
     MAX_GAIN,
+    MAX_LATENCY_FRAMES,
+    MAX_NOISE_DEG,
     MAX_SUPERSAMPLING,
     PLANTS,
     RENDERED_TOLERANCE,
+    RenderedCameraConfig,
     Scenario,
     ServoSetup,
-    make_setup,
+    load_scenario,
+    resolve,
+    scenario_yaml,
 )
+from drake_servo.errors import InputError
+from drake_servo.features.laws import LAW_NAMES
 from drake_servo.rendering.engines import RENDER_ENGINES
 from drake_servo.rendering.scene import SHADINGS
-from drake_servo.robots.description import RobotFileError, available_robots
-from drake_servo.robots.model import SingularConfigurationError, UnreachablePoseError
+from drake_servo.robots.description import available_robots
 from drake_servo.systems.rendered_camera import ANTIALIASINGS, SUPERSAMPLING_REGIONS
+from drake_servo.validation import checked_number, describe_number
 
 # Exit statuses, the same for every subcommand.
 EXIT_DONE = 0  # the job did what it says
@@ -55,7 +62,6 @@ EXIT_STATUS = (
     "every finished sample and says how to resume)."
 )
 
-USER_ERRORS = (RobotFileError, UnreachablePoseError, SingularConfigurationError, ValueError)
 # Rendered camera with --out: frames written at the start, the end and evenly between.
 SAVED_FRAMES = 5
 VIDEO_SUFFIXES = (".mp4", ".avi")
@@ -67,7 +73,7 @@ MAX_CONFIGURATIONS = 100_000
 SCHEDULER_TIMEOUT_S = 5
 
 
-class BadInputError(ValueError):
+class BadInputError(InputError):
     """An invocation refused before any work (exit 2)."""
 
 
@@ -102,16 +108,6 @@ class _HelpFormatter(argparse.HelpFormatter):
         return f"{text} (default: %(default)s)"
 
 
-def _describe(kind: type, above, at_least, at_most) -> str:
-    what = "an integer" if kind is int else "a finite number"
-    bounds = [
-        f"{sign} {bound if kind is int else f'{bound:g}'}"
-        for sign, bound in ((">", above), ("≥", at_least), ("≤", at_most))
-        if bound is not None
-    ]
-    return what + (" " + " and ".join(bounds) if bounds else "")
-
-
 def number(
     kind: type = float,
     *,
@@ -119,25 +115,22 @@ def number(
     at_least: float | None = None,
     at_most: float | None = None,
 ) -> Callable[[str], float]:
-    """An argparse type: a finite ``kind`` (float or int) within the given bounds."""
+    """An argparse type: a finite ``kind`` (float or int) within the given bounds
+    (validation.checked_number)."""
 
     def parse(text: str):
         try:
             value = kind(text)
         except ValueError:
-            value = None
-        valid = (
-            value is not None
-            and math.isfinite(value)
-            and (above is None or value > above)
-            and (at_least is None or value >= at_least)
-            and (at_most is None or value <= at_most)
-        )
-        if not valid:
-            raise argparse.ArgumentTypeError(
-                f"expected {_describe(kind, above, at_least, at_most)}, got {text!r}"
+            value = text
+        try:
+            return checked_number(
+                value, kind=kind, above=above, at_least=at_least, at_most=at_most, error=InputError
             )
-        return value
+        except InputError:
+            raise argparse.ArgumentTypeError(
+                f"expected {describe_number(kind, above, at_least, at_most)}, got {text!r}"
+            ) from None
 
     return parse
 
@@ -175,84 +168,94 @@ NON_NEGATIVE = number(at_least=0.0)
 SEED = number(int, at_least=0)
 
 
+# The scenario every flag's default comes from (a --scenario file's values replace them).
+DEFAULT_SCENARIO = Scenario()
+DEFAULT_RENDERED = RenderedCameraConfig()
+
+
 def _add_scenario_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--robot", default="gough-stewart", help="robot name or robot file")
-    parser.add_argument("--law", default="limbs", choices=LAWS, help="control law")
-    parser.add_argument("--gain", type=GAIN, default=1.0, help="λ, 1/s")
+    """The scenario's flags. Their defaults are None ("not given"): a --scenario file's values,
+    else the Scenario's defaults (stated in each help), hold where a flag is not given."""
+    d, r = DEFAULT_SCENARIO, DEFAULT_RENDERED
+    parser.add_argument(
+        "--scenario",
+        default="",
+        metavar="FILE.yaml",
+        help="scenario file (diagrams.scenario.load_scenario; examples in scenarios/); the flags "
+        "below override its values",
+    )
+    parser.add_argument("--robot", help=f"robot name or robot file (default: {d.robot})")
+    parser.add_argument("--law", choices=LAW_NAMES, help=f"control law (default: {d.law.name})")
+    parser.add_argument("--gain", type=GAIN, help=f"λ, 1/s (default: {d.law.gain:g})")
     parser.add_argument(
         "--adaptive-gain",
         type=_numbers,
-        default=None,
         metavar="L0,LINF,K",
         help="adaptive gain λ(‖e‖) = λ∞ + (λ0 − λ∞) exp(−k‖e‖) instead of --gain",
     )
     parser.add_argument(
         "--no-joint-sensors",
         action="store_true",
+        default=None,
         help="no joint sensors: the pose law evaluates D_inv from the measured pose (2.43), the "
         "leg laws from the configuration fitted to the limbs (4.26; 3- and 4-DOF robots)",
     )
     parser.add_argument(
         "--start",
         type=_numbers,
-        default=None,
         help="start pose: x,y,z,roll,pitch,yaw (6 DOF), x,y,z,theta (4 DOF) or x,y,z (3 DOF), "
         "m and rad; write --start=-0.1,... for a leading minus sign (default: the robot file's)",
     )
-    parser.add_argument(
-        "--goal", type=_numbers, default=None, help="goal pose, same form (default: the file's)"
-    )
+    parser.add_argument("--goal", type=_numbers, help="goal pose, same form (default: the file's)")
     parser.add_argument(
         "--legs",
         type=_leg_numbers,
-        default=None,
         metavar="I,J,...",
         help="the legs the leg laws observe, numbered from 1 as in the robot file (the hidden "
         "robot's actuators; needs the joint sensors); default: every leg",
     )
     parser.add_argument(
         "--trial",
-        default="",
         metavar="NAME",
         help="start and goal of one of the robot file's trials (the thesis's experiments, e.g. "
         "par4's essai-1); --start and --goal still win",
     )
     parser.add_argument(
         "--estimates",
-        default="",
         help="robot file with the geometry the controller believes in, of the same robot "
         "(default: the true one)",
     )
     parser.add_argument(
         "--noise-deg",
-        type=number(at_least=0.0, at_most=90.0),
-        default=0.0,
+        type=number(at_least=0.0, at_most=MAX_NOISE_DEG),
         help="limb noise: each limb rotated by a random angle of this amplitude, degrees, at "
-        "each camera frame (the thesis's simulations, §4.3.3: 0.2)",
+        "each camera frame (the thesis's simulations, §4.3.3: 0.2; default: "
+        f"{d.noise.limb_noise_deg:g})",
     )
-    parser.add_argument("--seed", type=SEED, default=0, help="seed of the limb noise")
+    parser.add_argument(
+        "--seed", type=SEED, help=f"seed of the limb noise (default: {d.noise.seed})"
+    )
     parser.add_argument(
         "--sampled-camera",
         action="store_true",
+        default=None,
         help="analytic camera: hold the features between frames (sampled camera), also without "
         "noise",
     )
     parser.add_argument(
         "--camera",
-        default="analytic",
         choices=CAMERAS,
-        help="analytic: exact projection of the legs; rendered: Drake renders images and OpenCV "
-        "measures the limbs and the target's pose in them (not linearizable)",
+        help="analytic: exact projection of the legs (default); rendered: Drake renders images "
+        "and OpenCV measures the limbs and the target's pose in them (not linearizable)",
     )
     parser.add_argument(
         "--supersampling",
         type=number(int, at_least=1, at_most=MAX_SUPERSAMPLING),
-        default=None,
-        help="rendered camera: subpixels per pixel side, each pixel their mean (default 2)",
+        help="rendered camera: subpixels per pixel side, each pixel their mean (default "
+        f"{r.supersampling})",
     )
     parser.add_argument(
         "--supersampling-region",
-        default=None,
         choices=SUPERSAMPLING_REGIONS,
         help="rendered camera: where --supersampling applies, the whole image or the target's "
         "window (only when the target is measured); default: where the law measures, the "
@@ -260,30 +263,27 @@ def _add_scenario_options(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--renderer",
-        default=None,
         choices=RENDER_ENGINES,
-        help="rendered camera: Drake's render engine, auto (default: gl where an X display is "
-        "available, else vtk), vtk or gl (faster; needs an X display, e.g. Xvfb)",
+        help=f"rendered camera: Drake's render engine, auto (default: {r.renderer}; gl where an "
+        "X display is available, else vtk), vtk or gl (faster; needs an X display, e.g. Xvfb)",
     )
     parser.add_argument(
         "--shading",
-        default=None,
         choices=SHADINGS,
-        help="rendered pinhole camera: lit (default: the engine's lights) or unlit (each "
-        "surface its diffuse colour: the same silhouettes, rendered several times faster)",
+        help=f"rendered pinhole camera: lit (default: {r.shading}; the engine's lights) or "
+        "unlit (each surface its diffuse colour: the same silhouettes, rendered several times "
+        "faster)",
     )
     parser.add_argument(
         "--antialiasing",
-        default=None,
         choices=ANTIALIASINGS,
-        help="rendered pinhole camera: supersampling (default: every subsample shaded) or "
-        "multisampling (each pixel shaded once, its subsamples giving each surface's coverage, "
-        "as a GPU's MSAA: the supersampled edges at about the point-sampled shading cost; GL, "
-        "lit, the whole image)",
+        help=f"rendered pinhole camera: supersampling (default: {r.antialiasing}; every "
+        "subsample shaded) or multisampling (each pixel shaded once, its subsamples giving "
+        "each surface's coverage, as a GPU's MSAA: the supersampled edges at about the "
+        "point-sampled shading cost; GL, lit, the whole image)",
     )
     parser.add_argument(
         "--plant",
-        default="kinematic",
         choices=PLANTS,
         help="kinematic: the joints follow their set-points exactly (default); dynamic: the "
         "robot file's MultibodyPlant behind velocity-controlled joints",
@@ -291,77 +291,82 @@ def _add_scenario_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--no-friction",
         action="store_true",
+        default=None,
         help="dynamic plant: leave out the robot file's joint friction",
     )
     parser.add_argument(
         "--frame-rate",
-        type=number(above=0.0, at_most=1e4),
-        default=None,
+        type=number(above=0.0, at_most=MAX_FRAME_RATE_HZ),
         help="camera frames per s (default: the robot file's)",
     )
     parser.add_argument(
         "--latency-frames",
-        type=number(int, at_least=0, at_most=1000),
-        default=None,
-        help="a sampled or rendered camera's delay, frames (default 0)",
+        type=number(int, at_least=0, at_most=MAX_LATENCY_FRAMES),
+        help=f"a sampled or rendered camera's delay, frames (default {d.sampling.latency_frames})",
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
-def _check_scenario_options(args: argparse.Namespace) -> None:
-    """Refuse options that cannot apply to the chosen camera."""
-    rendered = args.camera == "rendered"
-    if args.supersampling is not None and not rendered:
-        raise BadInputError("--supersampling applies to --camera rendered only")
-    if args.renderer is not None and not rendered:
-        raise BadInputError("--renderer applies to --camera rendered only")
-    if args.shading is not None and not rendered:
-        raise BadInputError("--shading applies to --camera rendered only")
-    if args.antialiasing is not None and not rendered:
-        raise BadInputError("--antialiasing applies to --camera rendered only")
-    if args.supersampling_region is not None and not rendered:
-        raise BadInputError("--supersampling-region applies to --camera rendered only")
-    if args.no_friction and args.plant != "dynamic":
-        raise BadInputError("--no-friction applies to --plant dynamic only")
-    if args.sampled_camera and rendered:
-        raise BadInputError(
-            "--sampled-camera is the analytic camera's: a rendered camera is sampled"
-        )
-    if args.latency_frames and not (args.sampled_camera or rendered):
-        raise BadInputError(
-            "--latency-frames applies to a sampled camera (--sampled-camera) or a rendered one"
-        )
+# The rendered camera's flags, by their fields in RenderedCameraConfig.
+RENDERED_FLAGS = {
+    "supersampling": "--supersampling",
+    "supersampling_region": "--supersampling-region",
+    "renderer": "--renderer",
+    "shading": "--shading",
+    "antialiasing": "--antialiasing",
+}
 
 
 def _scenario(args: argparse.Namespace) -> Scenario:
-    return Scenario(
-        robot=args.robot,
-        law=args.law,
-        gain=args.gain,
-        adaptive_gain=args.adaptive_gain or [],
-        joint_sensors=not args.no_joint_sensors,
-        limb_noise_deg=args.noise_deg,
-        noise_seed=args.seed,
-        sampled_camera=args.sampled_camera,
-        camera=args.camera,
-        supersampling=args.supersampling or 2,
-        supersampling_region=args.supersampling_region,
-        shading=args.shading or "lit",
-        antialiasing=args.antialiasing or "supersampling",
-        renderer=args.renderer or "auto",
-        plant=args.plant,
-        friction=not args.no_friction,
-        frame_rate_hz=args.frame_rate,
-        latency_frames=args.latency_frames or 0,
-        duration=getattr(args, "duration", None),
-        start=args.start or [],
-        goal=args.goal or [],
-        trial=args.trial,
-        legs=args.legs or [],
-        tolerance=getattr(args, "tolerance", None),
-        estimated_robot=args.estimates,
-        max_wall_time_s=getattr(args, "max_wall_time", None),
-    )
+    """The scenario of the --scenario file (or the defaults) with the given flags applied;
+    flags that cannot apply to the result are refused, naming the flag."""
+    scenario = load_scenario(args.scenario) if args.scenario else Scenario()
+    flags = {
+        "robot": args.robot,
+        "estimated_robot": args.estimates,
+        "trial": args.trial,
+        "start": args.start,
+        "goal": args.goal,
+        "law.name": args.law,
+        "law.gain": args.gain,
+        "law.adaptive_gain": args.adaptive_gain,
+        "law.legs": args.legs,
+        "law.joint_sensors": False if args.no_joint_sensors else None,
+        "noise.limb_noise_deg": args.noise_deg,
+        "noise.seed": args.seed,
+        "sampling.frame_rate_hz": args.frame_rate,
+        "sampling.latency_frames": args.latency_frames,
+        "run.duration": getattr(args, "duration", None),
+        "run.tolerance": getattr(args, "tolerance", None),
+        "run.max_wall_time_s": getattr(args, "max_wall_time", None),
+    }
+    if args.camera and not isinstance(scenario.camera, CAMERAS[args.camera]):
+        flags["camera"] = CAMERAS[args.camera]()
+    if args.plant and not isinstance(scenario.plant, PLANTS[args.plant]):
+        flags["plant"] = PLANTS[args.plant]()
+    scenario = scenario.updated({k: v for k, v in flags.items() if v is not None})
+    rendered = scenario.rendered
+    for field, flag in RENDERED_FLAGS.items():
+        value = getattr(args, field)
+        if value is not None:
+            if not rendered:
+                raise BadInputError(f"{flag} applies to --camera rendered only")
+            scenario = scenario.updated({f"camera.{field}": value})
+    if args.no_friction:
+        if not scenario.dynamic:
+            raise BadInputError("--no-friction applies to --plant dynamic only")
+        scenario = scenario.updated({"plant.friction": False})
+    if args.sampled_camera:
+        if rendered:
+            raise BadInputError(
+                "--sampled-camera is the analytic camera's: a rendered camera is sampled"
+            )
+        scenario = scenario.updated({"camera.sampled": True})
+    if scenario.sampling.latency_frames and not scenario.sampled:
+        raise BadInputError(
+            "--latency-frames applies to a sampled camera (--sampled-camera) or a rendered one"
+        )
+    return scenario
 
 
 def _check_output_folder(path: str, option: str) -> None:
@@ -432,17 +437,15 @@ def _rendering(summary: dict) -> str:
 
 def _run_simulate(args: argparse.Namespace) -> tuple[int, str]:
     from drake_servo.analysis.simulation import simulate
-    from drake_servo.diagrams.scenario import default_duration
 
-    _check_scenario_options(args)
-    if args.video and args.camera != "rendered":
+    scenario = _scenario(args)
+    if args.video and not scenario.rendered:
         raise BadInputError("--video records the rendered camera's frames: add --camera rendered")
     _check_output_folder(args.out, "--out")
     _check_new_file(args.video, "--video", VIDEO_SUFFIXES)
     _check_new_file(args.replay, "--replay", (".html",))
-    scenario = _scenario(args)
-    setup = make_setup(scenario)  # every input checked before anything is run or written
-    duration = default_duration(scenario)
+    setup = resolve(scenario)  # every input checked before anything is run or written
+    duration = setup.duration
     meshcat = None
     if args.meshcat:
         from drake_servo.visualization.meshcat_view import local_meshcat
@@ -462,12 +465,17 @@ def _run_simulate(args: argparse.Namespace) -> tuple[int, str]:
         )
     progress = _progress(args, duration, "simulated s", "simulate")
     try:
-        result = simulate(scenario, setup, meshcat=meshcat, recording=recording, progress=progress)
+        result = simulate(setup, meshcat=meshcat, recording=recording, progress=progress)
     finally:
         progress.close()
     summary = dict(result.summary)
     status, reason = _simulate_verdict(summary)
-    summary.update(estimates=args.estimates or None, exit_status=status, exit_reason=reason)
+    summary.update(
+        estimates=scenario.estimated_robot or None,
+        exit_status=status,
+        exit_reason=reason,
+        scenario=scenario_yaml(setup.scenario),
+    )
     if args.replay:
         from drake_servo.visualization.replay import write_replay
 
@@ -517,34 +525,33 @@ def _run_simulate(args: argparse.Namespace) -> tuple[int, str]:
 
 
 def _run_linearize(args: argparse.Namespace) -> tuple[int, str]:
-    import dataclasses as dc
-
     from drake_servo.analysis.linearization import linearize_at_goal
     from drake_servo.analysis.observability import observability, require_observable
     from drake_servo.analysis.sampled import largest_stable_gain_period, spectral_radius
 
-    _check_scenario_options(args)
-    if args.noise_deg > 0.0:
+    scenario = _scenario(args)
+    if scenario.noise.limb_noise_deg > 0.0:
         raise BadInputError(
-            f"--noise-deg {args.noise_deg:g}: noise cannot be linearized; linearize the "
+            f"--noise-deg {scenario.noise.limb_noise_deg:g}: noise cannot be linearized; "
+            "linearize the "
             "noiseless loop (drop --noise-deg) and study noise with simulate or montecarlo"
         )
-    if args.camera == "rendered":
+    if scenario.rendered:
         raise BadInputError(
             "--camera rendered: a rendered camera's loop cannot be linearized (images, float "
             "only); the analytic camera's loop, which it follows within millimetres, can"
         )
-    setup = make_setup(_scenario(args))
+    setup = resolve(scenario)
     require_observable(setup)
     period = 1.0 / setup.frame_rate_hz
     # The continuous-time loop is linearized; the sampled camera's is its discretization.
-    linear = linearize_at_goal(dc.replace(setup, sampled_camera=False))
+    linear = linearize_at_goal(setup.updated({"camera.sampled": False}))
     summary = {
         "robot": setup.robot,
         "law": setup.law,
         "gain": setup.gain,
         "goal": setup.goal.tolist(),
-        "estimates": args.estimates or None,
+        "estimates": scenario.estimated_robot or None,
         **linear.summary(),
         "observability": observability(setup).summary(),
         "sampled": {
@@ -556,6 +563,7 @@ def _run_linearize(args: argparse.Namespace) -> tuple[int, str]:
     }
     status = EXIT_DONE if summary["stable"] else EXIT_NOT_DONE
     summary.update(
+        scenario=scenario_yaml(setup.scenario),
         exit_status=status,
         exit_reason="stable at the goal" if summary["stable"] else "unstable at the goal",
     )
@@ -582,7 +590,7 @@ def _run_linearize(args: argparse.Namespace) -> tuple[int, str]:
 def _minimal_leg_sets(setup: ServoSetup, args: argparse.Namespace) -> dict:
     from drake_servo.analysis.observability import minimal_leg_sets, workspace_sample
 
-    if setup.law == "pose":
+    if not setup.law.observes_legs:
         raise BadInputError("--minimal-leg-sets: the pose law observes the target, not the legs")
     workspace = workspace_sample(setup, args.workspace_samples, args.seed)
     return {
@@ -596,7 +604,7 @@ def _minimal_leg_sets(setup: ServoSetup, args: argparse.Namespace) -> dict:
 def _assembly_modes(setup: ServoSetup, args: argparse.Namespace) -> dict:
     from drake_servo.analysis.assembly_modes import assembly_modes
 
-    if setup.law == "pose":
+    if not setup.law.observes_legs:
         raise BadInputError("--assembly-modes: the pose law observes the target, not the legs")
     legs = setup.observed_legs or tuple(range(setup.model.leg_count))
     try:
@@ -618,8 +626,7 @@ def _assembly_modes(setup: ServoSetup, args: argparse.Namespace) -> dict:
 def _run_observability(args: argparse.Namespace) -> tuple[int, str]:
     from drake_servo.analysis.observability import observability
 
-    _check_scenario_options(args)
-    setup = make_setup(_scenario(args))
+    setup = resolve(_scenario(args))
     report = observability(setup)
     status = EXIT_DONE if report.observable else EXIT_NOT_DONE
     summary = {
@@ -630,6 +637,7 @@ def _run_observability(args: argparse.Namespace) -> tuple[int, str]:
         **report.summary(),
         **(_minimal_leg_sets(setup, args) if args.minimal_leg_sets else {}),
         **(_assembly_modes(setup, args) if args.assembly_modes else {}),
+        "scenario": scenario_yaml(setup.scenario),
         "exit_status": status,
         "exit_reason": "full rank" if report.observable else "rank-deficient",
     }
@@ -719,7 +727,7 @@ def _run_montecarlo(args: argparse.Namespace) -> tuple[int, str]:
         friction=not args.no_friction,
         **({"batch_size": args.batch_size or 1} if args.batch_size or dynamic else {}),
     )
-    make_setup(study.scenario())  # the study's options, checked before the database is touched
+    resolve(study.scenario())  # the study's options, checked before the database is touched
     executor = _dask_executor(args.scheduler) if args.scheduler else None
     progress = _progress(args, study.samples, "samples", "montecarlo")
     try:
@@ -885,7 +893,7 @@ def parser() -> argparse.ArgumentParser:
         **formatting,
     )
     montecarlo.add_argument("--robot", default="gough-stewart", help="robot name or robot file")
-    montecarlo.add_argument("--law", default="limbs", choices=LAWS, help="control law")
+    montecarlo.add_argument("--law", default="limbs", choices=LAW_NAMES, help="control law")
     montecarlo.add_argument("--gain", type=GAIN, default=1.0, help="λ, 1/s")
     montecarlo.add_argument(
         "--samples",
@@ -1089,10 +1097,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             return EXIT_BAD_INPUT
         try:
             status, text = args.run(args)
-        except BadInputError as error:
-            print(f"drake-servo {args.command}: error: {one_line(error)}", file=sys.stderr)
-            return EXIT_BAD_INPUT
-        except USER_ERRORS as error:
+        except InputError as error:
             print(f"drake-servo {args.command}: error: {one_line(error)}", file=sys.stderr)
             return EXIT_BAD_INPUT
         except StudyInterruptedError as interrupted:

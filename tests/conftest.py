@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import pytest
 
-from drake_servo.diagrams.scenario import Scenario, make_setup
+from drake_servo.diagrams.scenario import Scenario, resolve
 
 
 @pytest.fixture(scope="session")
 def gough_setup():
     """The Gough-Stewart limb-servo set-up of the shipped robot file, exact estimates, λ = 1."""
-    return make_setup(Scenario())
+    return resolve(Scenario())

@@ -9,7 +9,7 @@ import pytest
 from drake_servo.analysis.linearization import linearize_at_goal
 from drake_servo.analysis.observability import observability
 from drake_servo.analysis.simulation import simulate
-from drake_servo.diagrams.scenario import Scenario, ScenarioError, check_pose, make_setup
+from drake_servo.diagrams.scenario import LawConfig, Scenario, ScenarioError, check_pose, resolve
 from drake_servo.robots.description import available_robots
 
 ROBOTS = available_robots(variants=True)  # the thesis's robots and their variants
@@ -28,7 +28,7 @@ def test_the_seven_robots_of_the_thesis_are_shipped():
 
 @pytest.mark.parametrize(("robot", "law"), OBSERVABLE)
 def test_servo_converges_from_the_default_start(robot, law):
-    s = simulate(Scenario(robot=robot, law=law)).summary
+    s = simulate(Scenario(robot=robot, law=LawConfig(name=law))).summary
     assert s["failure"] is None, s["failure"]
     assert s["final_translation_error_m"] < 1e-6
     assert s["final_rotation_error_rad"] < 1e-6
@@ -36,7 +36,7 @@ def test_servo_converges_from_the_default_start(robot, law):
 
 @pytest.mark.parametrize(("robot", "law"), OBSERVABLE)
 def test_linearization_has_dof_eigenvalues_all_minus_gain(robot, law):
-    setup = make_setup(Scenario(robot=robot, law=law, gain=2.0))
+    setup = resolve(Scenario(robot=robot, law=LawConfig(name=law, gain=2.0)))
     result = linearize_at_goal(setup)
     assert result.state_dimension == setup.model.dof
     np.testing.assert_allclose(result.eigenvalues.real, -2.0, atol=1e-6)
@@ -45,13 +45,13 @@ def test_linearization_has_dof_eigenvalues_all_minus_gain(robot, law):
 
 @pytest.mark.parametrize(("robot", "law"), OBSERVABLE)
 def test_observable_laws_have_full_rank(robot, law):
-    assert observability(make_setup(Scenario(robot=robot, law=law))).observable
+    assert observability(resolve(Scenario(robot=robot, law=LawConfig(name=law)))).observable
 
 
 def test_direction_law_cannot_see_the_i4l_translation():
     """§3.5.2: equal motor motions translate the I4L without changing a leg direction; with its
     rack-and-pinion nacelle (A.11) the rotation θ only slides the halves along x_b too."""
-    report = observability(make_setup(Scenario(robot="i4l", law="directions")))
+    report = observability(resolve(Scenario(robot="i4l", law=LawConfig(name="directions"))))
     assert report.rank == 2 and report.dof == 4
     null = report.unobservable
     # The unobservable space is spanned by pure x translation and pure θ.
@@ -59,25 +59,25 @@ def test_direction_law_cannot_see_the_i4l_translation():
     np.testing.assert_allclose(null @ null.T, np.eye(2), atol=1e-9)
     np.testing.assert_allclose(np.linalg.svd(null @ expected.T, compute_uv=False), 1.0, atol=1e-8)
     with pytest.raises(ScenarioError, match=r"cannot servo the i4l.*rank 2 < 4"):
-        simulate(Scenario(robot="i4l", law="directions"))
+        simulate(Scenario(robot="i4l", law=LawConfig(name="directions")))
     # ... while the limbs see every motion (they depend on the leg positions, not only directions).
-    assert observability(make_setup(Scenario(robot="i4l", law="limbs"))).observable
+    assert observability(resolve(Scenario(robot="i4l", law=LawConfig(name="limbs")))).observable
 
 
 @pytest.mark.parametrize("robot", ["gough-stewart", "par4", "orthoglide"])
 def test_pose_law_without_joint_sensors_converges(robot):
     """(2.43): D_inv from the measured pose alone."""
-    s = simulate(Scenario(robot=robot, law="pose", joint_sensors=False)).summary
+    s = simulate(Scenario(robot=robot, law=LawConfig(name="pose", joint_sensors=False))).summary
     assert s["failure"] is None and s["converged"], s
 
 
 @pytest.mark.parametrize("law", ["limbs", "pose"])
 def test_adaptive_gain_linearizes_to_its_value_at_zero_and_converges_faster(law):
-    adaptive = Scenario(law=law, adaptive_gain=[8.0, 0.8, 200.0])
-    linear = linearize_at_goal(make_setup(adaptive))
+    adaptive = Scenario(law=LawConfig(name=law, adaptive_gain=[8.0, 0.8, 200.0]))
+    linear = linearize_at_goal(resolve(adaptive))
     np.testing.assert_allclose(linear.eigenvalues.real, -8.0, atol=1e-6)
     s = simulate(adaptive).summary
-    constant = simulate(Scenario(law=law, gain=0.8)).summary
+    constant = simulate(Scenario(law=LawConfig(name=law, gain=0.8))).summary
     assert s["converged"] and s["time_to_converge_s"] < constant["time_to_converge_s"]
 
 
@@ -105,9 +105,9 @@ def random_starts(setup, count: int, seed: int) -> list[np.ndarray]:
 
 @pytest.mark.parametrize(("robot", "law"), OBSERVABLE)
 def test_servo_converges_from_five_random_starts(robot, law):
-    setup = make_setup(Scenario(robot=robot, law=law))
+    setup = resolve(Scenario(robot=robot, law=LawConfig(name=law)))
     for x in random_starts(setup, count=5, seed=11):
-        s = simulate(Scenario(robot=robot, law=law, start=x.tolist())).summary
+        s = simulate(Scenario(robot=robot, start=x.tolist(), law=LawConfig(name=law))).summary
         assert s["failure"] is None, (x, s["failure"])
         assert s["final_translation_error_m"] < 1e-6, x
         assert s["final_rotation_error_rad"] < 1e-6, x
@@ -116,20 +116,20 @@ def test_servo_converges_from_five_random_starts(robot, law):
 VISION_ONLY = [
     (robot, law)
     for robot, law in OBSERVABLE
-    if law != "pose" and make_setup(Scenario(robot=robot)).model.dof < 6
+    if law != "pose" and resolve(Scenario(robot=robot)).model.dof < 6
 ]
 
 
 @pytest.mark.parametrize(("robot", "law"), VISION_ONLY)
 def test_leg_laws_by_vision_alone_converge_and_linearize(robot, law):
     """§4.2.2.2: without joint sensors the configuration is fitted to the limbs ((4.26))."""
-    scenario = Scenario(robot=robot, law=law, joint_sensors=False)
+    scenario = Scenario(robot=robot, law=LawConfig(name=law, joint_sensors=False))
     s = simulate(scenario).summary
     assert s["failure"] is None and s["converged"], s
-    eigenvalues = linearize_at_goal(make_setup(scenario)).eigenvalues
+    eigenvalues = linearize_at_goal(resolve(scenario)).eigenvalues
     np.testing.assert_allclose(eigenvalues.real, -1.0, atol=1e-6)
 
 
 def test_leg_laws_by_vision_alone_need_joint_sensors_on_rigid_nacelles():
     with pytest.raises(ScenarioError, match="needs the joint sensors"):
-        make_setup(Scenario(robot="gough-stewart", joint_sensors=False))
+        resolve(Scenario(robot="gough-stewart", law=LawConfig(joint_sensors=False)))

@@ -22,7 +22,7 @@ import pytest
 from test_kinematics_all_robots import ROBOTS, configurations, directional_derivative
 
 from drake_servo.analysis.assembly_modes import assembly_modes, pose_distance, three_leg_modes
-from drake_servo.diagrams.scenario import Scenario, make_setup
+from drake_servo.diagrams.scenario import LawConfig, Scenario, resolve
 from drake_servo.robots.model import UnreachablePoseError
 from drake_servo.systems.camera import analytic_image_limbs
 
@@ -35,7 +35,7 @@ SHORTEST_LEG = 1e-9  # m: at l_i = 0 the platform point is on the base point, le
 
 @functools.cache
 def setup_of(robot: str, law: str):
-    return make_setup(Scenario(robot=robot, law=law))
+    return resolve(Scenario(robot=robot, law=LawConfig(name=law)))
 
 
 @functools.cache

@@ -20,10 +20,14 @@ from drake_servo.analysis.montecarlo import (
 from drake_servo.analysis.simulation import simulate, simulate_batch
 from drake_servo.diagrams.scenario import (
     LAWS,
+    LawConfig,
+    NoiseConfig,
+    RunConfig,
+    SamplingConfig,
     Scenario,
     ScenarioError,
     ServoSetup,
-    make_setup,
+    resolve,
     stacked_setup,
 )
 from drake_servo.diagrams.servo import build_servo_diagram
@@ -51,7 +55,7 @@ def estimated(setup, rng):
     camera_hat = dc.replace(setup.camera, K=K, X_BC=setup.camera.X_BC.multiply(dX))
     dof = setup.model.dof
     start = setup.goal + np.r_[0.01 * rng.normal(size=3), 0.02 * rng.normal(size=dof - 3)]
-    return dc.replace(setup.with_estimates(model_hat, camera_hat), start=start)
+    return setup.with_estimates(model_hat, camera_hat).with_start(start)
 
 
 def evaluated(setup) -> dict[str, np.ndarray]:
@@ -81,7 +85,9 @@ def evaluated(setup) -> dict[str, np.ndarray]:
 def test_a_batch_evaluates_every_loop_as_it_is_alone(robot, law, joint_sensors):
     rng = np.random.default_rng([len(robot), LAWS.index(law), joint_sensors])
     try:
-        reference = make_setup(Scenario(robot=robot, law=law, joint_sensors=joint_sensors))
+        reference = resolve(
+            Scenario(robot=robot, law=LawConfig(name=law, joint_sensors=joint_sensors))
+        )
     except ScenarioError as refused:  # e.g. vision alone on a rigid 6-DOF nacelle
         pytest.skip(str(refused))
     setups = [estimated(reference, rng) for _ in range(BATCH)]
@@ -96,7 +102,9 @@ def test_a_batch_evaluates_every_loop_as_it_is_alone(robot, law, joint_sensors):
 def test_a_noisy_sampled_batch_draws_each_loops_own_noise():
     """Limb noise (sampled camera, one latency frame): each loop of the batch gets the frames
     and the noise of its own seed."""
-    reference = make_setup(Scenario(limb_noise_deg=0.2, latency_frames=1))
+    reference = resolve(
+        Scenario(noise=NoiseConfig(limb_noise_deg=0.2), sampling=SamplingConfig(latency_frames=1))
+    )
     rng = np.random.default_rng(7)
     setups = [dc.replace(estimated(reference, rng), noise_seed=k) for k in range(BATCH)]
     together = evaluated(stacked_setup(setups))
@@ -110,12 +118,12 @@ def test_a_noisy_sampled_batch_draws_each_loops_own_noise():
 def test_batch_results_agree_with_single_runs():
     """Ten-second loops at the Monte Carlo settings: same verdicts, final errors within 2 %,
     times to converge within 0.05 s (the batch's steps are those of its hardest loop)."""
-    scenario = Scenario(duration=10.0)
-    reference = make_setup(scenario)
+    scenario = Scenario(run=RunConfig(duration=10.0))
+    reference = resolve(scenario)
     rng = np.random.default_rng(3)
     setups = [estimated(reference, rng) for _ in range(BATCH)]
-    for together, setup in zip(simulate_batch(scenario, setups), setups, strict=True):
-        alone = simulate(scenario, setup).summary
+    for together, setup in zip(simulate_batch(setups), setups, strict=True):
+        alone = simulate(setup).summary
         mine = together.summary
         assert mine["converged"] == alone["converged"] and mine["failure"] is None
         for key in ("final_translation_error_m", "final_rotation_error_rad"):
@@ -129,25 +137,25 @@ def test_loops_the_controller_stops_are_run_alone_and_say_why():
     """Too many legs out of the image (principal point 400 px off): the batch's controller stops
     every loop; each is run again alone, with simulate's result and reason."""
     scenario = Scenario()
-    reference = make_setup(scenario)
+    reference = resolve(scenario)
     K = reference.camera.K.copy()
     K[1, 2] -= 400.0
     camera = dc.replace(reference.camera, K=K)
-    shifted = dc.replace(reference, camera=camera, estimated_camera=camera)
+    shifted = reference.with_camera(camera)
     nudge = np.array([0.002, 0.0, 0.0, 0.0, 0.0, 0.0])
-    setups = [dc.replace(shifted, start=shifted.start + k * nudge) for k in (0, 1)]
-    for together, setup in zip(simulate_batch(scenario, setups), setups, strict=True):
-        alone = simulate(scenario, setup).summary
+    setups = [shifted.with_start(shifted.start + k * nudge) for k in (0, 1)]
+    for together, setup in zip(simulate_batch(setups), setups, strict=True):
+        alone = simulate(setup).summary
         assert "too few left" in together.summary["failure"]
         assert together.summary["failure"] == alone["failure"]
         assert together.summary["final_translation_error_m"] == alone["final_translation_error_m"]
 
 
 def test_a_batch_over_its_wall_time_limit_runs_its_loops_alone():
-    scenario = Scenario(duration=10.0, max_wall_time_s=1e-9)
-    reference = make_setup(scenario)
+    scenario = Scenario(run=RunConfig(duration=10.0, max_wall_time_s=1e-9))
+    reference = resolve(scenario)
     rng = np.random.default_rng(5)
-    for result in simulate_batch(scenario, [estimated(reference, rng) for _ in range(2)]):
+    for result in simulate_batch([estimated(reference, rng) for _ in range(2)]):
         assert "s of wall time" in result.summary["failure"]
 
 
@@ -155,9 +163,9 @@ def alone_counted(monkeypatch) -> list[ServoSetup]:
     """The set-ups that simulate_batch runs alone from now on."""
     ran: list[ServoSetup] = []
 
-    def counted(scenario, setup, *arguments, _simulate=simulation.simulate, **options):
+    def counted(setup, *arguments, _simulate=simulation.simulate, **options):
         ran.append(setup)
-        return _simulate(scenario, setup, *arguments, **options)
+        return _simulate(setup, *arguments, **options)
 
     monkeypatch.setattr(simulation, "simulate", counted)
     return ran
@@ -165,7 +173,7 @@ def alone_counted(monkeypatch) -> list[ServoSetup]:
 
 def assert_as_alone(results, scenario, setups):
     for together, setup in zip(results, setups, strict=True):
-        alone = simulate(scenario, setup).summary
+        alone = simulate(setup).summary
         mine = together.summary
         assert (mine["outcome"], mine["failure"]) == (alone["outcome"], alone["failure"])
         for key in ("final_translation_error_m", "final_rotation_error_rad"):
@@ -197,11 +205,11 @@ def test_a_loop_that_holds_the_batchs_steps_down_is_taken_out(monkeypatch):
     monkeypatch.setattr(simulation, "CRAWL_STEPS", 3)
     monkeypatch.setattr(simulation, "CRAWL_FRACTION", 10.0)
     monkeypatch.setattr(simulation, "MAX_BATCH_RESTARTS", 1)
-    scenario = Scenario(duration=10.0)
-    reference = make_setup(scenario)
+    scenario = Scenario(run=RunConfig(duration=10.0))
+    reference = resolve(scenario)
     offsets = (0.002, 0.03, 0.005)
     setups = [
-        dc.replace(reference, start=reference.goal + np.r_[offset, 0.0, 0.0, 0.0, 0.0, 0.0])
+        reference.with_start(reference.goal + np.r_[offset, 0.0, 0.0, 0.0, 0.0, 0.0])
         for offset in offsets
     ]
     holders = []
@@ -212,24 +220,24 @@ def test_a_loop_that_holds_the_batchs_steps_down_is_taken_out(monkeypatch):
 
     monkeypatch.setattr(simulation, "_step_holder", recorded)
     ran = alone_counted(monkeypatch)
-    results = simulate_batch(scenario, setups)
+    results = simulate_batch(setups)
     assert holders == [1, 1]  # the farthest start, then the farther of the two left
     assert len(ran) == len(setups)  # one restart allowed, and it crawled too: all alone
     assert_as_alone(results, scenario, setups)
 
 
 def test_a_rendered_camera_does_not_batch():
-    setup = dc.replace(make_setup(Scenario()), rendered_camera=True)
+    setup = resolve(Scenario(camera=RenderedCameraConfig(renderer="vtk")))
     with pytest.raises(ScenarioError, match="rendered camera does not run in batches"):
         stacked_setup([setup, setup])
 
 
 def test_a_batch_of_set_ups_that_differ_in_more_than_estimates_is_refused():
-    setup = make_setup(Scenario())
-    with pytest.raises(ScenarioError, match="differ in gain"):
-        stacked_setup([setup, dc.replace(setup, gain=2.0)])
+    setup = resolve(Scenario())
+    with pytest.raises(ScenarioError, match="differ in scenario"):
+        stacked_setup([setup, setup.updated({"law.gain": 2.0})])
     with pytest.raises(ScenarioError, match="differ in model, camera"):
-        stacked_setup([setup, make_setup(Scenario())])
+        stacked_setup([setup, resolve(Scenario())])
 
 
 def test_estimated_models_that_differ_in_more_than_per_leg_arrays_do_not_stack():
@@ -242,10 +250,10 @@ def test_estimated_models_that_differ_in_more_than_per_leg_arrays_do_not_stack()
 
 def test_an_adaptive_gain_is_evaluated_per_loop():
     """λ(‖e‖) of each loop's own error (Fig. 2.21's 0.8, 8, 200), one of them at its goal."""
-    reference = make_setup(Scenario(adaptive_gain=[8.0, 0.8, 200.0]))
+    reference = resolve(Scenario(law=LawConfig(adaptive_gain=[8.0, 0.8, 200.0])))
     rng = np.random.default_rng(11)
     setups = [estimated(reference, rng) for _ in range(BATCH - 1)]
-    setups.append(dc.replace(reference, start=reference.goal))
+    setups.append(reference.with_start(reference.goal))
     together = evaluated(stacked_setup(setups))
     for k, setup in enumerate(setups):
         for name, alone in evaluated(setup).items():

@@ -488,10 +488,12 @@ def test_progress_shows_on_a_terminal_only():
 
 def test_simulate_reports_its_progress_up_to_the_duration():
     from drake_servo.analysis.simulation import simulate
-    from drake_servo.diagrams.scenario import Scenario
+    from drake_servo.diagrams.scenario import RunConfig, Scenario
 
     seen = []
-    simulate(Scenario(duration=2.0), progress=lambda t, total: seen.append((t, total)))
+    simulate(
+        Scenario(run=RunConfig(duration=2.0)), progress=lambda t, total: seen.append((t, total))
+    )
     times = [t for t, _ in seen]
     assert len(seen) > 5 and times == sorted(times)
     assert times[-1] == pytest.approx(2.0) and {total for _, total in seen} == {2.0}

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 
+from drake_servo.diagrams.scenario import LawConfig
 from drake_servo.robots.description import available_robots
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
@@ -123,10 +124,10 @@ def test_the_robustness_page_rows_are_what_the_study_computes():
     sys.modules[spec.name] = study  # its dataclasses look their module up
     spec.loader.exec_module(study)
     from drake_servo.analysis.simulation import simulate
-    from drake_servo.diagrams.scenario import make_setup
+    from drake_servo.diagrams.scenario import resolve
 
     loop = study.LOOPS[0]  # the thesis's: pose law, λ = 3, no joint sensors
-    base = make_setup(loop.scenario())
+    base = resolve(loop.scenario())
     page = (DOCS / "robustness.md").read_text()
     nominal = simulate(loop.scenario(), base)
     margin = study.margin_along(base, study.shift("x_C"), 0.0)
@@ -168,7 +169,7 @@ def test_the_readme_figures_that_are_not_timings_are_the_codes():
     Monte Carlo batch size and the worker replacement period: each is what the code does."""
     from drake_servo.analysis.montecarlo import SAMPLES_PER_WORKER, MonteCarloStudy
     from drake_servo.analysis.simulation import simulate
-    from drake_servo.diagrams.scenario import Scenario, default_duration
+    from drake_servo.diagrams.scenario import Scenario
 
     readme = (DOCS.parent / "README.md").read_text()
     scenario = Scenario()
@@ -177,7 +178,7 @@ def test_the_readme_figures_that_are_not_timings_are_the_codes():
         r"default Gough-Stewart run \((\S+) s, RK5, accuracy (\S+), (\d+) steps\)", readme
     )
     assert quoted, "README.md: the default run's row of the speed table is gone"
-    assert float(quoted[1]) == default_duration(scenario)
+    assert float(quoted[1]) == scenario.duration
     assert scenario.simulator.integration_scheme == "runge_kutta5"
     assert float(quoted[2]) == scenario.simulator.accuracy
     # Steps differ by one or two between drake builds (an adaptive integrator's round-off).
@@ -193,12 +194,12 @@ def test_the_leg_sets_page_lists_the_minimal_sets_the_code_finds_at_the_goal():
     """docs/leg_sets.md's minimal leg sets at the goal, every robot and leg law, recomputed (the
     workspace column and the studies are python analysis/leg_sets_study.py's)."""
     from drake_servo.analysis.observability import minimal_leg_sets
-    from drake_servo.diagrams.scenario import Scenario, make_setup
+    from drake_servo.diagrams.scenario import Scenario, resolve
 
     page = (DOCS / "leg_sets.md").read_text()
     for robot in available_robots():
         for law in ("limbs", "directions"):
-            setup = make_setup(Scenario(robot=robot, law=law))
+            setup = resolve(Scenario(robot=robot, law=LawConfig(name=law)))
             sets = minimal_leg_sets(setup, setup.goal)
             listed = ", ".join("{" + ",".join(map(str, s)) + "}" for s in sets) or "none"
             assert f"| {robot} | {law} | {listed} |" in page, (
@@ -211,7 +212,7 @@ def test_the_readme_integrator_table_counts_are_the_codes():
     uncapped RK5 are what benchmarks/integrators.py's run gives (±3 steps between drake builds)."""
     import importlib.util
 
-    from drake_servo.diagrams.scenario import Scenario, default_duration, make_setup
+    from drake_servo.diagrams.scenario import Scenario, resolve
 
     path = DOCS.parent / "benchmarks" / "integrators.py"
     spec = importlib.util.spec_from_file_location("integrators", path)
@@ -219,12 +220,12 @@ def test_the_readme_integrator_table_counts_are_the_codes():
     spec.loader.exec_module(integrators)
     readme = (DOCS.parent / "README.md").read_text()
     scenario = Scenario()
-    setup = make_setup(scenario)
+    setup = resolve(scenario)
     for row in (r"runge_kutta5 \(the default\) \| 1e-08 \| 0.1", r"runge_kutta5 \| 1e-08 \| 0.5"):
         quoted = re.search(row + r" \| (\d+) \| (\d+) \|", readme)
         assert quoted, f"README.md: the integrator table's row {row!r} is gone"
         scheme, accuracy, step = "runge_kutta5", 1e-8, float(row.rsplit("| ", 1)[1])
-        run = integrators.run(setup, default_duration(scenario), scheme, accuracy, step)
+        run = integrators.run(setup, scenario.duration, scheme, accuracy, step)
         assert int(quoted[1]) == pytest.approx(run["steps"], abs=3)
         assert int(quoted[2]) == pytest.approx(run["evaluations"], abs=21)
 

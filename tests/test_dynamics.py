@@ -23,7 +23,17 @@ from drake_servo.analysis.dynamic_plant import (
 from drake_servo.analysis.dynamic_stability import stability_check
 from drake_servo.analysis.linearization import linearize_at_goal
 from drake_servo.analysis.simulation import simulate
-from drake_servo.diagrams.scenario import Scenario, ScenarioError, make_setup
+from drake_servo.diagrams.scenario import (
+    AnalyticCameraConfig,
+    DynamicPlantConfig,
+    LawConfig,
+    RenderedCameraConfig,
+    RunConfig,
+    SamplingConfig,
+    Scenario,
+    ScenarioError,
+    resolve,
+)
 from drake_servo.diagrams.servo import build_servo_diagram
 from drake_servo.dynamics.multibody import DynamicsError, add_joint_friction, robot_multibody
 from drake_servo.dynamics.plant import DynamicPlant, JointVelocityReference, StribeckRelief
@@ -138,7 +148,10 @@ FOLLOWED_BY_DEFAULT = {
 def test_dynamic_loop_follows_the_kinematic_loop_at_a_low_gain(robot, law):
     """Without friction, at λ = 0.5, the same law on the two plants: within 1 mm and 0.2°."""
     scenario = Scenario(
-        robot=robot, law=law, gain=LOW_GAIN, duration=FOLLOW_DURATION, friction=False
+        robot=robot,
+        law=LawConfig(name=law, gain=LOW_GAIN),
+        plant=DynamicPlantConfig(friction=False),
+        run=RunConfig(duration=FOLLOW_DURATION),
     )
     report = both_plants(scenario)
     assert report["dynamic"]["failure"] is None, report["dynamic"]["failure"]
@@ -154,7 +167,9 @@ def test_dynamic_loop_follows_the_kinematic_loop_at_a_low_gain(robot, law):
     ],
 )
 def test_dynamic_loop_converges_to_the_kinematic_tolerance(robot, law):
-    summary = simulate(Scenario(robot=robot, law=law, plant="dynamic", friction=False)).summary
+    summary = simulate(
+        Scenario(robot=robot, law=LawConfig(name=law), plant=DynamicPlantConfig(friction=False))
+    ).summary
     assert summary["failure"] is None, summary["failure"]
     assert summary["converged"]
     assert summary["final_translation_error_m"] < 1e-6
@@ -162,7 +177,7 @@ def test_dynamic_loop_converges_to_the_kinematic_tolerance(robot, law):
 
 
 def test_closure_holds_along_a_servo_run():
-    setup = make_setup(Scenario(plant="dynamic"))
+    setup = resolve(Scenario(plant=DynamicPlantConfig()))
     diagram = build_servo_diagram(setup, with_loggers=False)
     plant = diagram.GetSubsystemByName("plant")
     multibody = plant.GetSubsystemByName("multibody")
@@ -227,7 +242,7 @@ def test_with_friction_low_gains_stall_where_high_and_adaptive_gains_do_not():
     final = {}
     for gain in (1.0, 8.0, "adaptive"):
         run = friction_run("gough-stewart", "pose", gain, "P velocity loop")
-        summary = simulate(*run).summary
+        summary = simulate(run).summary
         assert summary["failure"] is None, summary["failure"]
         final[gain] = summary["final_translation_error_m"]
     assert final[1.0] > 2e-3  # a millimetre-level stall
@@ -238,8 +253,12 @@ def test_with_friction_low_gains_stall_where_high_and_adaptive_gains_do_not():
 def test_the_rendered_camera_servoes_the_dynamic_plant():
     """Pixels in the loop of the dynamic plant: 0.5 s at λ = 2 brings the error down by about
     e⁻¹, as the analytic loop would."""
-    scenario = Scenario(plant="dynamic", camera="rendered", supersampling=1, gain=2.0)
-    summary = simulate(dc.replace(scenario, duration=0.5)).summary
+    scenario = Scenario(
+        law=LawConfig(gain=2.0),
+        camera=RenderedCameraConfig(supersampling=1),
+        plant=DynamicPlantConfig(),
+    )
+    summary = simulate(scenario.updated({"run.duration": 0.5})).summary
     assert summary["failure"] is None, summary["failure"]
     ratio = summary["final_translation_error_m"] / summary["initial_translation_error_m"]
     assert 0.3 < ratio < 0.45
@@ -257,7 +276,12 @@ def test_the_predicted_stability_limit_of_the_dynamic_sampled_loop_holds_in_simu
     with a 30 Hz camera and a latency of 0 or 1 frame, from the frame map's spectrum
     (analysis.dynamic_stability), is within 10 % of simulation's: an offset decays at 0.9 λ*
     and grows at 1.1 λ*. The joint loops' lag brings it below the kinematic loop's λ·T."""
-    setup = make_setup(Scenario(sampled_camera=True, latency_frames=latency))
+    setup = resolve(
+        Scenario(
+            camera=AnalyticCameraConfig(sampled=True),
+            sampling=SamplingConfig(latency_frames=latency),
+        )
+    )
     check = stability_check(setup)
     assert check["growth_below"] < 1.0
     assert check["growth_above"] > 1.0
@@ -294,7 +318,13 @@ def test_drive_set_points_beyond_a_velocity_limit_are_scaled_down_together():
 
 
 def test_a_run_on_the_dynamic_plant_logs_its_drive_efforts_within_their_limits():
-    result = simulate(Scenario(law="limbs", gain=6.0, plant="dynamic", duration=1.0))
+    result = simulate(
+        Scenario(
+            law=LawConfig(name="limbs", gain=6.0),
+            plant=DynamicPlantConfig(),
+            run=RunConfig(duration=1.0),
+        )
+    )
     efforts = result.logs["effort_log"].values
     model = result.setup.model
     assert efforts.shape[1] == model.actuator_count
@@ -305,9 +335,9 @@ def test_a_run_on_the_dynamic_plant_logs_its_drive_efforts_within_their_limits()
 
 def test_a_robot_without_dynamics_runs_the_kinematic_plant_only(tmp_path):
     path = _robot_file(tmp_path, _without_dynamics)
-    make_setup(Scenario(robot=path))
+    resolve(Scenario(robot=path))
     with pytest.raises(ScenarioError, match="no 'dynamics' section"):
-        make_setup(Scenario(robot=path, plant="dynamic"))
+        resolve(Scenario(robot=path, plant=DynamicPlantConfig()))
     with pytest.raises(DynamicsError, match="no 'dynamics' section"):
         robot_multibody(ParallelRobotModel(load_robot_description(path)), None)
 
@@ -332,7 +362,7 @@ def test_bad_dynamics_fields_are_refused_by_name(tmp_path, old, new, message):
 
 
 def test_the_dynamic_plant_is_not_batched_or_linearized():
-    setup = make_setup(Scenario(plant="dynamic"))
+    setup = resolve(Scenario(plant=DynamicPlantConfig()))
     with pytest.raises(ScenarioError, match="not linearized"):
         linearize_at_goal(setup)
     with pytest.raises(DynamicsError, match="batch"):

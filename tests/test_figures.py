@@ -13,7 +13,7 @@ from drake_servo.analysis.linearization import linearize_at_goal
 from drake_servo.analysis.montecarlo import MonteCarloStudy, ParameterErrors, StudyStore, run_study
 from drake_servo.analysis.simulation import simulate
 from drake_servo.cli import main
-from drake_servo.diagrams.scenario import Scenario, make_setup
+from drake_servo.diagrams.scenario import LawConfig, RunConfig, Scenario, resolve
 
 BOTH = ("png", "svg")
 
@@ -30,7 +30,7 @@ def _assert_images(paths, names=None):
 @pytest.fixture(scope="module", params=["gough-stewart", "par4", "orthoglide"])
 def run(request):
     """Short runs of a 6-, a 4- and a 3-DOF robot (their twists differ)."""
-    return simulate(Scenario(robot=request.param, duration=2.0))
+    return simulate(Scenario(robot=request.param, run=RunConfig(duration=2.0)))
 
 
 def test_run_figures_and_camera_views_in_png_and_svg(run, tmp_path):
@@ -55,7 +55,7 @@ def test_camera_views_follow_the_run(run):
 
 
 def test_robot_geometry_and_camera_view(tmp_path):
-    setup = make_setup(Scenario(robot="h4"))
+    setup = resolve(Scenario(robot="h4"))
     paths = figures.save_figure(
         figures.plot_robot_geometry(setup.model, setup.camera, setup.goal), tmp_path, "g", BOTH
     )
@@ -64,8 +64,8 @@ def test_robot_geometry_and_camera_view(tmp_path):
 
 
 def test_eigenvalue_plot(tmp_path):
-    setup = make_setup(Scenario())
-    estimated = make_setup(Scenario(estimated_robot="gough-stewart", gain=2.0))
+    setup = resolve(Scenario())
+    estimated = resolve(Scenario(estimated_robot="gough-stewart", law=LawConfig(gain=2.0)))
     figure = figures.plot_eigenvalues(
         {"λ = 1": linearize_at_goal(setup), "λ = 2": linearize_at_goal(estimated)}, gain=1.0
     )

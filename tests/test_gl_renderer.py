@@ -25,10 +25,10 @@ XVFB = shutil.which("Xvfb")
 RENDER_GOAL = """
 import sys
 import numpy as np
-from drake_servo.diagrams.scenario import Scenario, make_setup
+from drake_servo.diagrams.scenario import Scenario, resolve
 from drake_servo.systems.limb_extractor import grey_image
 from drake_servo.systems.rendered_camera import build_rendered_camera
-setup = make_setup(Scenario())
+setup = resolve(Scenario())
 diagram = build_rendered_camera(setup.model, setup.camera, supersampling=2, renderer=sys.argv[1])
 context = diagram.CreateDefaultContext()
 diagram.GetInputPort("platform_pose").FixValue(context, setup.goal)
@@ -39,11 +39,11 @@ np.save(sys.argv[2], grey_image(diagram.GetOutputPort("color_image").Eval(contex
 # difference to VTK's image of each, and the engine "auto" took.
 RENDER_ALL_IN_ONE = """
 import numpy as np
-from drake_servo.diagrams.scenario import Scenario, make_setup
+from drake_servo.diagrams.scenario import Scenario, resolve
 from drake_servo.rendering.engines import resolve_render_engine
 from drake_servo.systems.limb_extractor import grey_image
 from drake_servo.systems.rendered_camera import build_rendered_camera
-setup = make_setup(Scenario())
+setup = resolve(Scenario())
 images = []
 for renderer in ("vtk", "gl", "auto"):
     diagram = build_rendered_camera(setup.model, setup.camera, renderer=renderer)

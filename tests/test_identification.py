@@ -15,7 +15,7 @@ from drake_servo.analysis.identification import (
 )
 from drake_servo.analysis.linearization import linearize_at_goal
 from drake_servo.cli import main
-from drake_servo.diagrams.scenario import Scenario, ScenarioError, make_setup
+from drake_servo.diagrams.scenario import Scenario, ScenarioError, resolve
 from drake_servo.robots.description import load_robot_description
 
 
@@ -53,7 +53,7 @@ def test_noise_degrades_gracefully_and_the_identified_loop_is_stable(tmp_path):
     np.testing.assert_allclose(
         [leg.base_point_B for leg in loaded.legs], [leg.base_point_B for leg in identified.legs]
     )
-    setup = make_setup(Scenario(estimated_robot=str(path)))
+    setup = resolve(Scenario(estimated_robot=str(path)))
     assert linearize_at_goal(setup).stable
 
 
@@ -101,7 +101,7 @@ def test_degenerate_data_are_clear_errors():
 def _limbs(robot, xs):
     from drake_servo.analysis.identification import simulated_limbs
 
-    setup = make_setup(Scenario(robot=robot))
+    setup = resolve(Scenario(robot=robot))
     return setup, simulated_limbs(setup.model, setup.camera.X_CB, xs, 0.0, 0)
 
 
@@ -125,7 +125,7 @@ def test_nacelle_points_and_the_jacobian_of_4_31():
         nacelle_points,
     )
 
-    setup = make_setup(Scenario(robot="par4"))
+    setup = resolve(Scenario(robot="par4"))
     xs = design_configurations(setup, 5, 0.06, 0.15, 1)
     _, n = _limbs("par4", xs)
     model, X_CB = setup.model, setup.camera.X_CB
@@ -192,7 +192,7 @@ def test_calibrate_nacelle_writes_a_robot_file_the_loop_runs_on(tmp_path, capsys
         for a, b in zip(loaded.legs, true.legs, strict=True)
     ]
     assert np.abs(moved).max() > 0.0
-    result = linearize_at_goal(make_setup(Scenario(robot="par4", estimated_robot=str(path))))
+    result = linearize_at_goal(resolve(Scenario(robot="par4", estimated_robot=str(path))))
     assert np.isfinite(result.margin)
 
 
@@ -222,7 +222,7 @@ def test_identification_from_rendered_images(robot, method, bound_m, tmp_path, c
     summary = json.loads(capsys.readouterr().out)
     assert summary["camera"] == "rendered" and summary["configurations_used"] >= 12
     assert 0.0 < summary["max_parameter_error_m"] < bound_m, summary
-    setup = make_setup(Scenario(robot=robot, estimated_robot=str(out)))
+    setup = resolve(Scenario(robot=robot, estimated_robot=str(out)))
     assert linearize_at_goal(setup).stable
     assert main([*argv, "--noise-deg", "0.2", "--out", str(tmp_path / "noisy.yaml")]) == 2
     assert "noise comes from its pixels" in capsys.readouterr().err

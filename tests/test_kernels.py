@@ -18,7 +18,7 @@ from drake_servo.analysis.montecarlo import (
     sample_inputs,
     sample_setup,
 )
-from drake_servo.diagrams.scenario import Scenario, make_setup, stacked_setup
+from drake_servo.diagrams.scenario import LawConfig, Scenario, resolve, stacked_setup
 from drake_servo.diagrams.servo import build_servo_diagram
 from drake_servo.features import limb_tracking
 from drake_servo.features.limbs import ImageLineLimbs, SphereLimbs, limb_servo_matrix
@@ -344,7 +344,7 @@ def test_the_limb_tracker_kernels_match_their_formulas(rng):
 def test_limb_tracking_of_rendered_frames_is_the_same_with_and_without_kernels():
     """Track the Gough-Stewart's limbs through frames rendered along its default motion: the
     same statuses, limbs and segments (to 1e-9 px) with and without the kernels."""
-    setup = make_setup(Scenario())
+    setup = resolve(Scenario())
     camera = build_rendered_camera(setup.model, setup.camera)
     context = camera.CreateDefaultContext()
     frames = []
@@ -374,7 +374,7 @@ def test_limb_tracking_of_rendered_frames_is_the_same_with_and_without_kernels()
 # Every block of every robot's loops ---------------------------------------------------------------
 @functools.cache
 def loop(robot: str, law: str):
-    setup = make_setup(Scenario(robot=robot, law=law))
+    setup = resolve(Scenario(robot=robot, law=LawConfig(name=law)))
     diagram = build_servo_diagram(setup, with_loggers=False)
     return setup, diagram, diagram.CreateDefaultContext()
 

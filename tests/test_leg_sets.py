@@ -17,7 +17,7 @@ from drake_servo.analysis.linearization import linearize_at_goal
 from drake_servo.analysis.observability import minimal_leg_sets, observability
 from drake_servo.analysis.simulation import simulate
 from drake_servo.cli import main
-from drake_servo.diagrams.scenario import Scenario, ScenarioError, make_setup
+from drake_servo.diagrams.scenario import LawConfig, RunConfig, Scenario, ScenarioError, resolve
 
 
 @pytest.mark.parametrize("law", ["limbs", "directions"])
@@ -26,7 +26,7 @@ def test_minimal_leg_sets_are_those_of_brute_force(robot, law):
     """Every subset's rank from its own set-up (observability of its observed rows), at the goal and
     at four workspace configurations; the minimal full-rank sets are those with no full-rank
     proper subset."""
-    setup = make_setup(Scenario(robot=robot, law=law))
+    setup = resolve(Scenario(robot=robot, law=LawConfig(name=law)))
     configurations = np.vstack([setup.goal, design_configurations(setup, 4, 0.05, 0.1, seed=3)])
     n = setup.model.leg_count
     full = {
@@ -49,8 +49,8 @@ def test_three_gough_stewart_legs_servo_the_platform():
     """Three legs fix three lines through the base points, enough for the six DOF: the loop
     linearizes to six eigenvalues −λ and converges; two legs are refused with the missing
     motions named."""
-    scenario = Scenario(robot="gough-stewart", law="limbs", legs=[1, 3, 5])
-    setup = make_setup(scenario)
+    scenario = Scenario(robot="gough-stewart", law=LawConfig(name="limbs", legs=[1, 3, 5]))
+    setup = resolve(scenario)
     assert setup.observed_legs == (0, 2, 4)
     eigenvalues = linearize_at_goal(setup).eigenvalues
     np.testing.assert_allclose(eigenvalues, -np.ones(6), atol=1e-8)
@@ -60,13 +60,13 @@ def test_three_gough_stewart_legs_servo_the_platform():
     unobserved = np.repeat(~setup.observed, 6)
     assert np.all(errors[:, unobserved] == 0.0)  # e holds the observed legs' rows only
     with pytest.raises(ScenarioError, match=r"observing legs 1, 2 cannot servo .* does not see"):
-        simulate(dc.replace(scenario, legs=[1, 2]))
+        simulate(scenario.updated({"law.legs": [1, 2]}))
 
 
 @pytest.mark.parametrize(("robot", "legs"), [("par4", [1, 3]), ("orthoglide", [1, 2])])
 def test_a_minimal_leg_set_linearizes_to_minus_lambda(robot, legs):
     for law in ("limbs", "directions"):
-        setup = make_setup(Scenario(robot=robot, law=law, legs=legs, gain=2.0))
+        setup = resolve(Scenario(robot=robot, law=LawConfig(name=law, gain=2.0, legs=legs)))
         eigenvalues = linearize_at_goal(setup).eigenvalues
         np.testing.assert_allclose(eigenvalues, -2.0 * np.ones(len(eigenvalues)), atol=1e-8)
 
@@ -92,9 +92,11 @@ def test_a_run_started_near_another_assembly_mode_ends_there_as_a_wrong_pose():
     from drake_servo.analysis.assembly_modes import assembly_modes, pose_distance
 
     scenario = Scenario(
-        robot="gough-stewart", law="directions", legs=[1, 2, 3], duration=30.0, tolerance=1e-4
+        robot="gough-stewart",
+        law=LawConfig(name="directions", legs=[1, 2, 3]),
+        run=RunConfig(duration=30.0, tolerance=1e-4),
     )
-    setup = make_setup(scenario)
+    setup = resolve(scenario)
     modes = assembly_modes(setup, setup.goal, (0, 1, 2), starts=256)
     other = next(
         m
@@ -104,7 +106,7 @@ def test_a_run_started_near_another_assembly_mode_ends_there_as_a_wrong_pose():
         if within and seen
     )
     start = other + np.r_[0.006, -0.005, 0.005, 0.01, -0.01, 0.01]
-    result = simulate(scenario, dc.replace(setup, start=start))
+    result = simulate(setup.with_start(start))
     assert result.summary["outcome"] == "wrong pose", result.summary
     assert pose_distance(setup.model, result.logs["pose_log"].values[-1], other) < 1e-4
 
@@ -129,7 +131,7 @@ def test_the_controller_reads_the_observed_legs_only():
     in the unobserved legs' rows."""
     from drake_servo.diagrams.servo import build_servo_diagram
 
-    setup = make_setup(Scenario(robot="gough-stewart", law="limbs", legs=[1, 3, 5]))
+    setup = resolve(Scenario(robot="gough-stewart", law=LawConfig(name="limbs", legs=[1, 3, 5])))
     diagram = build_servo_diagram(setup, with_loggers=False)
     controller = diagram.GetSubsystemByName("controller")
     context = diagram.CreateDefaultContext()
@@ -175,7 +177,7 @@ def test_the_estimation_reads_the_observed_legs_directions_only(robot, legs):
     the observed ones give: exact where the measurements are (every D̂_inv and M equal the full
     set's to 1e-12), blind to the other legs' measured directions, and the same for a stacked
     batch as for its samples one by one."""
-    setup = make_setup(Scenario(robot=robot, law="limbs"))
+    setup = resolve(Scenario(robot=robot, law=LawConfig(name="limbs")))
     model, X_CB = setup.model, setup.camera.X_CB
     x = design_configurations(setup, 2, 0.05, 0.1, seed=5)
     q = np.array([model.joint_positions(xi) for xi in x])

@@ -7,7 +7,7 @@ import dataclasses as dc
 import numpy as np
 
 from drake_servo.analysis.simulation import simulate, simulate_batch
-from drake_servo.diagrams.scenario import Scenario, make_setup
+from drake_servo.diagrams.scenario import LawConfig, NoiseConfig, RunConfig, Scenario, resolve
 from drake_servo.features.limbs import limb_noise_rotations
 
 
@@ -25,9 +25,11 @@ def test_noise_rotations_have_the_requested_amplitude_and_depend_only_on_seed_an
 
 
 def test_noisy_runs_are_reproducible_from_their_seed_and_stay_near_the_goal():
-    noisy = Scenario(limb_noise_deg=0.2, noise_seed=5, duration=8.0)
+    noisy = Scenario(noise=NoiseConfig(limb_noise_deg=0.2, seed=5), run=RunConfig(duration=8.0))
     first, again = simulate(noisy).summary, simulate(noisy).summary
-    other = simulate(Scenario(limb_noise_deg=0.2, noise_seed=6, duration=8.0)).summary
+    other = simulate(
+        Scenario(noise=NoiseConfig(limb_noise_deg=0.2, seed=6), run=RunConfig(duration=8.0))
+    ).summary
     keys = ("final_translation_error_m", "final_rotation_error_rad")
     assert [first[k] for k in keys] == [again[k] for k in keys]
     assert [first[k] for k in keys] != [other[k] for k in keys]
@@ -44,10 +46,12 @@ def test_the_space_robot_reaches_its_goal_under_the_thesis_noise():
     keeps every leg end 40 px inside the image) and ends within 2 cm of the goal, from 87 mm
     (a robot of unit-circle base and platform, in metres: the noise leaves it a jitter of about
     a centimetre, docs/noise.md)."""
-    scenario = Scenario(robot="space", law="limbs", limb_noise_deg=0.2)
-    setup = make_setup(scenario)
+    scenario = Scenario(
+        robot="space", law=LawConfig(name="limbs"), noise=NoiseConfig(limb_noise_deg=0.2)
+    )
+    setup = resolve(scenario)
     # The 20 seeds' loops in one batch (as each alone, within the integrator's accuracy).
-    results = simulate_batch(scenario, [dc.replace(setup, noise_seed=seed) for seed in range(20)])
+    results = simulate_batch([setup.updated({"noise.seed": seed}) for seed in range(20)])
     finals = []
     for seed, result in enumerate(results):
         summary = result.summary

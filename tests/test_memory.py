@@ -11,7 +11,14 @@ from pydrake.systems.framework import Diagram, LeafSystem
 from drake_servo.analysis.linearization import linearize_at_goal
 from drake_servo.analysis.montecarlo import MonteCarloStudy, ParameterErrors, run_batch
 from drake_servo.analysis.simulation import simulate
-from drake_servo.diagrams.scenario import Scenario, make_setup
+from drake_servo.diagrams.scenario import (
+    DynamicPlantConfig,
+    LawConfig,
+    RenderedCameraConfig,
+    RunConfig,
+    Scenario,
+    resolve,
+)
 from drake_servo.systems import pydrake_frees_systems
 
 pytestmark = pytest.mark.skipif(
@@ -37,13 +44,28 @@ def leaves_nothing(action) -> bool:
 @pytest.mark.parametrize(
     "scenario",
     [
-        Scenario(law="limbs", duration=0.5),
-        Scenario(law="pose", duration=0.5),
-        Scenario(robot="par4", law="directions", duration=0.5),
-        Scenario(law="limbs", plant="dynamic", duration=0.2),
-        Scenario(robot="par4", law="limbs", plant="dynamic", duration=0.2),
-        Scenario(law="limbs", camera="rendered", renderer="vtk", supersampling=1, duration=0.1),
-        Scenario(law="pose", camera="rendered", renderer="vtk", duration=0.1),
+        Scenario(law=LawConfig(name="limbs"), run=RunConfig(duration=0.5)),
+        Scenario(law=LawConfig(name="pose"), run=RunConfig(duration=0.5)),
+        Scenario(robot="par4", law=LawConfig(name="directions"), run=RunConfig(duration=0.5)),
+        Scenario(
+            law=LawConfig(name="limbs"), plant=DynamicPlantConfig(), run=RunConfig(duration=0.2)
+        ),
+        Scenario(
+            robot="par4",
+            law=LawConfig(name="limbs"),
+            plant=DynamicPlantConfig(),
+            run=RunConfig(duration=0.2),
+        ),
+        Scenario(
+            law=LawConfig(name="limbs"),
+            camera=RenderedCameraConfig(supersampling=1, renderer="vtk"),
+            run=RunConfig(duration=0.1),
+        ),
+        Scenario(
+            law=LawConfig(name="pose"),
+            camera=RenderedCameraConfig(renderer="vtk"),
+            run=RunConfig(duration=0.1),
+        ),
     ],
     ids=[
         "limbs",
@@ -60,7 +82,7 @@ def test_a_simulated_loop_is_freed(scenario):
 
 
 def test_a_linearized_loop_is_freed():
-    setup = make_setup(Scenario())
+    setup = resolve(Scenario())
     assert leaves_nothing(lambda: linearize_at_goal(setup))
 
 

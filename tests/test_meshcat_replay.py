@@ -23,7 +23,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_servo.diagrams.scenario import Scenario, make_setup
+from drake_servo.diagrams.scenario import RunConfig, Scenario, resolve
 from drake_servo.robots.description import available_robots
 from drake_servo.visualization.meshcat_view import (
     DEFAULT_FRAMES_PER_SECOND,
@@ -50,9 +50,9 @@ def replays(tmp_path_factory, meshcat):
     folder = tmp_path_factory.mktemp("replays")
     runs = {}
     for robot in available_robots(variants=True):
-        scenario = Scenario(robot=robot, duration=DURATION_S)
+        scenario = Scenario(robot=robot, run=RunConfig(duration=DURATION_S))
         path = folder / f"{robot}.html"
-        runs[robot] = (path, record_replay(make_setup(scenario), scenario, path, meshcat=meshcat))
+        runs[robot] = (path, record_replay(resolve(scenario), scenario, path, meshcat=meshcat))
     return runs
 
 

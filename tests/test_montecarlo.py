@@ -411,7 +411,7 @@ def test_a_study_on_the_dynamic_plant_runs_each_sample_alone(tmp_path, capsys):
         assert rows[index]["final_translation_error_m"] == pytest.approx(
             alone["final_translation_error_m"], rel=1e-9
         )
-        kinematic = linearize_at_goal(dataclasses.replace(setup, plant="kinematic")).margin
+        kinematic = linearize_at_goal(setup.updated({"plant": KinematicPlantConfig()})).margin
         assert rows[index]["linearized_margin"] == pytest.approx(kinematic, rel=1e-9)
     assert main([*argv[:-1], str(tmp_path / "other.db"), "--no-friction"]) == 2
     assert "--no-friction applies to --plant dynamic only" in capsys.readouterr().err

@@ -16,7 +16,14 @@ import pytest
 from drake_servo.analysis.simulation import simulate
 from drake_servo.cli import main
 from drake_servo.diagrams.rendered import camera_options
-from drake_servo.diagrams.scenario import Scenario, ScenarioError, make_setup
+from drake_servo.diagrams.scenario import (
+    LawConfig,
+    RenderedCameraConfig,
+    RunConfig,
+    Scenario,
+    ScenarioError,
+    resolve,
+)
 from drake_servo.math.scalar import image_kernels, kernels_disabled
 from drake_servo.rendering.scene import LABEL_COUNT, unlit_colours
 from drake_servo.robots.camera import PinholeCamera
@@ -210,19 +217,31 @@ def test_extraction_accuracy_in_multisampled_images():
 
 def test_multisampling_where_it_does_not_apply_is_refused_in_one_line(capsys):
     with pytest.raises(ScenarioError, match="unknown antialiasing 'fxaa'"):
-        make_setup(Scenario(camera="rendered", antialiasing="fxaa"))
+        resolve(Scenario(camera=RenderedCameraConfig(antialiasing="fxaa")))
     with pytest.raises(ScenarioError, match="applies to the whole image"):
-        make_setup(Scenario(law="pose", camera="rendered", antialiasing="multisampling"))
+        resolve(
+            Scenario(
+                law=LawConfig(name="pose"),
+                camera=RenderedCameraConfig(antialiasing="multisampling"),
+            )
+        )
     with pytest.raises(ScenarioError, match="applies to a lit image"):
-        make_setup(Scenario(camera="rendered", shading="unlit", antialiasing="multisampling"))
+        resolve(
+            Scenario(camera=RenderedCameraConfig(antialiasing="multisampling", shading="unlit"))
+        )
     with pytest.raises(ScenarioError, match="applies to a pinhole camera"):
-        make_setup(
-            Scenario(robot="gough-stewart-omni", camera="rendered", antialiasing="multisampling")
+        resolve(
+            Scenario(
+                robot="gough-stewart-omni",
+                camera=RenderedCameraConfig(antialiasing="multisampling"),
+            )
         )
     with pytest.raises(ScenarioError, match="needs supersampling 2 or more"):
-        make_setup(Scenario(camera="rendered", supersampling=1, antialiasing="multisampling"))
+        resolve(
+            Scenario(camera=RenderedCameraConfig(supersampling=1, antialiasing="multisampling"))
+        )
     with pytest.raises(ScenarioError, match="needs the GL engine"):
-        make_setup(Scenario(camera="rendered", renderer="vtk", antialiasing="multisampling"))
+        resolve(Scenario(camera=RenderedCameraConfig(antialiasing="multisampling", renderer="vtk")))
     assert main(["simulate", "--antialiasing", "multisampling"]) != 0
     assert "--antialiasing applies to --camera rendered only" in capsys.readouterr().err
 
@@ -232,11 +251,13 @@ def test_the_multisampled_limb_loop_reaches_the_goal():
     """The Gough-Stewart's limb law through multisampled images ends within the rendered
     loops' criterion, 1 mm and 0.1° (λ = 2.5, 5 s), and its summary names the sampling."""
     scenario = Scenario(
-        law="limbs", camera="rendered", antialiasing="multisampling", gain=2.5, duration=5.0
+        law=LawConfig(name="limbs", gain=2.5),
+        camera=RenderedCameraConfig(antialiasing="multisampling"),
+        run=RunConfig(duration=5.0),
     )
-    setup = make_setup(scenario)
+    setup = resolve(scenario)
     assert camera_options(setup, target_measured=False)["antialiasing"] == "multisampling"
-    s = simulate(scenario, setup).summary
+    s = simulate(setup).summary
     assert s["failure"] is None and s["antialiasing"] == "multisampling", s
     assert s["final_translation_error_m"] < 1e-3, s
     assert s["final_rotation_error_rad"] < np.radians(0.1), s

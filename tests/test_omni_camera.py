@@ -15,7 +15,14 @@ import pytest
 from drake_servo.analysis.simulation import simulate
 from drake_servo.analysis.visibility import hidden_fractions, workspace_sample
 from drake_servo.diagrams.rendered import measure_target
-from drake_servo.diagrams.scenario import Scenario, ScenarioError, make_setup
+from drake_servo.diagrams.scenario import (
+    LawConfig,
+    RenderedCameraConfig,
+    RunConfig,
+    Scenario,
+    ScenarioError,
+    resolve,
+)
 from drake_servo.features.limbs import leg_directions_from_limbs
 from drake_servo.features.target_detection import (
     TargetStatus,
@@ -221,8 +228,10 @@ def test_xi_zero_runs_the_pinholes_direction_and_pose_loops(tmp_path):
         camera = camera.replace(key, value)
     path = variant(tmp_path, "name: gs-xi0\nextends: gough-stewart\n" + camera)
     for law in ("directions", "pose"):
-        pinhole = simulate(Scenario(law=law, duration=3.0))
-        unified = simulate(Scenario(robot=str(path), law=law, duration=3.0))
+        pinhole = simulate(Scenario(law=LawConfig(name=law), run=RunConfig(duration=3.0)))
+        unified = simulate(
+            Scenario(robot=str(path), law=LawConfig(name=law), run=RunConfig(duration=3.0))
+        )
         mine, theirs = (r.logs["pose_log"].values for r in (unified, pinhole))
         assert mine.shape == theirs.shape
         np.testing.assert_allclose(mine, theirs, rtol=0, atol=1e-12)
@@ -302,15 +311,17 @@ def test_dots_too_small_for_the_omni_camera_are_said_so():
 
 # Loops ------------------------------------------------------------------------------------------
 def test_what_a_rendered_omni_camera_cannot_do_is_refused_in_one_line():
-    scenario = Scenario(robot="par4-omni", camera="rendered", joint_sensors=False)
+    scenario = Scenario(
+        robot="par4-omni", law=LawConfig(joint_sensors=False), camera=RenderedCameraConfig()
+    )
     with pytest.raises(ScenarioError, match="joint") as refused:
-        make_setup(scenario)
+        resolve(scenario)
     assert "\n" not in str(refused.value)
 
 
 def test_an_estimated_robot_with_another_camera_model_is_refused():
     with pytest.raises(ScenarioError, match="camera model"):
-        make_setup(Scenario(robot="gough-stewart-omni", estimated_robot="gough-stewart"))
+        resolve(Scenario(robot="gough-stewart-omni", estimated_robot="gough-stewart"))
 
 
 # Visibility -------------------------------------------------------------------------------------

@@ -18,14 +18,14 @@ from test_kinematics_all_robots import (
 from drake_servo.analysis.linearization import true_interaction_matrix
 from drake_servo.analysis.robustness import path_bend, target_path, with_base_points_shifted
 from drake_servo.analysis.simulation import simulate
-from drake_servo.diagrams.scenario import Scenario, make_setup
+from drake_servo.diagrams.scenario import LawConfig, RunConfig, Scenario, resolve
 from drake_servo.diagrams.servo import servo_task
 from drake_servo.features.tasks import Measurements
 from drake_servo.systems.camera import analytic_target_pose
 
 
-def _pose_setup(robot: str, **options):
-    return make_setup(Scenario(robot=robot, law="pose", **options))
+def _pose_setup(robot: str, **changes):
+    return resolve(Scenario(robot=robot, law=LawConfig(name="pose")).updated(changes))
 
 
 @pytest.mark.parametrize("robot", ROBOTS)
@@ -53,7 +53,9 @@ def test_exact_geometry_gives_a_straight_path_in_the_camera_frame(robot):
     """With exact geometry (2.24) is an exact linear feedback, ṡ = −λ s: the target's origin
     goes to its goal along the straight segment of the camera frame (deviation < 1e-3 of its
     length), and the error decays as exp(−λt)."""
-    scenario = Scenario(robot=robot, law="pose", duration=6.0, tolerance=1e-2)
+    scenario = Scenario(
+        robot=robot, law=LawConfig(name="pose"), run=RunConfig(duration=6.0, tolerance=1e-2)
+    )
     result = simulate(scenario)
     assert result.summary["failure"] is None
     path = target_path(result)
@@ -70,15 +72,17 @@ def test_the_bend_grows_with_the_base_point_errors(axis_C):
     """The thesis's robustness study (Tab. 2.9–2.10): every ᶜA0i shifted by 1, 6 and 20 cm along
     the camera's x or z, pose law, λ = 3, no joint sensors: the path bends more as the error
     grows."""
-    base = _pose_setup("gough-stewart", gain=3.0, joint_sensors=False)
+    base = _pose_setup("gough-stewart", **{"law.gain": 3.0, "law.joint_sensors": False})
     scenario = Scenario(
-        robot="gough-stewart", law="pose", gain=3.0, joint_sensors=False, duration=10.0
+        robot="gough-stewart",
+        law=LawConfig(name="pose", gain=3.0, joint_sensors=False),
+        run=RunConfig(duration=10.0),
     )
     R_BC = base.camera.X_BC.rotation().matrix()
     bends = []
     for size in (0.0, 0.01, 0.06, 0.20):
         setup = with_base_points_shifted(base, size * R_BC @ np.asarray(axis_C))
-        result = simulate(scenario, setup)
+        result = simulate(setup)
         assert result.summary["failure"] is None
         bends.append(path_bend(target_path(result)).max())
     assert bends[0] < 1e-6 and all(np.diff(bends) > 0), bends
@@ -98,5 +102,5 @@ def test_the_par4_trials_of_the_thesis_run(trial):
     translation, theta_u = target_error(setup, setup.start)
     assert translation * 1e3 == pytest.approx(reported.initial_translation_mm, abs=3.0)
     assert np.degrees(theta_u[2]) == pytest.approx(reported.initial_rotation_deg, abs=0.3)
-    summary = simulate(Scenario(robot="par4", law="limbs", trial=trial)).summary
+    summary = simulate(Scenario(robot="par4", trial=trial, law=LawConfig(name="limbs"))).summary
     assert summary["converged"], summary["failure"]

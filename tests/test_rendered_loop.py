@@ -17,7 +17,17 @@ import pytest
 from drake_servo.analysis.simulation import simulate
 from drake_servo.cli import main
 from drake_servo.diagrams.rendered import rendered_goal_features
-from drake_servo.diagrams.scenario import Scenario, ScenarioError, make_setup
+from drake_servo.diagrams.scenario import (
+    CAMERAS,
+    LawConfig,
+    NoiseConfig,
+    RenderedCameraConfig,
+    RunConfig,
+    SamplingConfig,
+    Scenario,
+    ScenarioError,
+    resolve,
+)
 from drake_servo.features.target_detection import TargetStatus, estimate_target_pose
 from drake_servo.math.pose import pose_error, pose_from_coordinates
 from drake_servo.robots.camera import PinholeCamera, camera_pose_looking_at
@@ -105,12 +115,10 @@ def test_a_partly_seen_target_is_reported_not_measured(close_target_camera):
 def loop_scenario(robot: str, law: str, camera: str) -> Scenario:
     return Scenario(
         robot=robot,
-        law=law,
-        gain=GAIN,
-        duration=DURATION,
-        camera=camera,
-        frame_rate_hz=FRAME_RATE,
-        tolerance=1e-3,
+        law=LawConfig(name=law, gain=GAIN),
+        camera=CAMERAS[camera](),
+        sampling=SamplingConfig(frame_rate_hz=FRAME_RATE),
+        run=RunConfig(duration=DURATION, tolerance=1e-3),
     )
 
 
@@ -122,7 +130,7 @@ def test_rendered_loops_converge_near_the_analytic_run(robot, law, tmp_path):
     within 2 mm and 0.25° of the analytic camera's run sampled at the same frame rate (so that
     the difference is what the pixels measure, not the sampling); frames and a video are
     written."""
-    analytic = simulate(dc.replace(loop_scenario(robot, law, "analytic"), sampled_camera=True))
+    analytic = simulate(loop_scenario(robot, law, "analytic").updated({"camera": AnalyticCameraConfig(sampled=True)}))
     recording = FrameRecording(tmp_path, (0.0, DURATION / 2, DURATION), tmp_path / "run.avi")
     rendered = simulate(loop_scenario(robot, law, "rendered"), recording=recording)
     s = rendered.summary
@@ -157,15 +165,15 @@ def test_a_leg_leaving_the_image_mid_run_is_dropped_in_the_rendered_loop():
     scenario = dc.replace(
         loop_scenario("gough-stewart", "limbs", "rendered"), goal=[0.06, 0.06, 0.52, 0, 0, 0]
     )
-    setup = make_setup(scenario)
+    setup = resolve(scenario)
     K = setup.camera.K.copy()
     K[0, 2] += 325.0
     camera = dc.replace(setup.camera, K=K)
-    setup = dc.replace(setup, camera=camera, estimated_camera=camera)
+    setup = setup.with_camera(camera)
     taught = rendered_goal_features(setup)
     assert taught.measured_legs.tolist() == [True, False, True, True, True, True]
 
-    result = simulate(scenario, setup)
+    result = simulate(setup)
     validity = result.logs["visibility_log"].values
     assert validity[0].all(), "every leg is measured at the start"
     assert not validity[-1, 1] and validity[-1, [0, 2, 3, 4, 5]].all()
@@ -178,17 +186,17 @@ def test_a_leg_leaving_the_image_mid_run_is_dropped_in_the_rendered_loop():
 
 def test_rendered_camera_refuses_analytic_noise():
     with pytest.raises(ScenarioError, match="noise comes from its pixels"):
-        make_setup(Scenario(camera="rendered", limb_noise_deg=0.2))
+        resolve(Scenario(camera=RenderedCameraConfig(), noise=NoiseConfig(limb_noise_deg=0.2)))
     with pytest.raises(ScenarioError, match="unknown camera"):
-        make_setup(Scenario(camera="stereo"))
+        resolve(Scenario(camera=CAMERAS["stereo"]()))
 
 
 def test_teaching_a_pose_law_without_the_target_in_the_goal_image_is_a_clear_error():
-    setup = make_setup(Scenario(law="pose", camera="rendered"))
+    setup = resolve(Scenario(law=LawConfig(name="pose"), camera=RenderedCameraConfig()))
     X_BC = camera_pose_looking_at(setup.camera.X_BC.translation(), [5.0, 5.0, 0.0], [0, 0, 1])
     camera = dc.replace(setup.camera, X_BC=X_BC)  # looking away from the robot
     with pytest.raises(ScenarioError, match="target is not measured in the goal image"):
-        rendered_goal_features(dc.replace(setup, camera=camera, estimated_camera=camera))
+        rendered_goal_features(setup.with_camera(camera))
 
 
 def test_cli_rendered_run_writes_frames_and_a_video(tmp_path, capsys):

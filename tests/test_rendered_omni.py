@@ -11,7 +11,7 @@ import pytest
 from drake_servo.analysis.simulation import simulate
 from drake_servo.analysis.visibility import workspace_sample
 from drake_servo.diagrams.rendered import measure_target
-from drake_servo.diagrams.scenario import Scenario
+from drake_servo.diagrams.scenario import LawConfig, RenderedCameraConfig, RunConfig, Scenario
 from drake_servo.features.limb_tracking import LegStatus
 from drake_servo.features.omni_limb_tracking import (
     measure_sphere_limbs,
@@ -186,7 +186,12 @@ def test_the_rendered_omni_loops_converge(law, tmp_path):
     if law == "pose":
         recording = FrameRecording(tmp_path, (0.0, 3.0), tmp_path / "run.avi")
     result = simulate(
-        Scenario(robot=ROBOT, law=law, gain=2.5, duration=3.0, camera="rendered", supersampling=1),
+        Scenario(
+            robot=ROBOT,
+            law=LawConfig(name=law, gain=2.5),
+            camera=RenderedCameraConfig(supersampling=1),
+            run=RunConfig(duration=3.0),
+        ),
         recording=recording,
     )
     if recording is not None:

@@ -16,7 +16,7 @@ from drake_servo.analysis.linearization import (
 )
 from drake_servo.analysis.robustness import critical_error, with_camera_rotated
 from drake_servo.analysis.simulation import simulate
-from drake_servo.diagrams.scenario import Scenario, make_setup
+from drake_servo.diagrams.scenario import LawConfig, RunConfig, Scenario, resolve
 from drake_servo.robots.description import (
     available_robots,
     load_robot_description,
@@ -28,7 +28,7 @@ from drake_servo.robots.model import ParallelRobotModel
 @pytest.mark.parametrize("robot", available_robots())
 @pytest.mark.parametrize("law", ["limbs", "pose"])
 def test_linearization_equals_the_model_spectrum_for_random_estimates(robot, law):
-    setup = make_setup(Scenario(robot=robot, law=law))
+    setup = resolve(Scenario(robot=robot, law=LawConfig(name=law)))
     description = load_robot_description(robot)
     rng = np.random.default_rng(17)
     for _ in range(3):
@@ -65,16 +65,19 @@ def camera_tilted(setup, angle):
     ids=["base_points", "camera_rotation"],
 )
 def test_simulation_agrees_with_the_verdict_on_both_sides_of_the_critical_error(perturb, largest):
-    base = make_setup(Scenario(robot="gough-stewart", law="limbs"))
+    base = resolve(Scenario(robot="gough-stewart", law=LawConfig(name="limbs")))
     critical = critical_error(base, perturb, largest=largest, tolerance=1e-4)
     assert critical is not None
     near_goal = base.goal + np.array([0.002, -0.002, 0.002, 0.01, 0.0, -0.01])
     outcomes = {}
     for factor in (0.8, 1.25):
-        setup = dc.replace(perturb(base, factor * critical), start=near_goal)
+        setup = perturb(base, factor * critical).with_start(near_goal)
         margin = linearize_at_goal(setup).margin
         duration = min(20.0 / abs(margin), 200.0)
-        outcomes[factor] = (margin, simulate(Scenario(duration=duration), setup).summary)
+        outcomes[factor] = (
+            margin,
+            simulate(setup.updated({"run.duration": duration})).summary,
+        )
     stable_margin, stable = outcomes[0.8]
     unstable_margin, unstable = outcomes[1.25]
     assert stable_margin < 0.0 < unstable_margin

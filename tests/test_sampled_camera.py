@@ -10,13 +10,13 @@ import pytest
 
 from drake_servo.analysis.sampled import largest_stable_gain_period
 from drake_servo.analysis.simulation import simulate
-from drake_servo.diagrams.scenario import Scenario, make_setup
+from drake_servo.diagrams.scenario import RunConfig, Scenario, resolve
 from drake_servo.robots.description import load_robot_description, with_shifted_base_points
 from drake_servo.robots.model import ParallelRobotModel
 
 
 def test_exact_estimates_give_the_textbook_limits():
-    setup = make_setup(Scenario())
+    setup = resolve(Scenario())
     assert largest_stable_gain_period(setup, 0) == pytest.approx(2.0, rel=1e-5)
     assert largest_stable_gain_period(setup, 1) == pytest.approx(1.0, rel=1e-5)
     assert largest_stable_gain_period(setup, 2) == pytest.approx((np.sqrt(5) - 1) / 2, rel=1e-5)
@@ -24,7 +24,7 @@ def test_exact_estimates_give_the_textbook_limits():
 
 @pytest.mark.parametrize(("robot", "latency"), [("gough-stewart", 1), ("par4", 0)])
 def test_simulation_confirms_the_predicted_limit(robot, latency):
-    base = make_setup(Scenario(robot=robot))
+    base = resolve(Scenario(robot=robot))
     description = load_robot_description(robot)
     offsets = np.random.default_rng(1).normal(0.0, 0.01, size=(len(description.legs), 3))
     setup = base.with_estimates(ParallelRobotModel(with_shifted_base_points(description, offsets)))
@@ -40,7 +40,7 @@ def test_simulation_confirms_the_predicted_limit(robot, latency):
             latency_frames=latency,
             frame_rate_hz=1.0 / period,
         )
-        s = simulate(Scenario(robot=robot, duration=120 * period), sampled).summary
+        s = simulate(sampled.updated({"run.duration": 120 * period})).summary
         errors[factor] = (s, s["final_translation_error_m"] + s["final_rotation_error_rad"])
     initial = (
         errors[0.95][0]["initial_translation_error_m"]

@@ -17,7 +17,14 @@ from drake_servo.analysis.linearization import (
     sorted_eigenvalues,
 )
 from drake_servo.analysis.simulation import simulate
-from drake_servo.diagrams.scenario import Scenario, ScenarioError, check_pose, make_setup
+from drake_servo.diagrams.scenario import (
+    LawConfig,
+    RunConfig,
+    Scenario,
+    ScenarioError,
+    check_pose,
+    resolve,
+)
 from drake_servo.diagrams.servo import build_servo_diagram
 from drake_servo.math.pose import pose_error, pose_from_xyz_rpy, xyz_rpy_from_pose
 from drake_servo.math.rotation import rotation_from_theta_u, theta_u_from_rotation
@@ -46,7 +53,7 @@ def log_slope_near_goal(result) -> float:
 
 @pytest.mark.parametrize("gain", [1.0, 2.5])
 def test_default_start_converges_exponentially(gain):
-    result = simulate(Scenario(gain=gain))
+    result = simulate(Scenario(law=LawConfig(gain=gain)))
     s = result.summary
     assert s["failure"] is None
     assert s["simulated_time_s"] == pytest.approx(15.0 / gain)
@@ -93,7 +100,7 @@ def test_random_starts_converge(gough_setup):
 
 @pytest.mark.parametrize("gain", [0.5, 1.0, 3.0])
 def test_linearization_with_exact_estimates_is_minus_gain(gain):
-    setup = make_setup(Scenario(gain=gain))
+    setup = resolve(Scenario(law=LawConfig(gain=gain)))
     result = linearize_at_goal(setup)
     assert result.state_dimension == 6
     assert len(result.eigenvalues) == 6
@@ -125,7 +132,7 @@ def test_simulation_agrees_with_linear_verdict(gough_setup):
     stable = perturbed_base_points(gough_setup, scale=0.02, seed=3)
     margin = linearize_at_goal(stable).margin
     assert margin < -0.2
-    s = simulate(Scenario(duration=15.0 / -margin), setup=stable).summary
+    s = simulate(stable.updated({"run.duration": 15.0 / -margin})).summary
     assert s["failure"] is None
     assert s["final_translation_error_m"] < 1e-5 and s["final_rotation_error_rad"] < 1e-5
 
@@ -142,7 +149,9 @@ def test_simulation_agrees_with_linear_verdict(gough_setup):
     )
     start = unstable.goal + 1e-4 * direction / np.linalg.norm(direction)
     duration = min(3.0 / linear.margin, 60.0)
-    s = simulate(Scenario(duration=duration), setup=dc.replace(unstable, start=start)).summary
+    s = simulate(
+        unstable.updated({"run.duration": duration, "start": start.tolist()})
+    ).summary
     assert not s["converged"]
     initial = s["initial_translation_error_m"] + s["initial_rotation_error_rad"]
     final = s["final_translation_error_m"] + s["final_rotation_error_rad"]
@@ -151,16 +160,16 @@ def test_simulation_agrees_with_linear_verdict(gough_setup):
 
 def test_unreachable_start_is_a_clear_error():
     with pytest.raises(UnreachablePoseError, match=r"start .* unreachable: leg"):
-        make_setup(Scenario(start=[0.0, 0.0, 0.9, 0.0, 0.0, 0.0]))
+        resolve(Scenario(start=[0.0, 0.0, 0.9, 0.0, 0.0, 0.0]))
 
 
 def test_bad_pose_vectors_and_laws_are_clear_errors():
     with pytest.raises(ScenarioError, match="expected 6 finite numbers"):
-        make_setup(Scenario(start=[0.0, 0.0, 0.45]))
+        resolve(Scenario(start=[0.0, 0.0, 0.45]))
     with pytest.raises(ScenarioError, match="unknown law"):
-        make_setup(Scenario(law="pose-fast"))
+        resolve(Scenario(law=LawConfig(name="pose-fast")))
     with pytest.raises(ScenarioError, match="gain: expected a finite number > 0"):
-        make_setup(Scenario(gain=0.0))
+        resolve(Scenario(law=LawConfig(gain=0.0)))
 
 
 def test_singular_goal_is_a_clear_error(tmp_path):
@@ -172,7 +181,7 @@ def test_singular_goal_is_a_clear_error(tmp_path):
     robot = tmp_path / "parallel-legs.yaml"
     robot.write_text("\n".join(lines).replace("range: [0.36, 0.64]", "range: [0.3, 0.7]"))
     with pytest.raises(SingularConfigurationError, match="singular configuration"):
-        make_setup(Scenario(robot=str(robot)))
+        resolve(Scenario(robot=str(robot)))
 
 
 def test_plant_refuses_a_singular_configuration(gough_setup):
@@ -193,15 +202,15 @@ def with_principal_point_shifted(setup, pixels: float, left: float = 0.0):
     K[1, 2] -= pixels
     K[0, 2] -= left
     camera = dc.replace(setup.camera, K=K)
-    return dc.replace(setup, camera=camera, estimated_camera=camera)
+    return setup.with_camera(camera)
 
 
 def test_a_leg_leaving_the_image_mid_run_is_dropped_and_the_loop_converges():
     """Legs 3 and 4's platform ends leave the top of the image as the platform goes down to
     z = 0.42 m: the controller goes on with the other four legs (issue 4, lost features)."""
     scenario = Scenario(goal=[0.0, 0.0, 0.42, 0.0, 0.0, 0.0])
-    setup = with_principal_point_shifted(make_setup(scenario), 225.0, 200.0)
-    result = simulate(scenario, setup)
+    setup = with_principal_point_shifted(resolve(scenario), 225.0, 200.0)
+    result = simulate(setup)
     visibility = result.logs["visibility_log"].values
     assert visibility[0].all() and not visibility[-1, [2, 3]].any()
     assert visibility[-1, [0, 1, 4, 5]].all()
@@ -214,8 +223,8 @@ def test_a_leg_leaving_the_image_mid_run_is_dropped_and_the_loop_converges():
     [("limbs", 400.0, "too few left"), ("directions", 300.0, "rank-deficient")],
 )
 def test_too_many_lost_features_stop_the_robot_and_say_why(gough_setup, law, shift, reason):
-    setup = with_principal_point_shifted(dc.replace(gough_setup, law=law), shift)
-    s = simulate(Scenario(law=law), setup).summary
+    setup = with_principal_point_shifted(gough_setup.updated({"law.name": law}), shift)
+    s = simulate(setup).summary
     assert not s["converged"]
     assert "the robot was stopped" in s["failure"] and reason in s["failure"]
     assert s["final_translation_error_m"] == pytest.approx(s["initial_translation_error_m"])
@@ -294,6 +303,6 @@ def test_camera_inside_a_leg_cylinder_is_a_clear_error(gough_setup):
 
 
 def test_a_run_over_its_wall_time_limit_stops_and_says_why():
-    s = simulate(Scenario(max_wall_time_s=1e-9)).summary
+    s = simulate(Scenario(run=RunConfig(max_wall_time_s=1e-9))).summary
     assert not s["converged"] and "s of wall time" in s["failure"], s
     assert s["simulated_time_s"] < 1.0

@@ -17,7 +17,7 @@ from drake_servo.analysis.stability_map import (
     margin_curves,
     stability_map,
 )
-from drake_servo.diagrams.scenario import Scenario, make_setup
+from drake_servo.diagrams.scenario import LawConfig, Scenario, resolve
 
 CASES = [("gough-stewart", "limbs"), ("gough-stewart", "pose"), ("par4", "limbs"), ("par4", "pose")]
 
@@ -25,7 +25,7 @@ CASES = [("gough-stewart", "limbs"), ("gough-stewart", "pose"), ("par4", "limbs"
 @pytest.mark.parametrize(("robot", "law"), CASES)
 def test_map_starts_at_minus_lambda_and_equals_the_model_prediction(robot, law):
     gain = 2.0
-    setup = make_setup(Scenario(robot=robot, law=law, gain=gain))
+    setup = resolve(Scenario(robot=robot, law=LawConfig(name=law, gain=gain)))
     for family in default_families(setup.model.leg_count):
         if not applies(family, law):
             continue
@@ -47,7 +47,7 @@ def test_map_starts_at_minus_lambda_and_equals_the_model_prediction(robot, law):
     ],
 )
 def test_model_prediction_holds_on_the_whole_spectrum(robot, law, family, direction, size):
-    setup = make_setup(Scenario(robot=robot, law=law))
+    setup = resolve(Scenario(robot=robot, law=LawConfig(name=law)))
     estimated = family.apply(setup, np.array(direction), size)
     linear = np.linalg.eigvals(linearize_at_goal(estimated).A)
     model = np.linalg.eigvals(predicted_closed_loop_matrix(estimated))
@@ -55,7 +55,7 @@ def test_model_prediction_holds_on_the_whole_spectrum(robot, law, family, direct
 
 
 def test_critical_size_separates_stable_from_unstable_margins():
-    setup = make_setup(Scenario(robot="gough-stewart", law="limbs"))
+    setup = resolve(Scenario(robot="gough-stewart", law=LawConfig(name="limbs")))
     family = camera_rotation_family()
     (curve,) = [
         c for c in margin_curves(setup, family, sizes=4, tolerance=1e-5) if c.direction == "x_C"

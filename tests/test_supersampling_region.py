@@ -15,7 +15,14 @@ from pydrake.math import RigidTransform, RotationMatrix
 from drake_servo.analysis.simulation import simulate
 from drake_servo.cli import main
 from drake_servo.diagrams.rendered import measure_target
-from drake_servo.diagrams.scenario import Scenario, ScenarioError, make_setup
+from drake_servo.diagrams.scenario import (
+    LawConfig,
+    RenderedCameraConfig,
+    RunConfig,
+    Scenario,
+    ScenarioError,
+    resolve,
+)
 from drake_servo.diagrams.servo import build_servo_diagram
 from drake_servo.features.target_detection import TargetStatus
 from drake_servo.math.pose import pose_error
@@ -126,18 +133,26 @@ def test_supersampling_region_defaults_to_where_the_law_measures():
     pose is NaN (not measured), a rendered pose-law loop no limb extractor and NaN limbs; the
     omni camera supersamples whole; bad regions are refused."""
     rendered_setup = {
-        law: make_setup(Scenario(law=law, camera="rendered")) for law in ("limbs", "pose")
+        law: resolve(Scenario(law=LawConfig(name=law), camera=RenderedCameraConfig()))
+        for law in ("limbs", "pose")
     }
     assert rendered_setup["pose"].supersampling_region == "target"
     assert rendered_setup["limbs"].supersampling_region == "image"
-    omni = make_setup(Scenario(robot="gough-stewart-omni", law="pose", camera="rendered"))
+    omni = resolve(
+        Scenario(
+            robot="gough-stewart-omni", law=LawConfig(name="pose"), camera=RenderedCameraConfig()
+        )
+    )
     assert omni.supersampling_region == "image"
     with pytest.raises(ScenarioError, match="applies to a pinhole camera"):
-        make_setup(
-            Scenario(robot="gough-stewart-omni", camera="rendered", supersampling_region="target")
+        resolve(
+            Scenario(
+                robot="gough-stewart-omni",
+                camera=RenderedCameraConfig(supersampling_region="target"),
+            )
         )
     with pytest.raises(ScenarioError, match="unknown supersampling region"):
-        make_setup(Scenario(camera="rendered", supersampling_region="legs"))
+        resolve(Scenario(camera=RenderedCameraConfig(supersampling_region="legs")))
 
     diagram = build_servo_diagram(rendered_setup["limbs"], with_loggers=False)
     assert not diagram.HasSubsystemNamed("target_estimator")
@@ -160,7 +175,9 @@ def test_supersampling_region_defaults_to_where_the_law_measures():
 def test_a_rendered_pose_law_logs_the_legs_in_view():
     """The rendered pose law tracks no leg: its visibility log is whether each leg is in view
     (the analytic camera's), and its run measures the target each frame."""
-    scenario = Scenario(law="pose", camera="rendered", duration=0.2)
+    scenario = Scenario(
+        law=LawConfig(name="pose"), camera=RenderedCameraConfig(), run=RunConfig(duration=0.2)
+    )
     result = simulate(scenario)
     assert result.summary["failure"] is None, result.summary
     assert result.logs["visibility_log"].values.shape[1] == 6
@@ -194,4 +211,4 @@ def test_the_automatic_engine_is_gl_only_where_an_x_display_runs(monkeypatch, tm
     with pytest.raises(ValueError, match="unknown renderer"):
         engines.resolve_render_engine("optix")
     monkeypatch.delenv("DISPLAY")
-    assert make_setup(Scenario(camera="rendered")).renderer == "vtk"
+    assert resolve(Scenario(camera=RenderedCameraConfig())).renderer == "vtk"

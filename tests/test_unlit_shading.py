@@ -15,7 +15,14 @@ import pytest
 
 from drake_servo.analysis.simulation import simulate
 from drake_servo.cli import main
-from drake_servo.diagrams.scenario import Scenario, ScenarioError, make_setup
+from drake_servo.diagrams.scenario import (
+    LawConfig,
+    RenderedCameraConfig,
+    RunConfig,
+    Scenario,
+    ScenarioError,
+    resolve,
+)
 from drake_servo.rendering.scene import (
     BASE_PLATE_LABEL,
     DEFAULT_APPEARANCE,
@@ -69,9 +76,9 @@ def test_an_unlit_pixel_is_the_diffuse_colour_of_the_surface_seen_there():
 
 def test_unknown_or_omnidirectional_unlit_shading_is_refused_in_one_line(capsys):
     with pytest.raises(ScenarioError, match="unknown shading 'flat'"):
-        make_setup(Scenario(camera="rendered", shading="flat"))
+        resolve(Scenario(camera=RenderedCameraConfig(shading="flat")))
     with pytest.raises(ScenarioError, match="applies to a pinhole camera"):
-        make_setup(Scenario(robot="gough-stewart-omni", camera="rendered", shading="unlit"))
+        resolve(Scenario(robot="gough-stewart-omni", camera=RenderedCameraConfig(shading="unlit")))
     assert main(["simulate", "--shading", "unlit"]) != 0
     assert "--shading applies to --camera rendered only" in capsys.readouterr().err
 
@@ -80,7 +87,11 @@ def test_unknown_or_omnidirectional_unlit_shading_is_refused_in_one_line(capsys)
 def test_unlit_rendered_loops_reach_the_goal(law):
     """The Gough-Stewart's limb and pose laws through unlit images (supersampling 2 where each
     law measures) end within the rendered loops' criterion, 1 mm and 0.1° (λ = 2.5, 5 s)."""
-    scenario = Scenario(law=law, camera="rendered", shading="unlit", gain=2.5, duration=5.0)
+    scenario = Scenario(
+        law=LawConfig(name=law, gain=2.5),
+        camera=RenderedCameraConfig(shading="unlit"),
+        run=RunConfig(duration=5.0),
+    )
     s = simulate(scenario).summary
     assert s["failure"] is None and s["shading"] == "unlit", s
     assert s["final_translation_error_m"] < 1e-3, s

@@ -14,7 +14,7 @@ import dataclasses as dc
 import numpy as np
 
 from drake_servo.analysis.simulation import OUTCOMES, simulate
-from drake_servo.diagrams.scenario import Scenario, ServoSetup, check_pose
+from drake_servo.diagrams.scenario import RunConfig, ServoSetup, check_pose
 
 
 @dc.dataclass
@@ -66,14 +66,10 @@ def convergence_domain(
     results = []
     for radius in radii:
         for offset in shell_starts(setup, radius, starts_per_shell, rng, angle_per_metre):
-            scenario = Scenario(
-                robot=setup.robot,
-                law=setup.law,
-                duration=duration,
-                tolerance=tolerance,
-                feature_tolerance=feature_tolerance,
+            run = RunConfig(
+                duration=duration, tolerance=tolerance, feature_tolerance=feature_tolerance
             )
-            result = simulate(scenario, dc.replace(setup, start=setup.goal + offset))
+            result = simulate(setup.updated({"run": run, "start": (setup.goal + offset).tolist()}))
             s = result.summary
             results.append(
                 StartOutcome(

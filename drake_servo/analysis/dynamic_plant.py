@@ -13,7 +13,15 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
 from drake_servo.analysis.simulation import SimulationResult, simulate
-from drake_servo.diagrams.scenario import Scenario, ServoSetup, make_setup
+from drake_servo.diagrams.scenario import (
+    DynamicPlantConfig,
+    KinematicPlantConfig,
+    LawConfig,
+    RunConfig,
+    Scenario,
+    ServoSetup,
+    resolve,
+)
 from drake_servo.dynamics.plant import DynamicPlant
 from drake_servo.robots.description import FrictionDescription
 from drake_servo.robots.model import ParallelRobotModel, UnreachablePoseError
@@ -81,8 +89,9 @@ def pose_deviation(kinematic: SimulationResult, dynamic: SimulationResult) -> tu
 def both_plants(scenario: Scenario) -> dict:
     """``scenario`` on the kinematic and on the dynamic plant: the pose deviation, the dynamic
     run's summary and both wall times."""
-    kinematic = simulate(dc.replace(scenario, plant="kinematic"))
-    dynamic = simulate(dc.replace(scenario, plant="dynamic"))
+    dynamic_plant = scenario.plant if scenario.dynamic else DynamicPlantConfig()
+    kinematic = simulate(scenario.updated({"plant": KinematicPlantConfig()}))
+    dynamic = simulate(scenario.updated({"plant": dynamic_plant}))
     translation, rotation = pose_deviation(kinematic, dynamic)
     return {
         "deviation_m": translation,
@@ -99,7 +108,7 @@ def with_dynamics(setup: ServoSetup, **changes) -> ServoSetup:
     the dynamic plant over parameters that the robot file fixes."""
     model = copy.copy(setup.model)
     model.dynamics = dc.replace(setup.model.dynamics, **changes)
-    return dc.replace(setup, model=model)
+    return setup.with_model(model)
 
 
 def scaled_friction(friction: FrictionDescription, factor: float) -> FrictionDescription:
@@ -128,7 +137,7 @@ def friction_run(
     drive: str = "file",
     friction_factor: float = 1.0,
     duration: float = 15.0,
-) -> tuple[Scenario, ServoSetup]:
+) -> ServoSetup:
     """A run of the friction study on the dynamic plant: ``law`` at ``gain`` (a number, or
     "adaptive": THESIS_ADAPTIVE_GAIN), the pose law without joint sensors as in the thesis's
     Tab. 2.5, the robot file's friction times ``friction_factor``, its drive ("file") or a
@@ -136,18 +145,20 @@ def friction_run(
     adaptive = gain == "adaptive"
     scenario = Scenario(
         robot=robot,
-        law=law,
-        gain=1.0 if adaptive else float(gain),
-        adaptive_gain=list(THESIS_ADAPTIVE_GAIN) if adaptive else [],
-        duration=duration,
-        plant="dynamic",
-        joint_sensors=law != "pose",
+        law=LawConfig(
+            name=law,
+            gain=1.0 if adaptive else float(gain),
+            adaptive_gain=list(THESIS_ADAPTIVE_GAIN) if adaptive else [],
+            joint_sensors=law != "pose",
+        ),
+        plant=DynamicPlantConfig(),
+        run=RunConfig(duration=duration),
     )
-    setup = make_setup(scenario)
+    setup = resolve(scenario)
     dynamics = setup.model.dynamics
     changes = {"friction": scaled_friction(dynamics.friction, friction_factor)}
     if drive == "P velocity loop":
         changes["joint_loop"] = dc.replace(
             dynamics.joint_loop, proportional_gain=P_LOOP_GAIN, integral_gain=0.0
         )
-    return scenario, with_dynamics(setup, **changes)
+    return with_dynamics(setup, **changes)

@@ -21,7 +21,13 @@ import numpy as np
 from pydrake.systems.analysis import InitializeParams, Simulator
 
 from drake_servo.analysis.sampled import largest_stable_gain_period
-from drake_servo.diagrams.scenario import ScenarioError, ServoSetup
+from drake_servo.diagrams.scenario import (
+    AnalyticCameraConfig,
+    DynamicPlantConfig,
+    KinematicPlantConfig,
+    ScenarioError,
+    ServoSetup,
+)
 from drake_servo.diagrams.servo import build_servo_diagram
 
 SETTLE_FRAMES = 3  # frames simulated at the goal before the map is taken (the holds fill up)
@@ -102,8 +108,12 @@ def frame_map(setup: ServoSetup) -> FrameMap:
             "the dynamic loop's stability is taken with the analytic camera, a constant gain and "
             "no noise"
         )
-    setup = dc.replace(
-        setup, start=setup.goal, plant="dynamic", friction=False, sampled_camera=True
+    setup = setup.updated(
+        {
+            "start": setup.goal.tolist(),
+            "plant": DynamicPlantConfig(friction=False),
+            "camera": AnalyticCameraConfig(sampled=True),
+        }
     )
     diagram = build_servo_diagram(setup, with_loggers=False)
     simulator = Simulator(diagram)
@@ -142,7 +152,7 @@ def largest_stable_gain(setup: ServoSetup, tolerance: float = 1e-3) -> DynamicSt
     spectral radius (relative ``tolerance``). At λ = 0 the loops' integrals are neutral
     (radius 1): the search starts at λ = 1."""
     jacobians = {
-        gain: frame_map(dc.replace(setup, gain=gain, adaptive_gain=())).jacobian()
+        gain: frame_map(setup.updated({"law.gain": gain, "law.adaptive_gain": []})).jacobian()
         for gain in (1.0, 2.0)
     }
     slope = jacobians[2.0] - jacobians[1.0]
@@ -169,14 +179,14 @@ def simulated_growth(setup: ServoSetup, gain: float, frames: int = 120, offset: 
     (below 1: decaying, the loop is stable); inf when the error passes 20 offsets (diverging)."""
     start = np.array(setup.goal, dtype=float)
     start[0] += offset
-    setup = dc.replace(
-        setup,
-        start=start,
-        gain=gain,
-        adaptive_gain=(),
-        plant="dynamic",
-        friction=False,
-        sampled_camera=True,
+    setup = setup.updated(
+        {
+            "start": start.tolist(),
+            "law.gain": gain,
+            "law.adaptive_gain": [],
+            "plant": DynamicPlantConfig(friction=False),
+            "camera": AnalyticCameraConfig(sampled=True),
+        }
     )
     diagram = build_servo_diagram(setup, with_loggers=False)
     plant = diagram.GetSubsystemByName("plant")
@@ -202,7 +212,10 @@ def stability_check(setup: ServoSetup) -> dict:
     (analysis.sampled) and against simulation at 0.9 and 1.1 times the predicted λ."""
     predicted = largest_stable_gain(setup)
     kinematic = largest_stable_gain_period(
-        dc.replace(setup, plant="kinematic", sampled_camera=True), setup.latency_frames
+        setup.updated(
+            {"plant": KinematicPlantConfig(), "camera": AnalyticCameraConfig(sampled=True)}
+        ),
+        setup.latency_frames,
     )
     return {
         "robot": setup.robot,

@@ -14,6 +14,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from drake_servo.analysis.simulation import SimulationResult
+from drake_servo.diagrams.scenario import LawConfig
 
 FIGURE_NAMES = (
     "feature_errors",
@@ -328,9 +329,9 @@ def sample_parameter_errors(results, study):
     import pandas as pd
     from pydrake.math import RigidTransform, RotationMatrix
 
-    from drake_servo.diagrams.scenario import Scenario, make_setup
+    from drake_servo.diagrams.scenario import Scenario, resolve
 
-    camera = make_setup(Scenario(robot=study.robot, law=study.law)).camera
+    camera = resolve(Scenario(robot=study.robot, law=LawConfig(name=study.law))).camera
     rows = {}
     for index, inputs in results["inputs"].items():
         inputs = json.loads(inputs) if isinstance(inputs, str) else inputs

@@ -35,8 +35,9 @@ from drake_servo.diagrams.scenario import (
     Scenario,
     ScenarioError,
     check_pose,
-    make_setup,
+    resolve,
 )
+from drake_servo.errors import InputError
 from drake_servo.features.limb_tracking import LegStatus
 from drake_servo.features.limbs import limb_noise_rotations
 from drake_servo.features.omni_limb_tracking import measure_sphere_limbs, predicted_sphere_limbs
@@ -54,7 +55,7 @@ METHODS = ("pose-joint", "joint-invariant", "nacelle")
 OFFSET_MODELS = ("thesis", "free")
 
 
-class IdentificationError(ValueError):
+class IdentificationError(InputError):
     """Data that cannot identify the parameters (too few or degenerate configurations)."""
 
 
@@ -64,7 +65,7 @@ def design_configurations(setup, count: int, spread_m: float, spread_rad: float,
     rng = np.random.default_rng(seed)
     dof = setup.model.dof
     scale = np.r_[np.full(3, spread_m), np.full(dof - 3, spread_rad)]
-    pose_setup = dc.replace(setup, law="pose")
+    pose_setup = setup.updated({"law.name": "pose"})
     configurations = []
     for _ in range(1000 * count):
         x = setup.goal + rng.uniform(-1.0, 1.0, dof) * scale
@@ -560,7 +561,7 @@ def calibrate(
         raise ScenarioError(f"unknown method {method!r}; available: {', '.join(METHODS)}")
     if offset_model not in OFFSET_MODELS:
         raise ScenarioError(f"unknown offset model {offset_model!r}: {', '.join(OFFSET_MODELS)}")
-    setup = make_setup(Scenario(robot=robot))
+    setup = resolve(Scenario(robot=robot))
     model, camera = setup.model, setup.camera
     if method == "nacelle":
         if model.nacelle.kind not in ("rotating_link", "rack_and_pinion") or not nacelle_pairs(

@@ -12,8 +12,9 @@ from pydrake.systems.primitives import Linearize
 
 from drake_servo.diagrams.scenario import ScenarioError, ServoSetup, stacked_setup
 from drake_servo.diagrams.servo import build_servo_diagram, servo_task
+from drake_servo.features.laws import leg_rows
 from drake_servo.features.limbs import leg_directions_from_limbs
-from drake_servo.features.tasks import Measurements, leg_rows
+from drake_servo.features.tasks import Measurements
 from drake_servo.math.scalar import left_pseudo_inverse
 from drake_servo.systems.camera import analytic_image_limbs, analytic_target_pose
 from drake_servo.systems.estimation import TWIST_ORIGIN_C
@@ -104,7 +105,7 @@ def goal_state_matrices(setups: list[ServoSetup], step: float = STATE_MATRIX_STE
     :func:`linearize_at_goal` (tests/test_montecarlo.py, and on a random subsample of every
     Monte Carlo study). Only for continuous loops: a sampled or delayed camera has discrete
     state (ScenarioError)."""
-    batch = stacked_setup([dc.replace(setup, limb_noise_deg=0.0) for setup in setups])
+    batch = stacked_setup([setup.updated({"noise.limb_noise_deg": 0.0}) for setup in setups])
     diagram = build_servo_diagram(batch, with_loggers=False)
     context = diagram.CreateDefaultContext()
     count, dof = len(setups), batch.model.dof

@@ -31,11 +31,16 @@ from drake_servo.analysis.linearization import goal_state_matrices, linearize_at
 from drake_servo.analysis.pools import process_pool, stop_pool
 from drake_servo.analysis.simulation import OUTCOMES, SimulationResult, simulate, simulate_batch
 from drake_servo.diagrams.scenario import (
+    DynamicPlantConfig,
+    KinematicPlantConfig,
+    LawConfig,
+    NoiseConfig,
+    RunConfig,
     Scenario,
     ScenarioError,
     ServoSetup,
     check_pose,
-    make_setup,
+    resolve,
 )
 from drake_servo.math.pose import pose_error, pose_from_coordinates
 from drake_servo.robots.camera import PinholeCamera
@@ -124,20 +129,22 @@ class MonteCarloStudy:
         """The scenario every sample runs (before its own start, noise seed and estimates)."""
         return Scenario(
             robot=self.robot,
-            law=self.law,
-            gain=self.gain,
-            duration=self.duration,
-            tolerance=self.tolerance,
-            joint_sensors=self.joint_sensors,
-            legs=self.legs,
-            limb_noise_deg=self.limb_noise_deg,
-            max_wall_time_s=self.max_wall_time_s,
-            plant=self.plant,
-            friction=self.friction,
-            simulator=SimulatorConfig(
-                integration_scheme="runge_kutta5",
-                accuracy=self.accuracy,
-                max_step_size=self.max_step_size,
+            law=LawConfig(
+                name=self.law, gain=self.gain, joint_sensors=self.joint_sensors, legs=self.legs
+            ),
+            plant=DynamicPlantConfig(friction=self.friction)
+            if self.plant == "dynamic"
+            else KinematicPlantConfig(),
+            noise=NoiseConfig(limb_noise_deg=self.limb_noise_deg),
+            run=RunConfig(
+                duration=self.duration,
+                tolerance=self.tolerance,
+                max_wall_time_s=self.max_wall_time_s,
+                simulator=SimulatorConfig(
+                    integration_scheme="runge_kutta5",
+                    accuracy=self.accuracy,
+                    max_step_size=self.max_step_size,
+                ),
             ),
         )
 
@@ -170,7 +177,7 @@ def _reference_setup(study: MonteCarloStudy) -> ServoSetup:
 
 @functools.lru_cache(maxsize=8)
 def _setup_of_study(study_json: str) -> ServoSetup:
-    return make_setup(_study_from_json(study_json).scenario())
+    return resolve(_study_from_json(study_json).scenario())
 
 
 def sample_inputs(study: MonteCarloStudy, index: int) -> dict:
@@ -217,7 +224,7 @@ def _drake_margin(setup: ServoSetup, row: dict) -> float:
     """Drake's Linearize of the sample's own loop (noise off); NaN, with the reason in
     ``row["margin_failure"]``, when it fails."""
     try:
-        return linearize_at_goal(dc.replace(setup, limb_noise_deg=0.0)).margin
+        return linearize_at_goal(setup.updated({"noise.limb_noise_deg": 0.0})).margin
     except (Exception, SystemExit) as error:  # docs/conventions.md §Linearize failures
         row["margin_failure"] = str(error)
         return float("nan")
@@ -247,11 +254,10 @@ def run_batch(study_json: str, indices: list[int], batch: bool = True) -> list[d
     Linearize. The batches are fixed by the indices, so each sample's method is too. On the
     dynamic plant each sample runs alone and its margin is its kinematic loop's (Linearize)."""
     study = _study_from_json(study_json)
-    scenario = study.scenario()
     inputs = [sample_inputs(study, index) for index in indices]
     setups = [sample_setup(study, sample) for sample in inputs]
     batch = batch and study.plant == "kinematic"  # one MultibodyPlant per sample
-    kinematic = [dc.replace(setup, plant="kinematic") for setup in setups]
+    kinematic = [setup.updated({"plant": KinematicPlantConfig()}) for setup in setups]
     margins = _batch_margins(kinematic) if len(setups) > 1 and batch else None
     rows = []
     for k, (index, sample, setup) in enumerate(zip(indices, inputs, kinematic, strict=True)):
@@ -260,10 +266,7 @@ def run_batch(study_json: str, indices: list[int], batch: bool = True) -> list[d
             row["drake_linearize_margin"] = _drake_margin(setup, row)
         row["linearized_margin"] = row["drake_linearize_margin"] if margins is None else margins[k]
         rows.append(row)
-    if batch:
-        results = simulate_batch(scenario, setups)
-    else:
-        results = [simulate(scenario, setup) for setup in setups]
+    results = simulate_batch(setups) if batch else [simulate(setup) for setup in setups]
     for row, result in zip(rows, results, strict=True):
         summary = result.summary
         row.update(
@@ -282,10 +285,8 @@ def run_batch(study_json: str, indices: list[int], batch: bool = True) -> list[d
 def sample_setup(study: MonteCarloStudy, inputs: dict) -> ServoSetup:
     """The set-up of a sample: the study's, with the sample's start, noise seed and estimates.
     (The start was checked, reachable, regular and seen, by sample_inputs on the same set-up.)"""
-    setup = dc.replace(
-        _reference_setup(study),
-        start=np.asarray(inputs["start"], dtype=float),
-        noise_seed=inputs["noise_seed"],
+    setup = _reference_setup(study).updated(
+        {"start": list(inputs["start"]), "noise.seed": int(inputs["noise_seed"])}
     )
     model_hat = ParallelRobotModel(
         with_shifted_base_points(_description(study.robot), inputs["base_point_offsets_B"])

@@ -17,7 +17,7 @@ import numpy as np
 
 from drake_servo.analysis.linearization import true_interaction_matrix
 from drake_servo.diagrams.scenario import ScenarioError, ServoSetup
-from drake_servo.features.tasks import leg_rows
+from drake_servo.features.laws import leg_rows
 from drake_servo.math.pose import COORDINATE_NAMES
 from drake_servo.systems.estimation import TWIST_ORIGIN_C
 

@@ -23,7 +23,16 @@ from drake_servo.analysis.simulation import (
     simulate,
     time_to_converge,
 )
-from drake_servo.diagrams.scenario import Scenario, make_setup
+from drake_servo.diagrams.scenario import (
+    AnalyticCameraConfig,
+    DynamicPlantConfig,
+    KinematicPlantConfig,
+    LawConfig,
+    RunConfig,
+    SamplingConfig,
+    Scenario,
+    resolve,
+)
 from drake_servo.features.limb_tracking import DEFAULT_PARAMETERS, tracking_reach
 from drake_servo.features.target_detection import (
     DotDetectionParameters,
@@ -113,17 +122,16 @@ def speed_run(
     gain = gain_period * frame_rate_hz
     scenario = Scenario(
         robot=robot,
-        law=law,
-        gain=gain,
-        plant=plant,
-        friction=friction,
-        sampled_camera=True,
-        frame_rate_hz=frame_rate_hz,
-        latency_frames=latency_frames,
-        duration=max(15.0 / gain, MIN_DURATION),
+        law=LawConfig(name=law, gain=gain),
+        plant=DynamicPlantConfig(friction=friction)
+        if plant == "dynamic"
+        else KinematicPlantConfig(),
+        camera=AnalyticCameraConfig(sampled=True),
+        sampling=SamplingConfig(frame_rate_hz=frame_rate_hz, latency_frames=latency_frames),
+        run=RunConfig(duration=max(15.0 / gain, MIN_DURATION)),
     )
-    setup = make_setup(scenario)
-    result = simulate(scenario, setup)
+    setup = resolve(scenario)
+    result = simulate(setup)
     summary = result.summary
     log = result.logs["pose_log"]
     errors = pose_errors(log.values, setup.goal, setup.model.dof)

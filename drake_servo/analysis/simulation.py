@@ -12,14 +12,7 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import EventStatus
 
 from drake_servo.analysis.observability import require_observable
-from drake_servo.diagrams.scenario import (
-    Scenario,
-    ServoSetup,
-    convergence_tolerance,
-    default_duration,
-    make_setup,
-    stacked_setup,
-)
+from drake_servo.diagrams.scenario import Scenario, ServoSetup, resolve, stacked_setup
 from drake_servo.diagrams.servo import build_servo_diagram, logged_signals
 from drake_servo.math.pose import pose_error, pose_from_coordinates, rotation_of_coordinates
 from drake_servo.math.rotation import theta_u_from_rotation
@@ -127,13 +120,12 @@ def _failure_monitor(
 
 
 def simulate(
-    scenario: Scenario,
-    setup: ServoSetup | None = None,
+    loop: Scenario | ServoSetup,
     meshcat=None,
     recording: FrameRecording | None = None,
     progress: Callable[[float, float], None] | None = None,
 ) -> SimulationResult:
-    """Run the closed loop of ``scenario`` (or of an already resolved ``setup``) and summarise it;
+    """Run the closed loop of a scenario (resolved first) or of a set-up and summarise it;
     with a ``meshcat``, draw it live and keep the recording there; with a ``recording`` (rendered
     camera), keep frames with the measured features (visualization.camera_frames); with a
     ``progress``, call it with (simulated time, duration) at every step (drake_servo.progress).
@@ -141,16 +133,17 @@ def simulate(
     A run that meets a singular configuration, loses a leg from the image or leaves a stroke
     stops there; the summary then says why (``failure``) and keeps the logs up to that time.
     """
-    setup = setup or make_setup(scenario)
+    setup = resolve(loop) if isinstance(loop, Scenario) else loop
+    scenario = setup.scenario
     require_observable(setup)
-    duration = default_duration(scenario)
+    duration = setup.duration
     diagram = build_servo_diagram(setup, meshcat=meshcat, recording=recording)
     simulator = Simulator(diagram)
-    ApplySimulatorConfig(scenario.simulator, simulator)
+    ApplySimulatorConfig(scenario.run.simulator, simulator)
     failure: list[str] = []
     report = None if progress is None else (lambda t: progress(t, duration))
     simulator.set_monitor(
-        _failure_monitor(diagram, setup, failure, scenario.max_wall_time_s, report)
+        _failure_monitor(diagram, setup, failure, scenario.run.max_wall_time_s, report)
     )
 
     wall_start = time.perf_counter()
@@ -180,7 +173,7 @@ def simulate(
         simulator.get_num_steps_taken(),
         failure[-1] if failure else None,
     )
-    return _result(scenario, setup, _logs(diagram, context, setup), run, recorded)
+    return _result(setup, _logs(diagram, context, setup), run, recorded)
 
 
 @dc.dataclass
@@ -202,8 +195,9 @@ def _logs(diagram, context, setup: ServoSetup) -> dict[str, SignalLog]:
 
 
 def _result(
-    scenario: Scenario, setup: ServoSetup, logs: dict[str, SignalLog], run: _Run, recorded: dict
+    setup: ServoSetup, logs: dict[str, SignalLog], run: _Run, recorded: dict
 ) -> SimulationResult:
+    scenario = setup.scenario
     pose_log = logs["pose_log"]
     dof = setup.model.dof
     errors = pose_errors(pose_log.values, setup.goal, dof)
@@ -211,7 +205,7 @@ def _result(
         pose_from_coordinates(setup.start, dof), pose_from_coordinates(setup.goal, dof)
     )
     final = errors[-1]
-    tolerance = convergence_tolerance(scenario)
+    tolerance = setup.tolerance
     converged = run.failure is None and bool(np.all(final <= tolerance))
     feature_error = float(np.linalg.norm(logs["feature_error_log"].values[-1]))
     summary = {
@@ -243,7 +237,7 @@ def _result(
             converged,
             run.failure,
             feature_error,
-            tolerance if scenario.feature_tolerance is None else scenario.feature_tolerance,
+            tolerance if scenario.run.feature_tolerance is None else scenario.run.feature_tolerance,
         ),
         "time_to_converge_s": (
             time_to_converge(pose_log.times, errors, tolerance) if converged else None
@@ -270,10 +264,10 @@ MAX_BATCH_RESTARTS = 8
 HOLDER_TRIAL_STEP = 1e-3
 
 
-def simulate_batch(scenario: Scenario, setups: list[ServoSetup]) -> list[SimulationResult]:
+def simulate_batch(setups: list[ServoSetup]) -> list[SimulationResult]:
     """Run the loops of set-ups that differ only in their estimates, starts and noise seeds
     together: one diagram whose blocks evaluate every loop at once (diagrams.scenario.
-    stacked_setup), integrated with ``scenario.simulator``; one result per set-up, as
+    stacked_setup), integrated with their scenario's simulator; one result per set-up, as
     :func:`simulate` gives it within the integrator's accuracy (the batch takes the steps of its
     most demanding loop, so each loop is integrated at least as accurately as alone).
 
@@ -283,13 +277,13 @@ def simulate_batch(scenario: Scenario, setups: list[ServoSetup]) -> list[Simulat
     without it; and every loop of a batch that met another error or the wall-time limit.
     """
     if len(setups) == 1:
-        return [simulate(scenario, setups[0])]
+        return [simulate(setups[0])]
     require_observable(setups[0])  # the true geometry's property, shared by the batch
     wall_start = time.perf_counter()
     members = list(range(len(setups)))
     together: list[SimulationResult | None] = []
     for _ in range(MAX_BATCH_RESTARTS + 1):
-        ran = _simulate_together(scenario, [setups[k] for k in members], wall_start)
+        ran = _simulate_together([setups[k] for k in members], wall_start)
         if ran is None:  # no loop to blame: every loop alone
             break
         if isinstance(ran, list):
@@ -299,11 +293,11 @@ def simulate_batch(scenario: Scenario, setups: list[ServoSetup]) -> list[Simulat
         if len(members) <= 1:
             break
     by_member = dict(zip(members, together, strict=False))
-    return [by_member.get(k) or simulate(scenario, setups[k]) for k in range(len(setups))]
+    return [by_member.get(k) or simulate(setups[k]) for k in range(len(setups))]
 
 
 def _simulate_together(
-    scenario: Scenario, setups: list[ServoSetup], wall_start: float
+    setups: list[ServoSetup], wall_start: float
 ) -> list[SimulationResult | None] | set[int] | None:
     """One batched run of ``setups``: per loop its result, or None where it must run alone (its
     controller stopped it); or the loops to take out (joints out of range, a singular
@@ -311,9 +305,10 @@ def _simulate_together(
     count = len(setups)
     diagram = build_servo_diagram(stacked_setup(setups))
     simulator = Simulator(diagram)
-    ApplySimulatorConfig(scenario.simulator, simulator)
-    limit = scenario.max_wall_time_s
-    duration = default_duration(scenario)
+    scenario = setups[0].scenario
+    ApplySimulatorConfig(scenario.run.simulator, simulator)
+    limit = scenario.run.max_wall_time_s
+    duration = setups[0].duration
     model = setups[0].model  # the true robot, shared by the batch
     plant = diagram.GetSubsystemByName("plant")
     joints = plant.GetOutputPort("joint_positions")
@@ -358,7 +353,7 @@ def _simulate_together(
             for name, log in logs.items()
         }
         stopped = np.any(own["status_log"].values < 0.5)
-        results.append(None if stopped else _result(scenario, setup, own, run, {}))
+        results.append(None if stopped else _result(setup, own, run, {}))
     return results
 
 

@@ -8,7 +8,7 @@ import dataclasses as dc
 import numpy as np
 
 from drake_servo.analysis.simulation import simulate
-from drake_servo.diagrams.scenario import Scenario, ServoSetup, make_setup
+from drake_servo.diagrams.scenario import LawConfig, Scenario, ServoSetup, resolve
 from drake_servo.features.pose import target_pose_error
 from drake_servo.robots.camera import PinholeCamera, UnifiedCamera
 from drake_servo.robots.description import load_robot_description
@@ -82,12 +82,12 @@ class TrialReport:
 
 def run_trial(robot: str, name: str, laws: tuple[str, ...] = ()) -> TrialReport:
     """Run a trial with its own law and gain, then with each of ``laws`` at λ = 1."""
-    setup = make_setup(Scenario(robot=robot, law="pose", trial=name))
+    setup = resolve(Scenario(robot=robot, trial=name, law=LawConfig(name="pose")))
     trial = load_robot_description(robot).trials[name]
     translation, theta_u = target_error(setup, setup.start)
     runs = []
     for law, gain in [(trial.law, trial.gain), *((law, 1.0) for law in laws)]:
-        result = simulate(Scenario(robot=robot, law=law, gain=gain, trial=name))
+        result = simulate(Scenario(robot=robot, trial=name, law=LawConfig(name=law, gain=gain)))
         summary = result.summary
         twist = result.logs["twist_log"].values[-1]
         runs.append(

@@ -44,6 +44,7 @@ from pydrake.multibody.tree import (
     SpatialInertia,
 )
 
+from drake_servo.errors import InputError
 from drake_servo.robots.description import (
     DynamicsDescription,
     FrictionDescription,
@@ -57,7 +58,7 @@ ASSEMBLY_TOLERANCE = 1e-13
 ASSEMBLY_ITERATIONS = 50
 
 
-class DynamicsError(ValueError):
+class DynamicsError(InputError):
     """A robot that has no dynamic model, or one the MultibodyPlant cannot be built from."""
 
 

@@ -134,18 +134,6 @@ class PoseTask:
         return target_pose_interaction(self.error(measured)) @ A
 
 
-TASKS = {"limbs": LimbTask, "directions": DirectionTask, "pose": PoseTask}
-
-
-def leg_rows(law: str, legs) -> np.ndarray:
-    """The rows of a law's e and L that come from ``legs`` (0-based), in order (none for the
-    pose law, whose rows come from the target)."""
-    per_leg = TASKS[law].rows_per_leg
-    return np.concatenate(
-        [np.arange(i * per_leg, (i + 1) * per_leg) for i in legs] + [np.zeros(0, dtype=int)]
-    )
-
-
 @dc.dataclass(frozen=True)
 class AdaptiveGain:
     """λ(‖e‖) = λ∞ + (λ0 − λ∞) exp(−k ‖e‖) (docs/conventions.md §Adaptive gain; the thesis's

@@ -17,11 +17,10 @@ import numpy as np
 import yaml
 from pydrake.common.yaml import yaml_load_typed
 
+from drake_servo.errors import RobotFileError
+from drake_servo.validation import checked_number
+
 TRIAL_NAME = re.compile(r"[a-z0-9][a-z0-9-]*")
-
-
-class RobotFileError(ValueError):
-    """A robot file that cannot be read or describes an impossible robot."""
 
 
 @dc.dataclass
@@ -494,27 +493,15 @@ def _vector(value, size: int, field: str) -> np.ndarray:
 
 
 def _finite(value, field: str, minimum: float | None = None, maximum: float | None = None) -> float:
-    """A finite scalar field, above ``minimum`` (exclusive) and at most ``maximum`` if given."""
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        number = float("nan")
-    low = minimum is None or number > minimum
-    high = number <= (MAX_MAGNITUDE if maximum is None else maximum)
-    if isinstance(value, bool) or not (np.isfinite(number) and low and high):
-        bounds = " ".join(
-            part
-            for part in (
-                f"> {minimum:g}" if minimum is not None else "",
-                f"≤ {MAX_MAGNITUDE if maximum is None else maximum:g}",
-            )
-            if part
-        )
-        raise RobotFileError(
-            f"field {field!r}: expected a finite number{' ' + bounds if bounds else ''}, "
-            f"got {value!r}"
-        )
-    return number
+    """A finite scalar field, above ``minimum`` (exclusive) and at most ``maximum`` (default
+    MAX_MAGNITUDE)."""
+    return checked_number(
+        value,
+        f"field {field!r}",
+        above=minimum,
+        at_most=MAX_MAGNITUDE if maximum is None else maximum,
+        error=RobotFileError,
+    )
 
 
 # Larger images than this are refused (a rendered camera allocates them, supersampled).

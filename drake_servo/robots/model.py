@@ -16,6 +16,7 @@ import copy
 import numpy as np
 from pydrake.math import RigidTransform, RollPitchYaw
 
+from drake_servo.errors import SingularConfigurationError, UnreachablePoseError
 from drake_servo.math.pose import (
     rotation_from_rpy,
     rpy_from_rotation_matrix,
@@ -45,19 +46,6 @@ _ORIGIN.flags.writeable = False
 
 # Above this condition number of D_inv a configuration is treated as singular.
 SINGULAR_CONDITION_NUMBER = 1e6
-
-
-class UnreachablePoseError(ValueError):
-    """A pose that needs a joint outside its range, or that no assembly of the legs reaches."""
-
-
-class SingularConfigurationError(ValueError):
-    """A configuration where the inverse kinematic matrix D_inv is (nearly) singular; ``sample``:
-    which loop of a batch met it (None for one loop)."""
-
-    def __init__(self, message: str, sample: int | None = None) -> None:
-        super().__init__(message)
-        self.sample = sample
 
 
 def frame_arrays(X_FB) -> tuple[np.ndarray, np.ndarray]:

@@ -16,7 +16,7 @@ import numpy as np
 from pydrake.geometry import Meshcat
 
 from drake_servo.analysis.simulation import SimulationResult, simulate
-from drake_servo.diagrams.scenario import Scenario, ServoSetup
+from drake_servo.diagrams.scenario import ServoSetup
 from drake_servo.visualization.meshcat_view import (
     DEFAULT_FRAMES_PER_SECOND,
     DEFAULT_PREFIX,
@@ -75,13 +75,12 @@ def write_replay(
 
 def record_replay(
     setup: ServoSetup,
-    scenario: Scenario,
     path: str | Path,
     frames_per_second: float = DEFAULT_FRAMES_PER_SECOND,
     meshcat: Meshcat | None = None,
 ) -> SimulationResult:
-    """Simulate ``scenario`` with ``setup`` (``simulate``) and write its replay to ``path``
-    (:func:`write_replay`); returns the run's result."""
-    result = simulate(scenario, setup)
+    """Simulate ``setup`` (``simulate``) and write its replay to ``path`` (:func:`write_replay`);
+    returns the run's result."""
+    result = simulate(setup)
     write_replay(result, path, frames_per_second, meshcat)
     return result

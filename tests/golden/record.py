@@ -20,9 +20,8 @@ import shutil
 import sqlite3
 import sys
 import tempfile
-from pathlib import Path
-
 from importlib.metadata import version
+from pathlib import Path
 
 from drake_servo.cli import main
 
@@ -43,6 +42,8 @@ ROBOTS = (
 LAWS = ("limbs", "directions", "pose")
 # Keys whose values are measured on the clock or name temporary files.
 UNSTABLE_KEYS = {"wall_time_s", "samples_per_second", "db", "figures", "data", "replay"}
+# Keys the outputs gained after the recording: new fields, not changed results.
+ADDED_KEYS = {"scenario"}
 TOLERANCE = 1e-12
 PARTIAL = HERE / "montecarlo_partial.sqlite"
 MONTECARLO = ["--samples", "20", "--seed", "7", "--batch-size", "10", "--base-point-error", "0.02"]
@@ -126,7 +127,7 @@ def differences(expected, actual, where: str = "") -> list[str]:
     if isinstance(expected, dict) and isinstance(actual, dict):
         found = []
         for key in sorted(set(expected) | set(actual)):
-            if key in UNSTABLE_KEYS:
+            if key in UNSTABLE_KEYS or (key in ADDED_KEYS and key not in expected):
                 continue
             if key not in expected or key not in actual:
                 found.append(f"{where}.{key}: only in {'actual' if key in actual else 'golden'}")
@@ -170,9 +171,7 @@ def main_(argv: list[str] | None = None) -> int:
     HERE.mkdir(exist_ok=True)
     found: list[str] = []
     with tempfile.TemporaryDirectory() as folder:
-        results = {
-            name: run(argv) for name, argv in cases().items() if args.only in name
-        }
+        results = {name: run(argv) for name, argv in cases().items() if args.only in name}
         if "montecarlo".startswith(args.only) or args.only in "montecarlo":
             whole, db = montecarlo(Path(folder))
             results["montecarlo"] = whole
