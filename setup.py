@@ -4,4 +4,6 @@ package drake_servo.robot_files."""
 
 from setuptools import find_packages, setup
 
-setup(packages=[*find_packages(include=["drake_servo", "drake_servo.*"]), "drake_servo.robot_files"])
+setup(
+    packages=[*find_packages(include=["drake_servo", "drake_servo.*"]), "drake_servo.robot_files"]
+)

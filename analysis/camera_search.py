@@ -22,7 +22,7 @@ import numpy as np
 
 from drake_servo.analysis.linearization import true_interaction_matrix
 from drake_servo.analysis.trials import path_image_margin
-from drake_servo.diagrams.scenario import Scenario, resolve
+from drake_servo.diagrams.scenario import LawConfig, Scenario, resolve
 from drake_servo.robots.camera import PinholeCamera
 from drake_servo.robots.description import load_robot_description
 
@@ -61,7 +61,7 @@ def main() -> None:
     arguments.add_argument("--look-at", default="", help="x,y,z (default: the file's)")
     args = arguments.parse_args()
     description = load_robot_description(args.robot)
-    base = resolve(Scenario(robot=args.robot, law=args.law))
+    base = resolve(Scenario(robot=args.robot, law=LawConfig(name=args.law)))
     position = np.array(
         args.position.split(",") if args.position else description.camera.position_B, dtype=float
     )

@@ -16,7 +16,7 @@ from drake_servo.analysis.convergence_domain import (
     plot_convergence_domain,
 )
 from drake_servo.analysis.observability import observability
-from drake_servo.diagrams.scenario import Scenario, resolve
+from drake_servo.diagrams.scenario import LawConfig, Scenario, resolve
 from drake_servo.progress import Progress
 from drake_servo.robots.description import available_robots
 
@@ -58,7 +58,7 @@ def main() -> None:
     progress = Progress(len(cases), "robot-law pairs", "convergence domain")
     for done, (robot, law) in enumerate(cases, start=1):
         progress(done - 1)
-        setup = resolve(Scenario(robot=robot, law=law))
+        setup = resolve(Scenario(robot=robot, law=LawConfig(name=law)))
         if observability(setup).observable:
             rows.append(_row(robot, law, setup, args.starts, figures, pictures))
     progress(len(cases))

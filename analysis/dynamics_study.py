@@ -26,7 +26,15 @@ from drake_servo.analysis.dynamic_plant import both_plants, configurations_about
 from drake_servo.analysis.dynamic_stability import stability_check
 from drake_servo.analysis.pools import map_in_pool
 from drake_servo.analysis.simulation import simulate
-from drake_servo.diagrams.scenario import Scenario, resolve
+from drake_servo.diagrams.scenario import (
+    AnalyticCameraConfig,
+    DynamicPlantConfig,
+    LawConfig,
+    RunConfig,
+    SamplingConfig,
+    Scenario,
+    resolve,
+)
 from drake_servo.dynamics.multibody import robot_multibody
 from drake_servo.robots.description import available_robots, load_robot_description
 from drake_servo.robots.model import ParallelRobotModel
@@ -102,7 +110,12 @@ def run(case: tuple[str, str, str]) -> dict:
         }
     if kind == "follow":
         report = both_plants(
-            Scenario(robot=robot, law=law, gain=LOW_GAIN, duration=FOLLOW_DURATION, friction=False)
+            Scenario(
+                robot=robot,
+                law=LawConfig(name=law, gain=LOW_GAIN),
+                plant=DynamicPlantConfig(friction=False),
+                run=RunConfig(duration=FOLLOW_DURATION),
+            )
         )
         return {
             "kind": kind,
@@ -114,9 +127,18 @@ def run(case: tuple[str, str, str]) -> dict:
         }
     if kind.startswith("stability"):
         latency = int(kind.split("-")[1])
-        setup = resolve(Scenario(robot=robot, law=law, sampled_camera=True, latency_frames=latency))
+        setup = resolve(
+            Scenario(
+                robot=robot,
+                law=LawConfig(name=law),
+                camera=AnalyticCameraConfig(sampled=True),
+                sampling=SamplingConfig(latency_frames=latency),
+            )
+        )
         return {"kind": kind, **stability_check(setup)}
-    summary = simulate(Scenario(robot=robot, law=law, plant="dynamic", friction=False)).summary
+    summary = simulate(
+        Scenario(robot=robot, law=LawConfig(name=law), plant=DynamicPlantConfig(friction=False))
+    ).summary
     return {
         "kind": kind,
         "robot": robot,

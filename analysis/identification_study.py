@@ -39,7 +39,7 @@ from drake_servo.analysis.identification import (
     write_robot_file,
 )
 from drake_servo.analysis.pools import process_pool
-from drake_servo.diagrams.scenario import Scenario, resolve
+from drake_servo.diagrams.scenario import LawConfig, RunConfig, Scenario, resolve
 
 ROBOTS = {
     "pose-joint": ("gough-stewart", "space"),
@@ -92,7 +92,9 @@ def run_case(
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / "identified.yaml"
         write_robot_file(identified, report, path)
-        scenario = Scenario(robot=robot, estimated_robot=str(path), duration=LOOP_DURATION_S)
+        scenario = Scenario(
+            robot=robot, estimated_robot=str(path), run=RunConfig(duration=LOOP_DURATION_S)
+        )
         try:
             setup = resolve(scenario)
             row["margin"] = linearize_at_goal(setup).margin
@@ -519,7 +521,7 @@ def _rendered_runs(stored: dict) -> list[dict]:
 def _camera_distance(robot: str) -> float:
     """Distance (m) from the camera to what the rendered page's sentence says it measures at
     the goal: the target (pose-and-joint robots) or the tool point (nacelle robots)."""
-    setup = resolve(Scenario(robot=robot, law="pose"))
+    setup = resolve(Scenario(robot=robot, law=LawConfig(name="pose")))
     if robot in ROBOTS["pose-joint"]:
         point_B = setup.model.target_pose(setup.goal)[1]
     else:

@@ -13,7 +13,6 @@ its own assembly modes, poses with the same observed features.
 from __future__ import annotations
 
 import argparse
-import dataclasses as dc
 import itertools
 import time
 from pathlib import Path
@@ -32,7 +31,7 @@ from drake_servo.analysis.observability import (
     workspace_sample,
 )
 from drake_servo.analysis.simulation import simulate
-from drake_servo.diagrams.scenario import Scenario, ServoSetup, resolve
+from drake_servo.diagrams.scenario import LawConfig, RunConfig, Scenario, ServoSetup, resolve
 from drake_servo.features.laws import leg_rows
 from drake_servo.math.scalar import condition_number
 from drake_servo.robots.description import available_robots
@@ -82,12 +81,8 @@ def _runs_near_modes(setup: ServoSetup, modes, starts: int) -> tuple[int, int, i
     range and the observed legs seen: (runs, wrong-pose runs at a mode, converged to the goal)."""
     rng = np.random.default_rng(1)
     runs = at_mode = converged = 0
-    scenario = Scenario(
-        robot=setup.robot,
-        law=setup.law,
-        duration=RUN_DURATION_S,
-        tolerance=TOLERANCE,
-        feature_tolerance=FEATURE_TOLERANCE,
+    run = RunConfig(
+        duration=RUN_DURATION_S, tolerance=TOLERANCE, feature_tolerance=FEATURE_TOLERANCE
     )
     for mode, within, seen in zip(
         modes.poses[1:], modes.within_ranges[1:], modes.legs_in_image[1:], strict=True
@@ -96,7 +91,7 @@ def _runs_near_modes(setup: ServoSetup, modes, starts: int) -> tuple[int, int, i
             continue
         near = setup.updated({"goal": list(mode)})
         for offset in shell_starts(near, NEAR_MODE_M, starts, rng, angle_per_metre=2.0):
-            result = simulate(setup.with_start(mode + offset))
+            result = simulate(setup.updated({"run": run, "start": (mode + offset).tolist()}))
             runs += 1
             final = result.logs["pose_log"].values[-1]
             converged += result.summary["outcome"] == "converged"
@@ -130,7 +125,7 @@ def minimal_sets_table(samples: int, seed: int) -> tuple[list[str], dict]:
     found = {}
     for robot in available_robots():
         for law in LEG_LAWS:
-            setup = resolve(Scenario(robot=robot, law=law))
+            setup = resolve(Scenario(robot=robot, law=LawConfig(name=law)))
             workspace = workspace_sample(setup, samples, seed)
             at_goal = minimal_leg_sets(setup, setup.goal)
             over = minimal_leg_sets(setup, workspace)
@@ -240,7 +235,7 @@ def wrong_pose_table(starts: int, mode_starts: int) -> tuple[list[str], list[str
     ]
     notes = []
     for robot, law, legs in WRONG_POSE_CASES:
-        setup = resolve(Scenario(robot=robot, law=law, legs=list(legs)))
+        setup = resolve(Scenario(robot=robot, law=LawConfig(name=law, legs=list(legs))))
         observed = tuple(i - 1 for i in legs) or tuple(range(setup.model.leg_count))
         modes = assembly_modes(setup, setup.goal, observed, starts=mode_starts)
         others = modes.poses[1:]

@@ -20,7 +20,7 @@ import numpy as np
 from drake_servo.analysis.observability import observability
 from drake_servo.analysis.pools import map_in_pool
 from drake_servo.analysis.simulation import simulate
-from drake_servo.diagrams.scenario import Scenario, resolve
+from drake_servo.diagrams.scenario import LawConfig, NoiseConfig, Scenario, resolve
 from drake_servo.robots.description import available_robots
 
 NOISE_DEG = 0.2
@@ -30,7 +30,13 @@ LAWS = ("limbs", "directions")
 def run(case: tuple[str, str, int]) -> dict:
     """One seeded noisy run (built inside the worker: diagrams cannot be pickled)."""
     robot, law, seed = case
-    s = simulate(Scenario(robot=robot, law=law, limb_noise_deg=NOISE_DEG, noise_seed=seed)).summary
+    s = simulate(
+        Scenario(
+            robot=robot,
+            law=LawConfig(name=law),
+            noise=NoiseConfig(limb_noise_deg=NOISE_DEG, seed=seed),
+        )
+    ).summary
     keys = ("robot", "law", "noise_seed", "final_translation_error_m", "final_rotation_error_rad")
     return {**{k: s[k] for k in keys}, "failure": s["failure"]}
 
@@ -51,7 +57,7 @@ def main() -> None:
         (robot, law, seed)
         for robot in available_robots()
         for law in LAWS
-        if observability(resolve(Scenario(robot=robot, law=law))).observable
+        if observability(resolve(Scenario(robot=robot, law=LawConfig(name=law)))).observable
         for seed in range(args.seeds)
     ]
     results = map_in_pool(run, cases, args.workers, "runs", "limb noise")

@@ -42,7 +42,15 @@ from drake_servo.analysis.pools import map_in_pool
 from drake_servo.analysis.simulation import simulate
 from drake_servo.analysis.visibility import MAX_HIDDEN, visibility, workspace_sample
 from drake_servo.diagrams.rendered import measure_target
-from drake_servo.diagrams.scenario import Scenario, ScenarioError, check_pose, resolve
+from drake_servo.diagrams.scenario import (
+    LawConfig,
+    RenderedCameraConfig,
+    RunConfig,
+    Scenario,
+    ScenarioError,
+    check_pose,
+    resolve,
+)
 from drake_servo.features.limb_tracking import LegStatus
 from drake_servo.features.omni_limb_tracking import measure_sphere_limbs, predicted_sphere_limbs
 from drake_servo.features.target_detection import (
@@ -112,7 +120,7 @@ def visibility_results(poses: int) -> list[dict]:
 
 def random_starts(robot: str, law: str) -> list[list[float]]:
     """STARTS seeded starts about the goal at which the law's loop can start (check_pose)."""
-    setup = resolve(Scenario(robot=robot, law=law))
+    setup = resolve(Scenario(robot=robot, law=LawConfig(name=law)))
     model = setup.model
     half = np.r_[np.full(3, START_BOX[0]), np.full(model.dof - 3, START_BOX[1])]
     candidates, _ = workspace_sample(model, setup.goal, half, 10 * STARTS, SEED + len(law))
@@ -140,7 +148,12 @@ def loop_cases() -> list[tuple]:
 def run_loop(case: tuple) -> dict:
     """One omni loop (built inside the worker: diagrams cannot be pickled)."""
     robot, law, start = case
-    scenario = Scenario(robot=robot, law=law, gain=GAIN, duration=DURATION, start=start or [])
+    scenario = Scenario(
+        robot=robot,
+        start=start or [],
+        law=LawConfig(name=law, gain=GAIN),
+        run=RunConfig(duration=DURATION),
+    )
     s = simulate(scenario).summary
     return {
         "robot": robot,
@@ -158,7 +171,9 @@ def linearizations() -> list[dict]:
     rows = []
     for _, omni in PAIRS:
         for law in LAWS:
-            result = linearize_at_goal(resolve(Scenario(robot=omni, law=law, gain=GAIN)))
+            result = linearize_at_goal(
+                resolve(Scenario(robot=omni, law=LawConfig(name=law, gain=GAIN)))
+            )
             rows.append(
                 {
                     "robot": omni,
@@ -263,11 +278,9 @@ def run_rendered_loop(case: tuple) -> dict:
     robot, law = case
     scenario = Scenario(
         robot=robot,
-        law=law,
-        gain=RENDERED_GAIN,
-        duration=RENDERED_DURATION,
-        camera="rendered",
-        supersampling=SUPERSAMPLING,
+        law=LawConfig(name=law, gain=RENDERED_GAIN),
+        camera=RenderedCameraConfig(supersampling=SUPERSAMPLING),
+        run=RunConfig(duration=RENDERED_DURATION),
     )
     try:
         result = simulate(scenario)

@@ -30,7 +30,7 @@ from drake_servo.analysis.robustness import (
     with_base_points_shifted_in_camera,
 )
 from drake_servo.analysis.simulation import SimulationResult, simulate
-from drake_servo.diagrams.scenario import Scenario, resolve
+from drake_servo.diagrams.scenario import LawConfig, NoiseConfig, RunConfig, Scenario, resolve
 from drake_servo.robots.description import (
     available_robots,
     load_robot_description,
@@ -60,13 +60,9 @@ class Loop:
     def scenario(self, noise: float = 0.0) -> Scenario:
         return Scenario(
             robot="gough-stewart",
-            law=self.law,
-            gain=self.gain,
-            joint_sensors=self.joint_sensors,
-            duration=DURATION_S / self.gain,
-            tolerance=1e-4,
-            limb_noise_deg=noise,
-            noise_seed=1,
+            law=LawConfig(name=self.law, gain=self.gain, joint_sensors=self.joint_sensors),
+            noise=NoiseConfig(limb_noise_deg=noise, seed=1),
+            run=RunConfig(duration=DURATION_S / self.gain, tolerance=1e-4),
         )
 
 
@@ -183,7 +179,7 @@ def critical_table() -> str:
     ]
     for robot in available_robots():
         for law in ("limbs", "directions", "pose"):
-            setup = resolve(Scenario(robot=robot, law=law))
+            setup = resolve(Scenario(robot=robot, law=LawConfig(name=law)))
             if not observability(setup).observable:
                 continue
             cells = []

@@ -14,7 +14,6 @@ drive loops and drive limits on the dynamic plant (drake_servo.analysis.servo_sp
 from __future__ import annotations
 
 import argparse
-import dataclasses as dc
 import json
 import textwrap
 from pathlib import Path
@@ -37,7 +36,13 @@ from drake_servo.analysis.servo_speed import (
     speed_run,
     what_stops,
 )
-from drake_servo.diagrams.scenario import Scenario, resolve
+from drake_servo.diagrams.scenario import (
+    AnalyticCameraConfig,
+    LawConfig,
+    SamplingConfig,
+    Scenario,
+    resolve,
+)
 from drake_servo.robots.description import available_robots
 
 HERE = Path(__file__).resolve().parent
@@ -65,13 +70,17 @@ def run(case: tuple) -> dict:
         return {"kind": kind, **speed_run(robot, law, rate, value, plant, LATENCY, friction)}
     setup = resolve(
         Scenario(
-            robot=robot, law=law, sampled_camera=True, frame_rate_hz=rate, latency_frames=LATENCY
+            robot=robot,
+            law=LawConfig(name=law),
+            camera=AnalyticCameraConfig(sampled=True),
+            sampling=SamplingConfig(frame_rate_hz=rate, latency_frames=LATENCY),
         )
     )
     if kind == "kinematic-limit":
         limit = largest_stable_gain_period(setup, LATENCY)
     else:
-        limit = largest_stable_gain(setup.updated({"plant.friction": False})).largest_stable_gain_period
+        frictionless = setup.updated({"plant.friction": False})
+        limit = largest_stable_gain(frictionless).largest_stable_gain_period
     return {"kind": kind, "robot": robot, "law": law, "frame_rate_hz": rate, "gain_period": limit}
 
 

@@ -32,7 +32,7 @@ from drake_servo.analysis.stability_map import (
     plot_stability,
     stability_map,
 )
-from drake_servo.diagrams.scenario import LAWS, Scenario, resolve
+from drake_servo.diagrams.scenario import LAWS, LawConfig, Scenario, resolve
 from drake_servo.robots.description import available_robots
 
 
@@ -56,7 +56,7 @@ def families_of(study: Study, seed: int) -> list[ErrorFamily]:
 def run(robot: str, law: str, directions: int, sizes: int, seed: int) -> Study | None:
     """The study of one robot and law (in a worker); None when the law cannot servo it."""
     start = time.perf_counter()
-    setup = resolve(Scenario(robot=robot, law=law))
+    setup = resolve(Scenario(robot=robot, law=LawConfig(name=law)))
     if not observability(setup).observable:
         return None
     legs = setup.model.leg_count

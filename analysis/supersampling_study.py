@@ -22,7 +22,16 @@ from pathlib import Path
 
 from drake_servo.analysis.pools import map_in_pool
 from drake_servo.analysis.simulation import simulate
-from drake_servo.diagrams.scenario import Scenario, ScenarioError, resolve
+from drake_servo.diagrams.scenario import (
+    AnalyticCameraConfig,
+    LawConfig,
+    RenderedCameraConfig,
+    RunConfig,
+    SamplingConfig,
+    Scenario,
+    ScenarioError,
+    resolve,
+)
 from drake_servo.rendering.engines import RENDER_ENGINES, resolve_render_engine
 from drake_servo.robots.description import available_robots, load_robot_description
 
@@ -78,25 +87,23 @@ def cases(renderer: str) -> list[dict]:
 def run(case: dict) -> dict:
     """The loop of ``case`` (rendered; the analytic camera, sampled, where ``supersampling`` is
     None): its final errors (mm, degrees) and failure, or the reason it is refused."""
-    common = {
-        "robot": case["robot"],
-        "law": case["law"],
-        "gain": GAIN,
-        "duration": DURATION,
-        "frame_rate_hz": FRAME_RATE,
-    }
     if case["supersampling"] is None:
-        scenario = Scenario(camera="analytic", sampled_camera=True, **common)
+        camera = AnalyticCameraConfig(sampled=True)
     else:
-        scenario = Scenario(
-            camera="rendered",
+        camera = RenderedCameraConfig(
             supersampling=case["supersampling"],
             supersampling_region=case["region"],
             shading=case["shading"],
             antialiasing=case["antialiasing"],
             renderer=case["renderer"],
-            **common,
         )
+    scenario = Scenario(
+        robot=case["robot"],
+        law=LawConfig(name=case["law"], gain=GAIN),
+        camera=camera,
+        sampling=SamplingConfig(frame_rate_hz=FRAME_RATE),
+        run=RunConfig(duration=DURATION),
+    )
     try:
         setup = resolve(scenario)
         summary = simulate(setup).summary

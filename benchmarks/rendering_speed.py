@@ -24,7 +24,6 @@ window (its default), lit and unlit, and over the whole image.
 from __future__ import annotations
 
 import argparse
-import dataclasses as dc
 import itertools
 import json
 import os

@@ -22,6 +22,7 @@ from drake_servo.diagrams.scenario import (
     LAWS,
     LawConfig,
     NoiseConfig,
+    RenderedCameraConfig,
     RunConfig,
     SamplingConfig,
     Scenario,
@@ -106,7 +107,7 @@ def test_a_noisy_sampled_batch_draws_each_loops_own_noise():
         Scenario(noise=NoiseConfig(limb_noise_deg=0.2), sampling=SamplingConfig(latency_frames=1))
     )
     rng = np.random.default_rng(7)
-    setups = [dc.replace(estimated(reference, rng), noise_seed=k) for k in range(BATCH)]
+    setups = [estimated(reference, rng).updated({"noise.seed": k}) for k in range(BATCH)]
     together = evaluated(stacked_setup(setups))
     for k, setup in enumerate(setups):
         for name, alone in evaluated(setup).items():

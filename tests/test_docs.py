@@ -179,8 +179,8 @@ def test_the_readme_figures_that_are_not_timings_are_the_codes():
     )
     assert quoted, "README.md: the default run's row of the speed table is gone"
     assert float(quoted[1]) == scenario.duration
-    assert scenario.simulator.integration_scheme == "runge_kutta5"
-    assert float(quoted[2]) == scenario.simulator.accuracy
+    assert scenario.run.simulator.integration_scheme == "runge_kutta5"
+    assert float(quoted[2]) == scenario.run.simulator.accuracy
     # Steps differ by one or two between drake builds (an adaptive integrator's round-off).
     assert int(quoted[3]) == pytest.approx(steps, abs=3), (
         f"README.md: the default run takes {steps} steps"

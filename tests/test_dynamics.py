@@ -3,7 +3,6 @@ at rest under gravity, and in the servo loop against the kinematic plant."""
 
 from __future__ import annotations
 
-import dataclasses as dc
 import zlib
 
 import numpy as np

@@ -32,7 +32,7 @@ from drake_servo.analysis.montecarlo import (
     sample_setup,
 )
 from drake_servo.cli import main
-from drake_servo.diagrams.scenario import ScenarioError
+from drake_servo.diagrams.scenario import KinematicPlantConfig, ScenarioError
 
 STUDY = MonteCarloStudy(
     samples=6,

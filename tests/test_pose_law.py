@@ -72,11 +72,12 @@ def test_the_bend_grows_with_the_base_point_errors(axis_C):
     """The thesis's robustness study (Tab. 2.9–2.10): every ᶜA0i shifted by 1, 6 and 20 cm along
     the camera's x or z, pose law, λ = 3, no joint sensors: the path bends more as the error
     grows."""
-    base = _pose_setup("gough-stewart", **{"law.gain": 3.0, "law.joint_sensors": False})
-    scenario = Scenario(
-        robot="gough-stewart",
-        law=LawConfig(name="pose", gain=3.0, joint_sensors=False),
-        run=RunConfig(duration=10.0),
+    base = resolve(
+        Scenario(
+            robot="gough-stewart",
+            law=LawConfig(name="pose", gain=3.0, joint_sensors=False),
+            run=RunConfig(duration=10.0),
+        )
     )
     R_BC = base.camera.X_BC.rotation().matrix()
     bends = []

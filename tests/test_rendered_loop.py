@@ -19,6 +19,7 @@ from drake_servo.cli import main
 from drake_servo.diagrams.rendered import rendered_goal_features
 from drake_servo.diagrams.scenario import (
     CAMERAS,
+    AnalyticCameraConfig,
     LawConfig,
     NoiseConfig,
     RenderedCameraConfig,
@@ -26,6 +27,7 @@ from drake_servo.diagrams.scenario import (
     SamplingConfig,
     Scenario,
     ScenarioError,
+    load_scenario,
     resolve,
 )
 from drake_servo.features.target_detection import TargetStatus, estimate_target_pose
@@ -130,7 +132,11 @@ def test_rendered_loops_converge_near_the_analytic_run(robot, law, tmp_path):
     within 2 mm and 0.25° of the analytic camera's run sampled at the same frame rate (so that
     the difference is what the pixels measure, not the sampling); frames and a video are
     written."""
-    analytic = simulate(loop_scenario(robot, law, "analytic").updated({"camera": AnalyticCameraConfig(sampled=True)}))
+    analytic = simulate(
+        loop_scenario(robot, law, "analytic").updated(
+            {"camera": AnalyticCameraConfig(sampled=True)}
+        )
+    )
     recording = FrameRecording(tmp_path, (0.0, DURATION / 2, DURATION), tmp_path / "run.avi")
     rendered = simulate(loop_scenario(robot, law, "rendered"), recording=recording)
     s = rendered.summary
@@ -162,14 +168,15 @@ def test_a_leg_leaving_the_image_mid_run_is_dropped_in_the_rendered_loop():
     platform moves to (6, 6, 52) cm: the extractor reports it OUT_OF_IMAGE, the controller goes
     on with the other five legs (its desired limbs, not measurable at the goal, are the
     predicted ones) and the loop converges."""
-    scenario = dc.replace(
-        loop_scenario("gough-stewart", "limbs", "rendered"), goal=[0.06, 0.06, 0.52, 0, 0, 0]
+    scenario = loop_scenario("gough-stewart", "limbs", "rendered").updated(
+        {"goal": [0.06, 0.06, 0.52, 0, 0, 0]}
     )
     setup = resolve(scenario)
     K = setup.camera.K.copy()
     K[0, 2] += 325.0
     camera = dc.replace(setup.camera, K=K)
-    setup = setup.with_camera(camera)
+    # Unchecked on purpose (dc.replace, not with_camera): leg 2 leaves this camera's image.
+    setup = dc.replace(setup, camera=camera, estimated_camera=camera)
     taught = rendered_goal_features(setup)
     assert taught.measured_legs.tolist() == [True, False, True, True, True, True]
 
@@ -187,8 +194,8 @@ def test_a_leg_leaving_the_image_mid_run_is_dropped_in_the_rendered_loop():
 def test_rendered_camera_refuses_analytic_noise():
     with pytest.raises(ScenarioError, match="noise comes from its pixels"):
         resolve(Scenario(camera=RenderedCameraConfig(), noise=NoiseConfig(limb_noise_deg=0.2)))
-    with pytest.raises(ScenarioError, match="unknown camera"):
-        resolve(Scenario(camera=CAMERAS["stereo"]()))
+    with pytest.raises(ScenarioError, match="camera"):
+        load_scenario(data="camera: !StereoCameraConfig {}")
 
 
 def test_teaching_a_pose_law_without_the_target_in_the_goal_image_is_a_clear_error():
@@ -196,7 +203,8 @@ def test_teaching_a_pose_law_without_the_target_in_the_goal_image_is_a_clear_err
     X_BC = camera_pose_looking_at(setup.camera.X_BC.translation(), [5.0, 5.0, 0.0], [0, 0, 1])
     camera = dc.replace(setup.camera, X_BC=X_BC)  # looking away from the robot
     with pytest.raises(ScenarioError, match="target is not measured in the goal image"):
-        rendered_goal_features(setup.with_camera(camera))
+        # Unchecked on purpose (dc.replace): with_camera would refuse this camera at once.
+        rendered_goal_features(dc.replace(setup, camera=camera, estimated_camera=camera))
 
 
 def test_cli_rendered_run_writes_frames_and_a_video(tmp_path, capsys):

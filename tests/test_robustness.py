@@ -4,8 +4,6 @@ calibration error."""
 
 from __future__ import annotations
 
-import dataclasses as dc
-
 import numpy as np
 import pytest
 
@@ -16,7 +14,7 @@ from drake_servo.analysis.linearization import (
 )
 from drake_servo.analysis.robustness import critical_error, with_camera_rotated
 from drake_servo.analysis.simulation import simulate
-from drake_servo.diagrams.scenario import LawConfig, RunConfig, Scenario, resolve
+from drake_servo.diagrams.scenario import LawConfig, Scenario, resolve
 from drake_servo.robots.description import (
     available_robots,
     load_robot_description,

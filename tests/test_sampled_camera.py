@@ -10,7 +10,7 @@ import pytest
 
 from drake_servo.analysis.sampled import largest_stable_gain_period
 from drake_servo.analysis.simulation import simulate
-from drake_servo.diagrams.scenario import RunConfig, Scenario, resolve
+from drake_servo.diagrams.scenario import Scenario, resolve
 from drake_servo.robots.description import load_robot_description, with_shifted_base_points
 from drake_servo.robots.model import ParallelRobotModel
 

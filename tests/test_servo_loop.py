@@ -149,9 +149,7 @@ def test_simulation_agrees_with_linear_verdict(gough_setup):
     )
     start = unstable.goal + 1e-4 * direction / np.linalg.norm(direction)
     duration = min(3.0 / linear.margin, 60.0)
-    s = simulate(
-        unstable.updated({"run.duration": duration, "start": start.tolist()})
-    ).summary
+    s = simulate(unstable.updated({"run.duration": duration, "start": start.tolist()})).summary
     assert not s["converged"]
     initial = s["initial_translation_error_m"] + s["initial_rotation_error_rad"]
     final = s["final_translation_error_m"] + s["final_rotation_error_rad"]
@@ -197,12 +195,13 @@ def test_plant_refuses_a_singular_configuration(gough_setup):
 
 def with_principal_point_shifted(setup, pixels: float, left: float = 0.0):
     """The same camera (true and estimated) seeing everything ``pixels`` higher and ``left``
-    pixels further left in the image."""
+    pixels further left in the image. Unchecked on purpose (dc.replace, not with_camera): the
+    tests want poses whose legs leave that image."""
     K = setup.camera.K.copy()
     K[1, 2] -= pixels
     K[0, 2] -= left
     camera = dc.replace(setup.camera, K=K)
-    return setup.with_camera(camera)
+    return dc.replace(setup, camera=camera, estimated_camera=camera)
 
 
 def test_a_leg_leaving_the_image_mid_run_is_dropped_and_the_loop_converges():

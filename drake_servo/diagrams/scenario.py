@@ -380,8 +380,8 @@ class Scenario:
             section.check()
         if self.rendered and self.noise.limb_noise_deg > 0.0:
             raise ScenarioError(
-                "noise.limb_noise_deg applies to the analytic camera: a rendered camera's noise comes "
-                "from its pixels"
+                "noise.limb_noise_deg applies to the analytic camera: a rendered camera's noise "
+                "comes from its pixels"
             )
         if self.sampling.latency_frames and not self.sampled:
             raise ScenarioError(
@@ -877,6 +877,7 @@ def resolve(scenario: Scenario) -> "ServoSetup":
 def _resolve(scenario: Scenario, geometry: _Geometry) -> "ServoSetup":
     scenario = copy.deepcopy(scenario)  # the set-up's own: later changes to the argument leave it
     scenario.check()
+    scenario.law.name = Law(scenario.law.name).value  # a plain string (a Law given is one too)
     description = geometry.description
     law = Law(scenario.law.name)
     rendered = scenario.rendered
