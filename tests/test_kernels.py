@@ -21,8 +21,9 @@ from drake_servo.analysis.montecarlo import (
 from drake_servo.diagrams.scenario import Scenario, make_setup, stacked_setup
 from drake_servo.diagrams.servo import build_servo_diagram
 from drake_servo.features import limb_tracking
-from drake_servo.features.limbs import ImageLineLimbs, SphereLimbs, limb_servo_matrix
+from drake_servo.features.limbs import limb_servo_matrix
 from drake_servo.math import kernels
+from drake_servo.math.limb_features import ImageLineLimbs, SphereLimbs
 from drake_servo.math.lines import (
     camera_line_and_scale,
     cylinder_limbs,

@@ -217,8 +217,7 @@ def _draw_image(axes, model, camera, x, style: str) -> None:
     """The limbs (3.9) of every observed leg over the leg's extent, in the leg's colour, and the
     target's dots, as the TRUE camera sees the robot at coordinates x (a pinhole's limbs are
     segments, a unified camera's arcs of conics: each is drawn through points of its generator)."""
-    from drake_servo.features.limbs import limb_ends
-    from drake_servo.math.lines import cylinder_limbs
+    from drake_servo.math.lines import cylinder_limbs, limb_ends
     from drake_servo.systems.camera import analytic_target_pose
 
     legs = model.legs(x, X_FB=camera.X_CB)

@@ -35,7 +35,8 @@ import itertools
 import cv2
 import numpy as np
 
-from drake_servo.features.limbs import LIMBS_PER_LEG, limb_ends
+from drake_servo.features.limbs import LIMBS_PER_LEG
+from drake_servo.math.lines import limb_ends
 from drake_servo.math.scalar import kernels_for
 
 IRLS_ITERATIONS = 5

@@ -3,7 +3,7 @@
 On a central omnidirectional camera (robots.camera.UnifiedCamera) a limb is the great circle
 ᶜn · s = 0 of the unit sphere, an arc of a conic in the image. From a predicted limb (its
 normal ᶜn and the ends A1 + R ᶜn, A2 + R ᶜn of the generator along which its plane touches the
-leg, features.limbs.limb_ends), one measurement
+leg, math.lines.limb_ends), one measurement
 
 1. places sites along the predicted arc, every ``sample_step`` px of the image and
    ``end_margin`` px clear of its ends, keeps those whose search window lies in the field of view
@@ -34,8 +34,8 @@ from drake_servo.features.limb_tracking import (
     MovingEdgeParameters,
     edge_points,
 )
-from drake_servo.features.limbs import LIMBS_PER_LEG, limb_ends
-from drake_servo.math.lines import cylinder_limbs, segment_distances
+from drake_servo.features.limbs import LIMBS_PER_LEG
+from drake_servo.math.lines import cylinder_limbs, limb_ends, segment_distances
 from drake_servo.robots.camera import UnifiedCamera
 
 # Points per arc where its image length and its sites are computed.

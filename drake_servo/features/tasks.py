@@ -14,7 +14,6 @@ import numpy as np
 
 from drake_servo.features.limbs import (
     LIMBS_PER_LEG,
-    LimbFeatures,
     leg_directions_from_limbs,
     limb_error,
     limb_servo_matrix,
@@ -24,6 +23,7 @@ from drake_servo.features.pose import (
     target_pose_interaction,
     target_twist_matrix,
 )
+from drake_servo.math.limb_features import LimbFeatures
 from drake_servo.math.rotation import skew
 from drake_servo.math.scalar import cross, dot, matvec, value_of
 

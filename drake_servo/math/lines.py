@@ -80,6 +80,13 @@ def _check_limbs_exist(distance, radius) -> None:
         )
 
 
+def limb_ends(p_CA1: np.ndarray, p_CA2: np.ndarray, n_C: np.ndarray, radius) -> np.ndarray:
+    """The ends (..., legs, 2, 2, 3) of the generators along which the limb planes touch the
+    cylinders, A1i + R nᵢʲ and A2i + R nᵢʲ (A · nʲ = −R, (3.9)): per leg, limb, then end."""
+    axis_ends = np.stack([p_CA1, p_CA2], axis=-2)[..., None, :, :]
+    return axis_ends + radius * n_C[..., None, :]
+
+
 def direction_from_limbs(n1_C: np.ndarray, n2_C: np.ndarray) -> np.ndarray:
     """Cylinder direction from its two limbs: u = −(n¹ × n²)/‖n¹ × n²‖.
 

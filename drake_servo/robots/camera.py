@@ -10,7 +10,7 @@ from typing import ClassVar
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 
-from drake_servo.features.limbs import ImageLineLimbs, SphereLimbs
+from drake_servo.math.limb_features import ImageLineLimbs, SphereLimbs
 from drake_servo.math.points import intrinsic_matrix
 from drake_servo.math.scalar import kernels_for
 from drake_servo.math.unified import unified_pixels
@@ -161,7 +161,7 @@ class CameraStack:
     estimation, extraction and controller blocks use of each, stacked (S, ...).
 
     Attributes: K (S, 3, 3); X_CB and X_BC, each a pair (R (S, 3, 3), p (S, 3)), a frame per
-    sample (robots.model.frame_arrays); limb_features, the cameras' (features.limbs), with K
+    sample (robots.model.frame_arrays); limb_features, the cameras' (math.limb_features), with K
     stacked (unified cameras of a batch share ξ).
     """
 

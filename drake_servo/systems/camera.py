@@ -62,7 +62,7 @@ def AnalyticCamera_(T):
         Input ``platform_pose``: the robot's coordinates x (drake_servo.math.pose).
         Outputs ``image_limbs``: per leg i and limb j, for a pinhole the unit normal ⁱᵐnᵢʲ
         (pixel frame), flattened leg-major (legs × 2 × 3), for a unified camera the pixels of
-        the limb's two ends (legs × 2 × 2 × 2, features.limbs.SphereLimbs); ``leg_visibility``:
+        the limb's two ends (legs × 2 × 2 × 2, math.limb_features.SphereLimbs); ``leg_visibility``:
         1 where both ends of observed element i are in the camera's field of view and project
         inside the image, else 0; ``target_pose``: the pose of the target frame P in C,
         [p_CP; R_CP row-major] (12).

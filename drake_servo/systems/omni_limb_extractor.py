@@ -18,13 +18,13 @@ from drake_servo.math.unified import unified_normalized
 from drake_servo.robots.camera import UnifiedCamera
 from drake_servo.systems.limb_extractor import grey_image
 
-# Values per leg of the image limbs: 2 limbs × 2 points × (u, v) (features.limbs.SphereLimbs).
+# Values per leg of the image limbs: 2 limbs × 2 points × (u, v) (math.limb_features.SphereLimbs).
 IMAGE_LIMB_VALUES = 4 * LIMBS_PER_LEG
 
 
 def image_limbs_of_normals(camera: UnifiedCamera, normals: np.ndarray, ends: np.ndarray):
     """The image limbs (legs, 2, 2, 2) of great-circle normals ᶜnᵢʲ (legs, 2, 3) in the format of
-    the analytic omni camera (features.limbs.SphereLimbs.image): per limb, the pixels of two
+    the analytic omni camera (math.limb_features.SphereLimbs.image): per limb, the pixels of two
     points of its great circle, the directions of its predicted ends ``ends`` (legs, 2, 2, 3)
     brought onto the circle, in the order of the ends (so that SphereLimbs.measured, which lifts
     them with the same camera, gives ᶜnᵢʲ back with its sign)."""
