@@ -73,7 +73,6 @@ from drake_servo.rendering.engines import display_available, resolve_render_engi
 from drake_servo.rendering.scene import (
     DEFAULT_APPEARANCE,
     RobotGeometry,
-    RobotScenePoses,
     SceneAppearance,
     check_shading,
     register_robot_geometry,
@@ -81,6 +80,7 @@ from drake_servo.rendering.scene import (
 )
 from drake_servo.robots.camera import PinholeCamera
 from drake_servo.systems import unowned
+from drake_servo.systems.scene_poses import RobotScenePoses
 
 RENDERER = "renderer"
 # Depth range rendered (m): everything of a desktop robot seen from a metre or two.

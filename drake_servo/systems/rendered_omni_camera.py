@@ -35,7 +35,6 @@ from drake_servo.math.unified import lifted_to_sphere
 from drake_servo.rendering.scene import (
     DEFAULT_APPEARANCE,
     RobotGeometry,
-    RobotScenePoses,
     SceneAppearance,
 )
 from drake_servo.robots.camera import PinholeCamera, UnifiedCamera
@@ -46,6 +45,7 @@ from drake_servo.systems.rendered_camera import (
     add_sensor,
     area_sampled,
 )
+from drake_servo.systems.scene_poses import RobotScenePoses
 
 # Two directional lights fixed in the base, shining down and up (ours; module docstring).
 OMNI_LIGHTS = [
