@@ -44,7 +44,7 @@ from drake_servo.robots.description import (
     load_robot_description,
     robot_file_path,
 )
-from drake_servo.visualization.camera_frames import FrameRecording
+from drake_servo.systems.camera_frames import FrameRecording
 
 DOCS = Path(__file__).parent
 FIGURES = DOCS / "figures"

@@ -445,13 +445,13 @@ def _run_simulate(args: argparse.Namespace) -> tuple[int, str]:
     duration = default_duration(scenario)
     meshcat = None
     if args.meshcat:
-        from drake_servo.visualization.meshcat_view import local_meshcat
+        from drake_servo.systems.meshcat_view import local_meshcat
 
         meshcat = local_meshcat()
         print(f"Meshcat: {meshcat.web_url()}", file=sys.stderr)
     recording = None
     if scenario.camera == "rendered" and (args.out or args.video):
-        from drake_servo.visualization.camera_frames import FrameRecording
+        from drake_servo.systems.camera_frames import FrameRecording
 
         if args.out:
             Path(args.out).mkdir(parents=True, exist_ok=True)

@@ -24,13 +24,9 @@ from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from drake_servo.diagrams.scenario import Scenario, make_setup
+from drake_servo.diagrams.servo import add_meshcat_view
 from drake_servo.robots.description import available_robots
-from drake_servo.visualization.meshcat_view import (
-    DEFAULT_FRAMES_PER_SECOND,
-    add_meshcat_view,
-    local_meshcat,
-    rod_pose,
-)
+from drake_servo.systems.meshcat_view import DEFAULT_FRAMES_PER_SECOND, local_meshcat, rod_pose
 from drake_servo.visualization.replay import record_replay, write_replay
 
 DURATION_S = 1.0

@@ -24,9 +24,9 @@ from drake_servo.robots.camera import PinholeCamera, camera_pose_looking_at
 from drake_servo.robots.description import load_robot_description
 from drake_servo.robots.model import ParallelRobotModel
 from drake_servo.systems.camera import analytic_target_pose
+from drake_servo.systems.camera_frames import FrameRecording
 from drake_servo.systems.limb_extractor import grey_image
 from drake_servo.systems.rendered_camera import build_rendered_camera
-from drake_servo.visualization.camera_frames import FrameRecording
 
 # The rendered loops: gain and duration so that a 10 cm start error falls below 1 mm.
 GAIN, DURATION, FRAME_RATE = 2.5, 3.0, 30.0

@@ -24,6 +24,12 @@ from drake_servo.robots.camera import camera_from_description
 from drake_servo.robots.description import load_robot_description
 from drake_servo.robots.model import ParallelRobotModel
 from drake_servo.systems.camera import analytic_target_pose
+from drake_servo.systems.camera_frames import (
+    ARC_POINTS,
+    FrameRecording,
+    desired_curves,
+    limb_curves,
+)
 from drake_servo.systems.limb_extractor import grey_image
 from drake_servo.systems.omni_limb_extractor import image_limbs_of_normals
 from drake_servo.systems.rendered_omni_camera import (
@@ -32,12 +38,6 @@ from drake_servo.systems.rendered_omni_camera import (
     build_rendered_omni_camera,
     cube_map,
     face_camera,
-)
-from drake_servo.visualization.camera_frames import (
-    ARC_POINTS,
-    FrameRecording,
-    desired_curves,
-    limb_curves,
 )
 
 ROBOT = "gough-stewart-omni"

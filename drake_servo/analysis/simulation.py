@@ -24,7 +24,7 @@ from drake_servo.diagrams.servo import build_servo_diagram, logged_signals
 from drake_servo.math.pose import pose_error, pose_from_coordinates, rotation_of_coordinates
 from drake_servo.math.rotation import theta_u_from_rotation
 from drake_servo.robots.model import SingularConfigurationError
-from drake_servo.visualization.camera_frames import FrameRecording
+from drake_servo.systems.camera_frames import FrameRecording
 
 
 @dc.dataclass
@@ -135,7 +135,7 @@ def simulate(
 ) -> SimulationResult:
     """Run the closed loop of ``scenario`` (or of an already resolved ``setup``) and summarise it;
     with a ``meshcat``, draw it live and keep the recording there; with a ``recording`` (rendered
-    camera), keep frames with the measured features (visualization.camera_frames); with a
+    camera), keep frames with the measured features (systems.camera_frames); with a
     ``progress``, call it with (simulated time, duration) at every step (drake_servo.progress).
 
     A run that meets a singular configuration, loses a leg from the image or leaves a stroke

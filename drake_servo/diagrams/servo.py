@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-from pydrake.systems.framework import Diagram, DiagramBuilder, TriggerType
+from pydrake.geometry import Meshcat
+from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort, TriggerType
 from pydrake.systems.primitives import LogVectorOutput
 
 from drake_servo.diagrams.rendered import (
@@ -22,12 +23,17 @@ from drake_servo.systems.camera import (
     analytic_image_limbs,
     analytic_target_pose,
 )
+from drake_servo.systems.camera_frames import CameraFrameRecorder, FrameRecording
 from drake_servo.systems.controller import TWIST_PORT, ServoController
 from drake_servo.systems.estimation import ESTIMATED_KINEMATICS_PORT, KinematicsEstimation
 from drake_servo.systems.extraction import LimbFeatureExtraction
 from drake_servo.systems.inverse_kinematics import InverseKinematics
+from drake_servo.systems.meshcat_view import (
+    DEFAULT_FRAMES_PER_SECOND,
+    DEFAULT_PREFIX,
+    MeshcatServoView,
+)
 from drake_servo.systems.plant import KinematicPlant
-from drake_servo.visualization.camera_frames import CameraFrameRecorder, FrameRecording
 
 # Logged signals: logger name → (system, output port).
 LOGGED_SIGNALS = {
@@ -136,6 +142,24 @@ def _add_frame_recorder(
         builder.Connect(front.target_estimator.GetOutputPort(port), recorder.GetInputPort(port))
 
 
+def add_meshcat_view(
+    builder: DiagramBuilder,
+    platform_pose: OutputPort,
+    setup: ServoSetup,
+    meshcat: Meshcat,
+    publish_period: float = 1.0 / DEFAULT_FRAMES_PER_SECOND,
+    prefix: str = DEFAULT_PREFIX,
+) -> MeshcatServoView:
+    """Add a :class:`MeshcatServoView` named "meshcat_view" of the set-up's TRUE robot, camera and
+    goal to ``builder`` and connect ``platform_pose`` (a plant's output port) to it."""
+    view = builder.AddNamedSystem(
+        "meshcat_view",
+        MeshcatServoView(setup.model, setup.camera, setup.goal, meshcat, publish_period, prefix),
+    )
+    builder.Connect(platform_pose, view.get_input_port())
+    return view
+
+
 def build_servo_diagram(
     setup: ServoSetup,
     with_loggers: bool = True,
@@ -154,7 +178,7 @@ def build_servo_diagram(
     VectorLogSinks named as in LOGGED_SIGNALS record the signals at every integrator step. With
     a ``meshcat``, a MeshcatServoView draws the robot, the camera and the goal ghost live.
     With a ``recording`` (rendered camera), a ``frame_recorder`` keeps frames with the measured
-    features drawn over them (visualization.camera_frames).
+    features drawn over them (systems.camera_frames).
 
     A batch set-up (diagrams.scenario.stacked_setup) gives the same blocks, each evaluating
     every loop of the batch at once (every port holds all samples, sample-major).
@@ -282,8 +306,6 @@ def build_servo_diagram(
             source = builder.GetSubsystemByName(system).GetOutputPort(port)
             LogVectorOutput(source, builder, {TriggerType.kPerStep}).set_name(name)
     if meshcat is not None:
-        from drake_servo.visualization.meshcat_view import add_meshcat_view
-
         add_meshcat_view(
             builder, plant.GetOutputPort("platform_pose"), setup, meshcat, publish_period
         )

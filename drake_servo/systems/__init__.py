@@ -1,4 +1,5 @@
-"""Drake ``LeafSystem`` blocks of the servo loop: plant, camera, extraction, controller, IK.
+"""Drake ``LeafSystem`` blocks of the servo loop: plant, camera, extraction, controller, IK, and
+the sinks that draw a run (Meshcat view, camera frame recorder).
 
 Every block of the analytic loop is a ``TemplateSystem`` instantiated for float and AutoDiffXd,
 so that ``Linearize`` runs on the real closed loop. Scalar lists exclude ``Expression`` on

@@ -1,7 +1,7 @@
 """Offline replays of a servo run: the logged poses as a Meshcat animation in one HTML file.
 
 :func:`write_replay` turns the pose log of a run (``drake_servo.analysis.simulation.simulate``)
-into a Meshcat animation of the :class:`~drake_servo.visualization.meshcat_view.ServoScene`, one
+into a Meshcat animation of the :class:`~drake_servo.systems.meshcat_view.ServoScene`, one
 frame per 1/fps s, and writes Meshcat's ``StaticHtml``: the viewer's JavaScript, the scene and the
 animation inline (``data:`` URIs), so the file opens offline. :func:`record_replay` simulates and
 writes in one go. Frames are written into the recording with explicit frame numbers, so no second
@@ -17,7 +17,7 @@ from pydrake.geometry import Meshcat
 
 from drake_servo.analysis.simulation import SimulationResult, simulate
 from drake_servo.diagrams.scenario import Scenario, ServoSetup
-from drake_servo.visualization.meshcat_view import (
+from drake_servo.systems.meshcat_view import (
     DEFAULT_FRAMES_PER_SECOND,
     DEFAULT_PREFIX,
     ServoScene,

@@ -19,15 +19,14 @@ objects, so every moving rod is a unit cylinder (height 1 along z) under a node 
 with z along it; the node's child ``unit`` is scaled by (1, 1, L) through Meshcat's "scale"
 property, which recordings animate.
 
-:class:`MeshcatServoView` draws a scene from its ``platform_pose`` input at a publish period;
-:func:`add_meshcat_view` adds one to a DiagramBuilder. Offline replays of a run: the
-replay module of this package.
+:class:`MeshcatServoView` draws a scene from its ``platform_pose`` input at a publish period
+(diagrams.servo.add_meshcat_view adds one to a DiagramBuilder). Offline replays of a run:
+drake_servo.visualization.replay.
 """
 
 from __future__ import annotations
 
 import logging
-from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.geometry import (
@@ -40,13 +39,10 @@ from pydrake.geometry import (
     Sphere,
 )
 from pydrake.math import RigidTransform, RotationMatrix
-from pydrake.systems.framework import DiagramBuilder, EventStatus, LeafSystem, OutputPort
+from pydrake.systems.framework import EventStatus, LeafSystem
 
 from drake_servo.robots.camera import PinholeCamera, UnifiedCamera
 from drake_servo.robots.model import ParallelRobotModel
-
-if TYPE_CHECKING:  # only a type here: the diagram builders may import this module
-    from drake_servo.diagrams.scenario import ServoSetup
 
 DEFAULT_PREFIX = "servo"
 DEFAULT_FRAMES_PER_SECOND = 30.0
@@ -406,24 +402,6 @@ class MeshcatServoView(LeafSystem):
         x = self._pose.Eval(context)
         self.scene.draw(x, context.get_time() + _RECORDING_TIME_NUDGE_S)
         return EventStatus.Succeeded()
-
-
-def add_meshcat_view(
-    builder: DiagramBuilder,
-    platform_pose: OutputPort,
-    setup: ServoSetup,
-    meshcat: Meshcat,
-    publish_period: float = 1.0 / DEFAULT_FRAMES_PER_SECOND,
-    prefix: str = DEFAULT_PREFIX,
-) -> MeshcatServoView:
-    """Add a :class:`MeshcatServoView` named "meshcat_view" of the set-up's TRUE robot, camera and
-    goal to ``builder`` and connect ``platform_pose`` (a plant's output port) to it."""
-    view = builder.AddNamedSystem(
-        "meshcat_view",
-        MeshcatServoView(setup.model, setup.camera, setup.goal, meshcat, publish_period, prefix),
-    )
-    builder.Connect(platform_pose, view.get_input_port())
-    return view
 
 
 def local_meshcat(announce: bool = True) -> Meshcat:
