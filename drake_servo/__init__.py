@@ -1,14 +1,20 @@
 """drake_servo: vision-based control of parallel robots on Drake's systems framework.
 
-Layers (imports point downwards only):
+The packages are layers: a module imports from its own layer and the layers below it only. The
+order is declared once, in the layers contract of pyproject.toml (``[tool.importlinter]``, checked
+by ``lint-imports``); from the top (``a | b``: independent of each other):
 
-- ``drake_servo.math``: scalar-generic geometry (float and AutoDiffXd), no Drake systems.
-- ``drake_servo.robots``: robot descriptions (typed YAML) and kinematic models.
-- ``drake_servo.features``: visual features, their errors and interaction matrices.
-- ``drake_servo.systems``: Drake ``LeafSystem`` blocks of the servo loop.
-- ``drake_servo.diagrams``: scenarios and the builders that wire the blocks.
-- ``drake_servo.analysis``: simulation summaries, linearization, figures.
-- ``drake_servo.cli``: the ``drake-servo`` command.
+- ``cli``: the ``drake-servo`` command.
+- ``visualization``: offline replays of a run, Meshcat animations in one HTML file.
+- ``analysis``: simulation summaries, linearization, Monte Carlo studies, identification, figures.
+- ``diagrams``: scenarios and the builders that wire the blocks.
+- ``systems``: Drake ``LeafSystem`` blocks of the servo loop and the sinks that draw a run.
+- ``rendering | dynamics``: scene geometry for Drake's renderer | the dynamic plant
+  (MultibodyPlant).
+- ``features``: visual features, their errors and interaction matrices, their image measurement.
+- ``robots``: robot descriptions (typed YAML), kinematic models and camera models.
+- ``math | progress``: scalar-generic geometry (float and AutoDiffXd), no Drake systems | a
+  progress line for long runs.
 """
 
 __version__ = "0.1.0"
