@@ -144,8 +144,8 @@ def singularity_measures(model, x) -> tuple[float, float]:
     (ParallelRobotModel.singularity_factors, (3.30), (4.44)–(4.46)): Type 1 (serial), the
     smallest factor by which an actuator moves its leg; Type 2 (parallel), σ_min/σ_max of the
     locked-actuator rows (twist at E, m and rad)."""
-    legs, _, G1, G12, _, _ = model.kinematics(x)
-    moves, rows = model.singularity_factors(legs, G1, G12)
+    kinematics = model.joint_kinematics(x)
+    moves, rows = model.singularity_factors(kinematics.legs, kinematics.G1, kinematics.G12)
     singular = np.linalg.svd(rows, compute_uv=False)
     return float(np.min(moves)), float(singular[-1] / singular[0])
 
@@ -170,7 +170,7 @@ def conditioning_table(found: dict) -> list[str]:
         "| --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for (robot, law), (setup, workspace, L_rates, minimal) in found.items():
-        cond = max(condition_number(setup.model.kinematics(x)[4]) for x in workspace)
+        cond = max(condition_number(setup.model.joint_kinematics(x).D_inv) for x in workspace)
         serial, parallel = np.min([singularity_measures(setup.model, x) for x in workspace], 0)
         robot_cells = f"{cond:.3g} | {serial:.3g} | {parallel:.3g}"
         for legs in ranked_minimal_sets(setup, L_rates, minimal):
@@ -195,7 +195,7 @@ def conditioning_maps(found: dict, robot: str, law: str, grid: int, folder: Path
         x[list(MAP_SLICES[s])] += (offsets[j], offsets[i])
         try:
             setup.model.check_reachable(x)
-            D = setup.model.kinematics(x)[4]
+            D = setup.model.joint_kinematics(x).D_inv
             L = coordinate_rate_matrices(setup, [x])[0]
         except (UnreachablePoseError, ValueError, np.linalg.LinAlgError):
             continue

@@ -397,10 +397,17 @@ def loop_values(setup, diagram, context, x) -> dict[str, np.ndarray]:
         for port in ports:
             values[f"{block}.{port}"] = system.GetOutputPort(port).Eval(block_context).copy()
     estimation = diagram.GetSubsystemByName("estimation")
-    legs, G1, G12, D, M = estimation.GetOutputPort("estimated_kinematics").Eval(
+    kinematics = estimation.GetOutputPort("estimated_kinematics").Eval(
         estimation.GetMyContextFromRoot(context)
     )
-    values |= {"legs.u": legs.u_F, "legs.A2": legs.p_FA2, "G1": G1, "G12": G12, "D": D, "M": M}
+    values |= {
+        "legs.u": kinematics.legs.u_F,
+        "legs.A2": kinematics.legs.p_FA2,
+        "G1": kinematics.G1,
+        "G12": kinematics.G12,
+        "D": kinematics.D_inv,
+        "M": kinematics.M,
+    }
     return values
 
 

@@ -205,7 +205,8 @@ def differential_errors(name_or_path: str) -> dict[str, np.ndarray]:
     errors: dict[str, list] = {}
     for x in configurations(name_or_path):
         for label, X_FB, p_FR in frames(camera, x):
-            _, _, _, G12, D, M = model.kinematics(x, X_FB, p_FR)
+            kinematics = model.kinematics(x, X_FB, p_FR)
+            G12, D, M = kinematics.G12, kinematics.D_inv, kinematics.M
             fd_q = fd_interaction(model.joint_positions, x, model.dof, X_FB, p_FR)
             fd_u = fd_interaction(leg_directions(model, X_FB), x, model.dof, X_FB, p_FR)
             fd_a2 = fd_interaction(attachment_points(model, X_FB), x, model.dof, X_FB, p_FR)
@@ -303,8 +304,9 @@ def test_singularity_factors_factor_the_joint_rates_leg_by_leg(name):
     per_leg = model.actuator_count // model.leg_count
     for x in configurations(name):
         for _, X_FB, p_FR in frames(camera, x):
-            legs, _, G1, G12, D, _ = model.kinematics(x, X_FB, p_FR)
-            moves, rows = model.singularity_factors(legs, G1, G12, X_FB)
+            kinematics = model.joint_kinematics(x, X_FB, p_FR)
+            legs, G1, D = kinematics.legs, kinematics.G1, kinematics.D_inv
+            moves, rows = model.singularity_factors(legs, G1, kinematics.G12, X_FB)
             assert moves.shape == (model.actuator_count,) and rows.shape == D.shape
             assert np.linalg.matrix_rank(rows) == model.dof
             for leg in range(model.leg_count):
@@ -336,9 +338,12 @@ def test_limb_servo_matrix_matches_finite_differences(name):
 
     errors = []
     for x in (goal, *configurations(name)):
-        legs, _, _, G12, _, M = model.kinematics(x, camera.X_CB, np.zeros(3))
+        kinematics = model.kinematics(x, camera.X_CB, np.zeros(3))
+        legs = kinematics.legs
         n = limbs(x)
-        N = limb_servo_matrix(n, n_star, camera.limb_features, legs.u_F, legs.p_FA2, G12, M)
+        N = limb_servo_matrix(
+            n, n_star, camera.limb_features, legs.u_F, legs.p_FA2, kinematics.G12, kinematics.M
+        )
         assert N.shape == (6 * model.leg_count, model.dof)
         fd = fd_interaction(error, x, model.dof, camera.X_CB, np.zeros(3), LIMB_FD_STEP)
         errors.append(leg_block_errors(N, fd, model.leg_count))
@@ -364,8 +369,8 @@ def test_direction_law_on_measured_limbs_matches_finite_differences(name):
 
     errors = []
     for x in configurations(name):
-        legs, _, _, G12, _, M = model.kinematics(x, camera.X_CB, np.zeros(3))
-        L = task.interaction(Measurements(None, directions(x), None, None), legs, G12, M)
+        kinematics = model.kinematics(x, camera.X_CB, np.zeros(3))
+        L = task.interaction(Measurements(None, directions(x), None, None), kinematics)
         fd = fd_interaction(error, x, model.dof, camera.X_CB, np.zeros(3))
         errors.append(leg_block_errors(L, fd, model.leg_count))
     check_blocks(name, "L (directions), C at Co", errors)
@@ -379,18 +384,18 @@ def test_kinematics_from_measurements_match_true_kinematics(name):
     _, model, camera = robot(name)
     for x in configurations(name):
         true = model.kinematics(x, camera.X_CB, np.zeros(3))
-        legs, q = true[0], true[1]
+        legs, q = true.legs, true.q
         np.testing.assert_allclose(q, model.joint_positions(x), atol=1e-14)
         seen = model.kinematics_from_measurements(q, legs.u_F, camera.X_CB, np.zeros(3))
         if model.dof < 6:  # the nacelle's configuration fitted to the measured A2i, in B
             p_BA2 = model.legs(x).p_FA2 - model.bar_offsets_B
             np.testing.assert_allclose(model.nacelle.fit_coordinates(p_BA2), x, atol=1e-12)
         for what, a, b in [
-            ("A1", seen[0].p_FA1, legs.p_FA1),
-            ("A2", seen[0].p_FA2, legs.p_FA2),
-            ("G12", seen[2], true[3]),
-            ("D_inv", seen[3], true[4]),
-            ("M", seen[4], true[5]),
+            ("A1", seen.legs.p_FA1, legs.p_FA1),
+            ("A2", seen.legs.p_FA2, legs.p_FA2),
+            ("G12", seen.G12, true.G12),
+            ("D_inv", seen.D_inv, true.D_inv),
+            ("M", seen.M, true.M),
         ]:
             np.testing.assert_allclose(a, b, rtol=0, atol=MATCH_TOLERANCE, err_msg=f"{name} {what}")
 
@@ -541,7 +546,8 @@ def test_thesis_closed_forms_match_finite_differences_and_library(name):
     for x in configurations(name):
         for label, X_FB, p_FR in closed_form_frames(name, camera, x):
             D_thesis, M_thesis = closed_forms(name, x, X_FB, p_FR)
-            _, _, _, _, D, M = model.kinematics(x, X_FB, p_FR)
+            kinematics = model.kinematics(x, X_FB, p_FR)
+            D, M = kinematics.D_inv, kinematics.M
             for what, thesis, library in [("D_inv", D_thesis, D), ("M", M_thesis, M)]:
                 scale = max(1.0, float(np.abs(library).max()))
                 np.testing.assert_allclose(

@@ -184,18 +184,18 @@ def test_the_estimation_reads_the_observed_legs_directions_only(robot, legs):
     for k in range(2):
         full = model.kinematics_from_measurements(q[k], u[k], X_CB, origin)
         part = model.kinematics_from_measurements(q[k], u[k], X_CB, origin, legs)
-        for a, b in zip(full[1:], part[1:], strict=True):
-            np.testing.assert_allclose(b, a, atol=1e-12)
+        for field in ("G1", "G12", "D_inv", "M"):
+            np.testing.assert_allclose(getattr(part, field), getattr(full, field), atol=1e-12)
         others = [i for i in range(model.leg_count) if i not in legs]
         scrambled = u[k].copy()
         scrambled[others] = np.roll(scrambled[others], 1, axis=-1)
         blind = model.kinematics_from_measurements(q[k], scrambled, X_CB, origin, legs)
-        np.testing.assert_array_equal(blind[3], part[3])
+        np.testing.assert_array_equal(blind.D_inv, part.D_inv)
         moved = u[k].copy()
         moved[legs[0]] = moved[legs[-1]]
         seeing = model.kinematics_from_measurements(q[k], moved, X_CB, origin, legs)
-        assert np.abs(seeing[3] - part[3]).max() > 1e-6
-    stacked = model.kinematics_from_measurements(q, u, X_CB, origin, legs)[3]
+        assert np.abs(seeing.D_inv - part.D_inv).max() > 1e-6
+    stacked = model.kinematics_from_measurements(q, u, X_CB, origin, legs).D_inv
     for k in range(2):
-        alone = model.kinematics_from_measurements(q[k], u[k], X_CB, origin, legs)[3]
+        alone = model.kinematics_from_measurements(q[k], u[k], X_CB, origin, legs).D_inv
         np.testing.assert_allclose(stacked[k], alone, atol=1e-12)

@@ -234,7 +234,7 @@ class ConstantBodyTwist(LeafSystem):
         x = self.get_input_port().Eval(context)
         R = pose_from_xyz_rpy(x).rotation().matrix()
         twist_B = np.r_[R @ self.v_E, R @ self.w_E]  # at E, expressed in B
-        D = self.model.kinematics(x)[4]
+        D = self.model.joint_kinematics(x).D_inv
         output.SetFromVector(D @ twist_B)
 
 

@@ -115,12 +115,12 @@ class _ObservedFeatures:
     def jacobian(self, x: np.ndarray) -> np.ndarray:
         X_CB, model, index = self.camera.X_CB, self.model, self.index
         p_CE = X_CB.multiply(x[:3])
-        legs_C, _, _, G12, _, M = model.kinematics(x, X_CB, p_CE)
+        kinematics = model.kinematics(x, X_CB, p_CE)
         S = model.twist_from_coordinate_rates(x, X_CB, p_CE)
-        M = M[index]
+        M = kinematics.M[index]
         if self.law == "limbs":  # (A2 × u)˙ = −[u]× Ȧ2 + [A2]× u̇
-            u, p_CA2 = legs_C.u_F[index], legs_C.p_FA2[index]
-            moment = -skew(u) @ G12[index] + skew(p_CA2) @ M
+            u, p_CA2 = kinematics.legs.u_F[index], kinematics.legs.p_FA2[index]
+            moment = -skew(u) @ kinematics.G12[index] + skew(p_CA2) @ M
             M = np.concatenate([M, moment], axis=-2)
         return (M @ S).reshape(-1, model.dof)
 

@@ -133,14 +133,14 @@ def true_interaction_matrix(setup: ServoSetup, x=None) -> np.ndarray:
     model and camera (twist at the true camera origin, in the true camera frame)."""
     x = setup.goal if x is None else x
     model, camera = setup.model, setup.camera
-    legs, _, _, G12, _, M = model.kinematics(x, camera.X_CB, TWIST_ORIGIN_C)
+    kinematics = model.kinematics(x, camera.X_CB, TWIST_ORIGIN_C)
     features = camera.limb_features
     limbs = features.measured(analytic_image_limbs(model, camera, x))
     R_CP, p_CP = analytic_target_pose(model, camera, x)
     measured = Measurements(limbs, leg_directions_from_limbs(limbs, features), R_CP, p_CP)
     # The task of the TRUE geometry and camera (K, X_EP, camera axes), not the controller's.
     truth = setup.with_estimates(setup.model, setup.camera)
-    return observed_rows(setup, servo_task(truth).interaction(measured, legs, G12, M))
+    return observed_rows(setup, servo_task(truth).interaction(measured, kinematics))
 
 
 def observed_rows(setup: ServoSetup, L: np.ndarray) -> np.ndarray:
@@ -161,7 +161,7 @@ def predicted_closed_loop_matrix(setup: ServoSetup) -> np.ndarray:
     law, and for an omnidirectional camera's limbs, when K̂ = K: those measured features depend
     on K̂ themselves).
     """
-    D = setup.model.kinematics(setup.goal, setup.camera.X_CB, TWIST_ORIGIN_C)[4]
+    D = setup.model.joint_kinematics(setup.goal, setup.camera.X_CB, TWIST_ORIGIN_C).D_inv
     L = true_interaction_matrix(setup)
     diagram = build_servo_diagram(setup, with_loggers=False)
     context = _goal_context(diagram, setup)

@@ -2,7 +2,7 @@
 
 As in ViSP's features (vpBasicFeature) a task knows its value, error and interaction matrix and
 nothing of the law or the robot: the controller block gives it the measured features and the
-kinematics it evaluated from the (estimated) model (legs, G^1_2i, M_i); it returns the error e
+Kinematics it evaluated from the (estimated) model (it reads legs, G12, M); it returns the error e
 and L with ė = L V, and the controller applies V = −λ L̂⁺ e (3.59, 3.73).
 """
 
@@ -26,6 +26,7 @@ from drake_servo.features.pose import (
 )
 from drake_servo.math.rotation import skew
 from drake_servo.math.scalar import cross, dot, matvec, value_of
+from drake_servo.robots.kinematics import Kinematics
 
 
 @dc.dataclass(frozen=True)
@@ -60,9 +61,16 @@ class LimbTask:
         e = limb_error(measured.limbs, self.desired_limbs)
         return e.reshape(*e.shape[:-3], -1)
 
-    def interaction(self, measured: Measurements, legs, G12, M) -> np.ndarray:
+    def interaction(self, measured: Measurements, kinematics: Kinematics) -> np.ndarray:
+        legs = kinematics.legs
         return limb_servo_matrix(
-            measured.limbs, self.desired_limbs, self.limb_features, legs.u_F, legs.p_FA2, G12, M
+            measured.limbs,
+            self.desired_limbs,
+            self.limb_features,
+            legs.u_F,
+            legs.p_FA2,
+            kinematics.G12,
+            kinematics.M,
         )
 
 
@@ -90,8 +98,8 @@ class DirectionTask:
         e = cross(measured.directions, self.desired_directions)
         return e.reshape(*e.shape[:-2], -1)
 
-    def interaction(self, measured: Measurements, legs, G12, M) -> np.ndarray:
-        L = -skew(self.desired_directions) @ M
+    def interaction(self, measured: Measurements, kinematics: Kinematics) -> np.ndarray:
+        L = -skew(self.desired_directions) @ kinematics.M
         return L.reshape(*L.shape[:-3], -1, L.shape[-1])
 
 
@@ -125,7 +133,7 @@ class PoseTask:
     def error(self, measured: Measurements) -> np.ndarray:
         return target_pose_error(measured.R_CP, measured.p_CP, self.R_CP_desired, self.p_CP_desired)
 
-    def interaction(self, measured: Measurements, legs, G12, M) -> np.ndarray:
+    def interaction(self, measured: Measurements, kinematics: Kinematics) -> np.ndarray:
         R_CE = measured.R_CP @ self.R_EP.T
         p_CE = measured.p_CP - matvec(R_CE, self.p_EP)
         A = target_twist_matrix(

@@ -12,6 +12,7 @@ scalar-generic (float and AutoDiffXd) unless they say otherwise.
 from __future__ import annotations
 
 import copy
+import dataclasses as dc
 
 import numpy as np
 from pydrake.math import RigidTransform, RollPitchYaw
@@ -37,6 +38,7 @@ from drake_servo.math.scalar import (
     values_of,
 )
 from drake_servo.robots.description import NACELLE_KINDS, RobotDescription
+from drake_servo.robots.kinematics import Kinematics
 from drake_servo.robots.legs import LegGeometry, actuated_joint_rate_row, direction_interaction
 from drake_servo.robots.nacelles import NACELLES
 
@@ -378,21 +380,23 @@ class ParallelRobotModel:
         rows = np.stack([rows, second_rows], axis=-2).reshape(*rows.shape[:-2], -1, self.dof)
         return moves, rows
 
-    def kinematics(self, x, X_FB: RigidTransform | None = None, p_FR=None):
-        """(legs, q, G_1, G^1_2, D_inv, M) at the coordinates x, in F, twist at R (default E)."""
-        legs, q, G1, G12, D = self.joint_kinematics(x, X_FB, p_FR)
-        return legs, q, G1, G12, D, self.direction_interaction_matrices(legs, G1, G12)
+    def kinematics(self, x, X_FB: RigidTransform | None = None, p_FR=None) -> Kinematics:
+        """The kinematics at the coordinates x, in F, twist at R (default E)."""
+        joints = self.joint_kinematics(x, X_FB, p_FR)
+        M = self.direction_interaction_matrices(joints.legs, joints.G1, joints.G12)
+        return dc.replace(joints, M=M)
 
-    def joint_kinematics(self, x, X_FB: RigidTransform | None = None, p_FR=None):
-        """(legs, q, G_1, G^1_2, D_inv) at the coordinates x: :meth:`kinematics` without the
-        direction interaction M (what the plant needs)."""
+    def joint_kinematics(self, x, X_FB: RigidTransform | None = None, p_FR=None) -> Kinematics:
+        """:meth:`kinematics` without the direction interaction M (None): what the plant
+        needs."""
         legs, q = self._legs_and_joints(x, X_FB)
         if p_FR is None:
             R_FB, p_FB = frame_arrays(X_FB)
             p_FR = (matvec(R_FB, np.asarray(x)[..., :3]) + p_FB)[..., None, :]
         G1 = self.actuated_joint_columns(legs, q, X_FB)
         G12 = self.point_velocity_matrices(legs, p_FR, X_FB, x)
-        return legs, q, G1, G12, self.inverse_kinematic_matrix(legs, G1, G12, X_FB)
+        D_inv = self.inverse_kinematic_matrix(legs, G1, G12, X_FB)
+        return Kinematics(legs, q, G1, G12, D_inv, M=None)
 
     def twist_from_coordinate_rates(self, x, X_FB: RigidTransform, p_FR) -> np.ndarray:
         """S (dof, dof) with V = S ẋ: the reduced twist at R, in F, of coordinate rates ẋ."""
@@ -412,15 +416,16 @@ class ParallelRobotModel:
 
     def kinematics_from_measurements(
         self, q, u_F, X_FB: RigidTransform, p_FR, observed: tuple[int, ...] = ()
-    ):
-        """(legs, G_1, G^1_2, D_inv, M) from joint sensors q and measured directions u_F, with
-        this model's (estimated) geometry: what the controller and IK blocks evaluate; only the
-        ``observed`` legs' directions are read when given (legs_from_joints)."""
+    ) -> Kinematics:
+        """The kinematics from joint sensors q and measured directions u_F, with this model's
+        (estimated) geometry: what the controller and IK blocks evaluate; only the ``observed``
+        legs' directions are read when given (legs_from_joints)."""
         legs = self.legs_from_joints(q, u_F, X_FB, observed)
         G1 = self.actuated_joint_columns(legs, q, X_FB)
         G12 = self.point_velocity_matrices(legs, p_FR, X_FB)
-        D = self.inverse_kinematic_matrix(legs, G1, G12, X_FB)
-        return legs, G1, G12, D, self.direction_interaction_matrices(legs, G1, G12)
+        D_inv = self.inverse_kinematic_matrix(legs, G1, G12, X_FB)
+        M = self.direction_interaction_matrices(legs, G1, G12)
+        return Kinematics(legs, q, G1, G12, D_inv, M)
 
     def coordinates_from_limbs(self, n_C: np.ndarray, X_CB: RigidTransform) -> np.ndarray:
         """The configuration seen by vision alone ((4.26) generalised): every limb plane is
@@ -438,8 +443,8 @@ class ParallelRobotModel:
         unknowns = least_squares_solution(A, b.reshape(*samples, -1))
         return self.nacelle.coordinates_from_linear_unknowns(unknowns[..., :3], unknowns[..., 3:])
 
-    def kinematics_from_pose(self, x_hat, X_FB: RigidTransform, p_FR, q=None):
-        """(legs, G_1, G^1_2, D_inv, M) at a pose measured by vision (the pose law's IK).
+    def kinematics_from_pose(self, x_hat, X_FB: RigidTransform, p_FR, q=None) -> Kinematics:
+        """The kinematics at a pose measured by vision (the pose law's IK).
 
         With joint sensors q (2.40): A1i from q, A2i from the pose, u_i = (A2i − A1i)/L with the
         measured length. Without (2.43): everything from the pose, u_i normalised.
@@ -456,8 +461,9 @@ class ParallelRobotModel:
             legs = LegGeometry(p_FA1, p_FA2, (p_FA2 - p_FA1) / length[..., None], length)
         G1 = self.actuated_joint_columns(legs, q, X_FB)
         G12 = self.point_velocity_matrices(legs, p_FR, X_FB, x_hat)
-        D = self.inverse_kinematic_matrix(legs, G1, G12, X_FB)
-        return legs, G1, G12, D, self.direction_interaction_matrices(legs, G1, G12)
+        D_inv = self.inverse_kinematic_matrix(legs, G1, G12, X_FB)
+        M = self.direction_interaction_matrices(legs, G1, G12)
+        return Kinematics(legs, q, G1, G12, D_inv, M)
 
     # Checks and forward kinematics ---------------------------------------------------------------
     def joint_limit_violations(self, q) -> list[str]:
@@ -500,8 +506,7 @@ class ParallelRobotModel:
 
     def check_regular(self, x, what: str = "pose") -> None:
         """Raise :class:`SingularConfigurationError` where D_inv is (nearly) singular."""
-        D = self.kinematics(np.asarray(x, dtype=float))[4]
-        cond = condition_number(D)
+        cond = condition_number(self.joint_kinematics(np.asarray(x, dtype=float)).D_inv)
         if cond > SINGULAR_CONDITION_NUMBER:
             raise SingularConfigurationError(
                 f"{what} {np.round(np.asarray(x, dtype=float), 6).tolist()} is a singular "
@@ -525,7 +530,7 @@ class ParallelRobotModel:
                 break
             if np.max(np.abs(residual)) < tolerance:
                 return x
-            J = self.kinematics(x)[4] @ twist_from_coordinate_rates_matrix(x, self.dof)
+            J = self.joint_kinematics(x).D_inv @ twist_from_coordinate_rates_matrix(x, self.dof)
             if condition_number(J) > SINGULAR_CONDITION_NUMBER:
                 raise SingularConfigurationError(
                     f"forward kinematics met a singular configuration at {np.round(x, 6).tolist()}"

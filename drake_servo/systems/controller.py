@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-from pydrake.common.value import Value
 from pydrake.systems.framework import LeafSystem_
 
 from drake_servo.features.tasks import AdaptiveGain, Measurements
@@ -18,6 +17,7 @@ from drake_servo.systems import declare_cached_value, sample_axes, template_syst
 from drake_servo.systems.estimation import (
     ESTIMATED_KINEMATICS_PORT,
     declare_measurement_ports,
+    kinematics_model_value,
     measurements_from_ports,
 )
 
@@ -77,7 +77,7 @@ def ServoController_(T):
             self._count = count
             self._limbs, self._u, self._target = declare_measurement_ports(self, n, samples)
             self._kinematics = self.DeclareAbstractInputPort(
-                ESTIMATED_KINEMATICS_PORT, Value[object]()
+                ESTIMATED_KINEMATICS_PORT, kinematics_model_value()
             )
             self._validity = self.DeclareVectorInputPort("leg_validity", count * n)
             self._target_validity = self.DeclareVectorInputPort("target_validity", 1)
@@ -137,8 +137,8 @@ def ServoController_(T):
 
         def interaction_matrix(self, context) -> np.ndarray:
             """L̂ (ė = L̂ V) at the current measurements ((samples, rows, dof) for a batch)."""
-            legs, _, G12, _, M = self._kinematics.Eval(context)
-            return self.task.interaction(self._measurements(context), legs, G12, M)
+            kinematics = self._kinematics.Eval(context)
+            return self.task.interaction(self._measurements(context), kinematics)
 
         def _leg_validity(self, context) -> np.ndarray:
             validity = values_of(self._validity.Eval(context))

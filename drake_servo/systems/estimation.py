@@ -12,20 +12,31 @@ that they evaluate L̂ and D̂_inv at the same estimated configuration. The vari
 from __future__ import annotations
 
 import numpy as np
-from pydrake.common.value import Value
+from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem_
 
 from drake_servo.features.limbs import LIMBS_PER_LEG
 from drake_servo.features.tasks import Measurements
 from drake_servo.math.scalar import matvec
+from drake_servo.robots.kinematics import Kinematics
+from drake_servo.robots.legs import LegGeometry
 from drake_servo.robots.model import frame_arrays
 from drake_servo.systems import sample_axes, template_system, unowned
 
 # The twist between controller and IK: see controller.TWIST_PORT.
 TWIST_ORIGIN_C = np.zeros(3)
 
-# The estimation block's output, read by the controller and the IK blocks.
+# The estimation block's output, read by the controller and the IK blocks: a Kinematics.
 ESTIMATED_KINEMATICS_PORT = "estimated_kinematics"
+
+
+def kinematics_model_value() -> AbstractValue:
+    """The model value of the ESTIMATED_KINEMATICS_PORT ports: a Kinematics of no legs (pydrake
+    holds a Python object as a ``Value[object]``, so the port's type is not checked beyond
+    that)."""
+    none = np.empty((0, 3))
+    legs = LegGeometry(none, none, none, np.empty(0))
+    return AbstractValue.Make(Kinematics(legs, np.empty(0), none, np.empty((0, 3, 0)), none, None))
 
 
 def declare_measurement_ports(system, leg_count: int, samples: int | None):
@@ -73,9 +84,9 @@ def estimated_kinematics(
     from_target_pose: bool,
     joint_sensors: bool,
     observed: tuple[int, ...] = (),
-):
-    """(legs, G_1, G^1_2, D_inv, M) in the estimated camera frame, twist at its origin; with
-    joint sensors, from the directions of the ``observed`` legs only (0-based; (): every leg)."""
+) -> Kinematics:
+    """The kinematics in the estimated camera frame, twist at its origin; with joint sensors,
+    from the directions of the ``observed`` legs only (0-based; (): every leg)."""
     X_CB = camera.X_CB_arrays
     if from_target_pose:
         R_BC, p_BC = frame_arrays(camera.X_BC)
@@ -100,8 +111,8 @@ def KinematicsEstimation_(T):
 
         Inputs ``limbs`` (legs × 2 × 3), ``leg_directions_C`` (legs × 3), ``joint_positions``
         and ``target_pose_C`` (12), from the extraction block and the joint sensors. Output
-        ``estimated_kinematics``: (legs, G_1, G^1_2, D̂_inv, M) in the estimated camera frame,
-        twist at its origin (an abstract value).
+        ``estimated_kinematics``: a Kinematics (robots.kinematics: legs, q, G1, G12, D̂_inv, M)
+        in the estimated camera frame, twist at its origin (an abstract value).
 
         Args:
             model: the ParallelRobotModel with the ESTIMATED geometry.
@@ -141,7 +152,7 @@ def KinematicsEstimation_(T):
             )
             self.DeclareAbstractOutputPort(
                 ESTIMATED_KINEMATICS_PORT,
-                lambda: Value[object](),
+                kinematics_model_value,
                 unowned(self._calc_kinematics),
                 prerequisites_of_calc={
                     port.ticket() for port in (self._limbs, self._u, self._q, self._target)

@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
-from pydrake.common.value import Value
 from pydrake.systems.framework import LeafSystem_
 
 from drake_servo.math.scalar import matvec
 from drake_servo.systems import sample_axes, template_system
 from drake_servo.systems.controller import TWIST_PORT
-from drake_servo.systems.estimation import ESTIMATED_KINEMATICS_PORT
+from drake_servo.systems.estimation import ESTIMATED_KINEMATICS_PORT, kinematics_model_value
 
 
 @template_system("InverseKinematics_", __name__)
@@ -46,7 +45,7 @@ def InverseKinematics_(T):
             count = samples or 1
             self._twist = self.DeclareVectorInputPort(TWIST_PORT, count * dof)
             self._kinematics = self.DeclareAbstractInputPort(
-                ESTIMATED_KINEMATICS_PORT, Value[object]()
+                ESTIMATED_KINEMATICS_PORT, kinematics_model_value()
             )
             self.DeclareVectorOutputPort(
                 "actuated_joint_velocities",
@@ -62,7 +61,7 @@ def InverseKinematics_(T):
 
         def inverse_kinematic_matrix(self, context) -> np.ndarray:
             """D̂_inv at the current measurements."""
-            return self._kinematics.Eval(context)[3]
+            return self._kinematics.Eval(context).D_inv
 
         def _calc_q_dot(self, context, output):
             V = self._twist.Eval(context).reshape(*self.samples, self.dof)

@@ -45,7 +45,7 @@ def KinematicPlant_(T):
             self._q_dot = self.DeclareVectorInputPort(
                 "actuated_joint_velocities", count * model.actuator_count
             )
-            # (legs, q, G_1, G^1_2, D_inv) at the state, once for the joints and ẋ.
+            # The Kinematics at the state (without M), once for the joints and ẋ.
             self._kinematics = declare_cached_value(
                 self,
                 "kinematics at the state",
@@ -77,7 +77,7 @@ def KinematicPlant_(T):
 
         def DoCalcTimeDerivatives(self, context, derivatives):
             x = self._pose(context)
-            D = self._kinematics.Eval(context)[4]
+            D = self._kinematics.Eval(context).D_inv
             q_dot = self._q_dot.Eval(context).reshape(*self.samples, -1)
             if is_float_array(D):
                 if ill_conditioned(D, SINGULAR_CONDITION_NUMBER).any():
@@ -100,7 +100,7 @@ def KinematicPlant_(T):
             output.SetFromVector(self._pose(context).reshape(-1))
 
         def _calc_joint_positions(self, context, output):
-            output.SetFromVector(self._kinematics.Eval(context)[1].reshape(-1))
+            output.SetFromVector(self._kinematics.Eval(context).q.reshape(-1))
 
     return Impl
 
