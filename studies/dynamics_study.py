@@ -16,7 +16,7 @@ checked by simulation.
 from __future__ import annotations
 
 import argparse
-import json
+import sys
 import zlib
 from pathlib import Path
 
@@ -31,28 +31,26 @@ from drake_servo.dynamics.multibody import robot_multibody
 from drake_servo.robots.description import available_robots, load_robot_description
 from drake_servo.robots.model import ParallelRobotModel
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run as a file: the root too
+from studies import pages
+
 LAWS = ("limbs", "directions", "pose")
 UNOBSERVABLE = {("i4l", "directions")}  # §3.5.2
 CONFIGURATIONS = 50
 LOW_GAIN, FOLLOW_DURATION = 0.5, 6.0
 LATENCIES = (0, 1)  # frames, for the sampled loop's stability
-HERE = Path(__file__).resolve().parent
 
 
-def _header(*columns: str) -> str:
-    return f"| {' | '.join(columns)} |\n|{' --- |' * len(columns)}"
-
-
-MODEL_HEADER = _header(
+MODEL_COLUMNS = (
     "robot", "bodies", "positions", "actuators", "constraints (ball + coupler)",
     "moving mass (kg)", "forward kinematics vs model", "drift at rest, 10 s",
     "closure at rest (m)",
 )  # fmt: skip
-STABILITY_HEADER = _header(
+STABILITY_COLUMNS = (
     "robot", "law", "frame rate (Hz)", "latency (frames)", "largest stable λ·T, kinematic loop",
     "largest stable λ·T, dynamic loop", "offset growth at 0.9 λ*", "at 1.1 λ*",
 )  # fmt: skip
-LOOP_HEADER = _header(
+LOOP_COLUMNS = (
     "robot", "law", "deviation (mm)", "deviation (°)", "final translation (mm)",
     "final rotation (°)", "converged",
 )  # fmt: skip
@@ -129,62 +127,8 @@ def run(case: tuple[str, str, str]) -> dict:
         "failure": summary["failure"],
     }
 
-
-def page(results: list[dict], trees: dict[str, dict], workers: int) -> str:
-    by = {(r["kind"], r["robot"], r.get("law")): r for r in results}
-    robots = sorted(trees)
-    model_rows = []
-    for name in robots:
-        t, r = trees[name], by[("robot", name, None)]
-        model_rows.append(
-            f"| {name} | {t['bodies']} | {t['positions']} | {t['actuators']} | "
-            f"{t['ball_constraints']} + {t['coupler_constraints']} | {t['moving_mass_kg']:.2f} | "
-            f"{r['forward_kinematics_error']:.1e} | {r['rest_drift']:.1e} | "
-            f"{r['rest_closure_m']:.1e} |"
-        )
-    loop_rows = []
-    for name in robots:
-        for law in LAWS:
-            if (name, law) in UNOBSERVABLE:
-                continue
-            f, c = by[("follow", name, law)], by[("converge", name, law)]
-            loop_rows.append(
-                f"| {name} | {law} | {1e3 * f['deviation_m']:.2f} | "
-                f"{np.degrees(f['deviation_rad']):.3f} | "
-                f"{1e3 * c['final_translation_error_m']:.1e} | "
-                f"{np.degrees(c['final_rotation_error_rad']):.1e} | "
-                f"{'yes' if c['converged'] else 'no: ' + str(c['failure'])} |"
-            )
-    stability_rows = []
-    for name in robots:
-        for latency in LATENCIES:
-            r = by[(f"stability-{latency}", name, "limbs")]
-            stability_rows.append(
-                f"| {name} | limbs | {r['frame_rate_hz']:g} | {latency} | "
-                f"{r['kinematic_gain_period']:.3f} | "
-                f"{r['dynamic_gain_period']:.3f} | {r['growth_below']:.2g} | "
-                f"{r['growth_above']:.3g} |"
-            )
-    checks = [r for r in results if r["kind"].startswith("stability")]
-    misses = []
-    for r in checks:
-        if r["growth_above"] < 1.0:
-            misses.append(f"the {r['robot']}'s loop is still stable at 1.1 λ*")
-        elif r["growth_below"] >= 1.0:
-            misses.append(f"the {r['robot']}'s loop is already unstable at 0.9 λ*")
-    verdict = (
-        f"The prediction holds within 10 % in {len(checks) - len(misses)} of {len(checks)} cases"
-        + (f"; {'; '.join(misses)}." if misses else ".")
-    )
-    lowest = {}  # the smallest dynamic λ·T of each robot, robots by it
-    for r in sorted(checks, key=lambda r: r["dynamic_gain_period"]):
-        lowest.setdefault(r["robot"], r["dynamic_gain_period"])
-    verdict += (
-        " The joint loops' lag costs most on the "
-        + " and the ".join(f"{name} (λ·T {value:.2f})" for name, value in list(lowest.items())[:2])
-        + "."
-    )
-    return f"""# The dynamic plant
+# The page's prose that no result changes.
+INTRODUCTION = """# The dynamic plant
 
 `--plant dynamic` (Python: `Scenario(plant="dynamic")`) replaces the kinematic plant, whose
 joints follow their velocity set-points exactly, by the robot file's robot as a Drake
@@ -250,36 +194,12 @@ Built from the robot file alone (`drake_servo.dynamics.multibody`):
     0 at rest and at most 0.86 (F_s − F_c)/v_s. This is why the files' Stribeck velocities are
     1 cm/s (or rad/s).
   - `tests/test_dynamics.py` pushes a friction slider below and above its breakaway. Below, it
-    stays put; above, it slides against F_c + b q̇ (velocity within 2 % of the closed form).
-
-{MODEL_HEADER}
-{chr(10).join(model_rows)}
-
-The forward-kinematics column is the worst coordinate difference over {CONFIGURATIONS} seeded
-configurations (within ±5 cm and ±0.15 rad of the goal). The plant's joints are set to q(x) and
-its chains closed by Newton's method from the goal. Drift and closure are the worst over 10 s with
-zero commands and the file's friction (m, or rad for θ).
-
-## The servo laws on it, without friction
-
-Each law the robot observes is run on both plants, with the default start and exact geometry.
-
-- **Deviation**: λ = {LOW_GAIN}, the first {FOLLOW_DURATION:g} s (the error falls by e⁻³). The
-  table gives the largest distance between the two platform trajectories (the kinematic one
-  interpolated at the dynamic one's steps) and the largest difference of an angle coordinate.
-- **Final errors**: the dynamic run at λ = 1 for 15 s. The loop's blocks are evaluated at every
-  step of the plant, {1e3 * trees[robots[0]]["time_step_s"]:g} ms; its speed is measured by
-  `python benchmarks/dynamic_speed.py` (README, Speed).
-
-{LOOP_HEADER}
-{chr(10).join(loop_rows)}
-
-Without friction the dynamic loop converges as the kinematic one does, to the same tolerance.
+    stays put; above, it slides against F_c + b q̇ (velocity within 2 % of the closed form)."""
+LOOPS_READING = """Without friction the dynamic loop converges as the kinematic one does, to the same tolerance.
 The kinematic plant's joints jump to λ e at t = 0, while the dynamic plant's must accelerate, and
 the gravity load changes along the way, which the loops' integrals take up: both make the dynamic
-robot lag a little behind the kinematic one.
-
-## Stability of the sampled loop
+robot lag a little behind the kinematic one."""
+SAMPLED_LOOP = """## Stability of the sampled loop
 
 The camera gives one frame per period T (the robot file's frame rate), held until the next
 frame, and a latency of d frames delays it. The kinematic loop's largest stable λ·T is 2 for
@@ -298,23 +218,122 @@ loops and the robot's inertia (`drake_servo.analysis.dynamic_stability`):
 - **Check against simulation**: the loop is run at 0.9 λ* and at 1.1 λ*, from a 1 mm offset
   along x, for 120 frames. The growth columns give the largest error over the last 10 frames
   divided by that over the first 10. Below 1 the offset decays; above 1 (inf: it passed 20 mm)
-  the loop diverges.
+  the loop diverges."""
 
-{STABILITY_HEADER}
-{chr(10).join(stability_rows)}
 
-{verdict}
+def model_table(by: dict, trees: dict[str, dict]) -> str:
+    """Each robot's MultibodyPlant: its tree, and its kinematics and rest against the model."""
+    rows = []
+    for name in sorted(trees):
+        t, r = trees[name], by[("robot", name, None)]
+        rows.append(
+            [
+                name, t["bodies"], t["positions"], t["actuators"],
+                f"{t['ball_constraints']} + {t['coupler_constraints']}",
+                f"{t['moving_mass_kg']:.2f}", f"{r['forward_kinematics_error']:.1e}",
+                f"{r['rest_drift']:.1e}", f"{r['rest_closure_m']:.1e}",
+            ]
+        )  # fmt: skip
+    return pages.table(MODEL_COLUMNS, rows)
 
-Made by `python analysis/dynamics_study.py --workers {workers}` (also writes
+
+def loop_table(by: dict, robots: list[str]) -> str:
+    """Each law a robot observes: the two plants' deviation, the dynamic run's final errors."""
+    rows = []
+    for name in robots:
+        for law in LAWS:
+            if (name, law) in UNOBSERVABLE:
+                continue
+            f, c = by[("follow", name, law)], by[("converge", name, law)]
+            rows.append(
+                [
+                    name, law, f"{1e3 * f['deviation_m']:.2f}",
+                    f"{np.degrees(f['deviation_rad']):.3f}",
+                    f"{1e3 * c['final_translation_error_m']:.1e}",
+                    f"{np.degrees(c['final_rotation_error_rad']):.1e}",
+                    "yes" if c["converged"] else "no: " + str(c["failure"]),
+                ]
+            )  # fmt: skip
+    return pages.table(LOOP_COLUMNS, rows)
+
+
+def stability_table(by: dict, robots: list[str]) -> str:
+    """The limb law's sampled loop at each latency: the predicted largest stable λ·T of both
+    plants, and the growth of an offset just below and above the dynamic one."""
+    rows = []
+    for name in robots:
+        for latency in LATENCIES:
+            r = by[(f"stability-{latency}", name, "limbs")]
+            rows.append(
+                [
+                    name, "limbs", f"{r['frame_rate_hz']:g}", latency,
+                    f"{r['kinematic_gain_period']:.3f}", f"{r['dynamic_gain_period']:.3f}",
+                    f"{r['growth_below']:.2g}", f"{r['growth_above']:.3g}",
+                ]
+            )  # fmt: skip
+    return pages.table(STABILITY_COLUMNS, rows)
+
+
+def stability_verdict(checks: list[dict]) -> str:
+    """Whether the predictions hold in simulation, and the robots whose joint loops cost most."""
+    misses = []
+    for r in checks:
+        if r["growth_above"] < 1.0:
+            misses.append(f"the {r['robot']}'s loop is still stable at 1.1 λ*")
+        elif r["growth_below"] >= 1.0:
+            misses.append(f"the {r['robot']}'s loop is already unstable at 0.9 λ*")
+    verdict = (
+        f"The prediction holds within 10 % in {len(checks) - len(misses)} of {len(checks)} cases"
+        + (f"; {'; '.join(misses)}." if misses else ".")
+    )
+    lowest = {}  # the smallest dynamic λ·T of each robot, robots by it
+    for r in sorted(checks, key=lambda r: r["dynamic_gain_period"]):
+        lowest.setdefault(r["robot"], r["dynamic_gain_period"])
+    return verdict + (
+        " The joint loops' lag costs most on the "
+        + " and the ".join(f"{name} (λ·T {value:.2f})" for name, value in list(lowest.items())[:2])
+        + "."
+    )
+
+
+def page(results: list[dict], trees: dict[str, dict], workers: int) -> str:
+    """docs/dynamics.md from the study's results and the robots' trees."""
+    by = {(r["kind"], r["robot"], r.get("law")): r for r in results}
+    robots = sorted(trees)
+    checks = [r for r in results if r["kind"].startswith("stability")]
+    blocks = [
+        INTRODUCTION,
+        model_table(by, trees),
+        f"""The forward-kinematics column is the worst coordinate difference over {CONFIGURATIONS} seeded
+configurations (within ±5 cm and ±0.15 rad of the goal). The plant's joints are set to q(x) and
+its chains closed by Newton's method from the goal. Drift and closure are the worst over 10 s with
+zero commands and the file's friction (m, or rad for θ).""",
+        f"""## The servo laws on it, without friction
+
+Each law the robot observes is run on both plants, with the default start and exact geometry.
+
+- **Deviation**: λ = {LOW_GAIN}, the first {FOLLOW_DURATION:g} s (the error falls by e⁻³). The
+  table gives the largest distance between the two platform trajectories (the kinematic one
+  interpolated at the dynamic one's steps) and the largest difference of an angle coordinate.
+- **Final errors**: the dynamic run at λ = 1 for 15 s. The loop's blocks are evaluated at every
+  step of the plant, {1e3 * trees[robots[0]]["time_step_s"]:g} ms; its speed is measured by
+  `python benchmarks/dynamic_speed.py` (README, Speed).""",
+        loop_table(by, robots),
+        LOOPS_READING,
+        SAMPLED_LOOP,
+        stability_table(by, robots),
+        stability_verdict(checks),
+        f"""Made by `{pages.command(__file__, f'--workers {workers}')}` (also writes
 `docs/dynamics.json`); `tests/test_dynamics.py` checks the same acceptance figures, and
-`tests/test_docs.py` checks the tree sizes and masses above against the code.
-"""
+`tests/test_docs.py` checks the tree sizes and masses above against the code.""",
+    ]
+    return "\n\n".join(blocks) + "\n"
 
 
 def main() -> None:
     arguments = argparse.ArgumentParser(description=__doc__)
     arguments.add_argument("--workers", type=int, default=2)
-    arguments.add_argument("--out", default=str(HERE.parent / "docs" / "dynamics.md"))
+    arguments.add_argument("--out", default=str(pages.DOCS / "dynamics.md"))
     args = arguments.parse_args()
     robots = available_robots()
     cases = [("robot", name, "") for name in robots]
@@ -325,10 +344,9 @@ def main() -> None:
         cases += [(f"stability-{latency}", name, "limbs") for latency in LATENCIES]
     trees = {name: tree_summary(name) for name in robots}
     results = map_in_pool(run, cases, args.workers, "cases", "dynamics")
-    out = Path(args.out)
-    out.write_text(page(results, trees, args.workers))
     results.sort(key=lambda r: (r["kind"], r["robot"], r.get("law", "")))
-    out.with_suffix(".json").write_text(json.dumps({"trees": trees, "results": results}, indent=1))
+    out = Path(args.out)
+    pages.write_page(out, page(results, trees, args.workers), {"trees": trees, "results": results})
     print(f"wrote {out} and {out.with_suffix('.json')}")
 
 

@@ -16,7 +16,7 @@ appears). Every run: the file's default start, 15 s (ours).
 from __future__ import annotations
 
 import argparse
-import json
+import sys
 from pathlib import Path
 
 import matplotlib
@@ -31,7 +31,9 @@ from drake_servo.analysis.pools import map_in_pool
 from drake_servo.analysis.simulation import simulate
 from drake_servo.diagrams.scenario import Scenario, make_setup
 
-HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run as a file: the root too
+from studies import pages
+
 ROBOT = "gough-stewart"
 DURATION = 15.0  # s (ours: the thesis does not give its runs' lengths)
 POSE_GAINS = (1.0, 3.0, 8.0, "adaptive")
@@ -103,58 +105,20 @@ def figures(results: list[dict], folder: Path) -> list[Path]:
     return save_figure(figure, folder, "friction_gain", formats=("png",))
 
 
-def page(results: list[dict], workers: int) -> str:
-    setup = make_setup(Scenario(robot=ROBOT))
-    friction = setup.model.dynamics.friction
-    loop = setup.model.dynamics.joint_loop
-    by = {(r["drive"], r["law"], r["gain"], r["friction_factor"]): r for r in results}
-
-    def cell(r: dict) -> str:
-        if r["failure"]:
-            return f"failed: {r['failure']}"
-        return f"{r['final_translation_mm']:.3g} mm / {r['final_rotation_deg']:.3g}°"
-
-    pose_rows = [
-        f"| {_gain_label(gain)} | {THESIS[gain][0][0]} mm / {THESIS[gain][0][1]}° | "
-        f"{THESIS[gain][1][0]} mm / {THESIS[gain][1][1]}° | "
-        + " | ".join(cell(by[(drive, "pose", gain, 1.0)]) for drive in DRIVES)
-        + " |"
-        for gain in POSE_GAINS
-    ]
-    limb_rows = [
-        f"| {_gain_label(gain)} | "
-        + " | ".join(cell(by[(drive, "limbs", gain, 1.0)]) for drive in DRIVES)
-        + " |"
-        for gain in LIMB_GAINS
-    ]
-    sweep_rows = [
-        f"| {factor:g} × ({factor * friction.coulomb:g} N, {factor * friction.static:g} N) | "
-        + " | ".join(cell(by[(drive, "pose", 1.0, factor)]) for drive in DRIVES)
-        + " |"
-        for factor in FRICTION_FACTORS
-    ]
-    p_loop = {g: by[("P velocity loop", "pose", g, 1.0)] for g in POSE_GAINS}
-    stall = p_loop[1.0]["final_translation_mm"]
-    to_8 = stall / p_loop[8.0]["final_translation_mm"]
-    to_adaptive = stall / p_loop["adaptive"]["final_translation_mm"]
-    file_worst = max(r["final_translation_mm"] for r in results if r["drive"] == "file")
-    file_worst_factor_1 = max(
-        r["final_translation_mm"]
-        for r in results
-        if r["drive"] == "file" and r["friction_factor"] == 1.0
-    )
-    gravity_only = by[("P velocity loop", "pose", 1.0, 0.0)]["final_translation_mm"]
-    p_rotation = max(p_loop[g]["final_rotation_deg"] for g in POSE_GAINS)
-    return f"""# Friction and the servo gain
+# The page's opening, which no result changes.
+INTRODUCTION = """# Friction and the servo gain
 
 The thesis's Gough-Stewart experiments with the pose law and no joint sensors stopped short of
 the goal at low gain: 7.8 mm / 2.35° and 5.2 mm / 1.41° left at λ = 1 (T. Dallej, doctoral
 thesis, LASMEA, §2.2.3.2, Tab. 2.5 and 2.6). The thesis puts this down to friction in the
 prismatic joints at low speed, and to the kinematic control law ignoring the robot's dynamics.
 Higher gains or the adaptive gain λ = 0.8 + (8 − 0.8) exp(−200‖e‖) closed the gap. This page
-runs that study on the [dynamic plant](dynamics.md).
+runs that study on the [dynamic plant](dynamics.md)."""
 
-## Set-up
+
+def set_up(friction, loop) -> str:
+    """The page's set-up: the runs, the file's friction and the two drives."""
+    return f"""## Set-up
 
 Every run starts from the robot file's default start, 9.9 cm and 15.7° from the goal (Essai 1
 started 94 mm and 17.9° away, Tab. 2.5). Each run lasts {DURATION:g} s (our choice; the thesis
@@ -172,29 +136,24 @@ Two drives are compared:
 - **file**: the robot file's velocity loops, a PI with Kp = {loop.proportional_gain:g} N·s/m
   and Ki = {loop.integral_gain:g} N/m.
 - **P velocity loop**: τ = Kp (q̇* − q̇) with Kp = {P_LOOP_GAIN:g} N·s/m and no integral action
-  (ours). At rest the jacks' friction holds the robot against gravity.
+  (ours). At rest the jacks' friction holds the robot against gravity."""
 
-## The pose law without joint sensors (Tab. 2.5, 2.6)
 
-| gain | thesis, Essai 1 (Tab. 2.5) | thesis, Essai 2 (Tab. 2.6) | {" | ".join(DRIVES)} |
-| --- | --- | --- | --- | --- |
-{chr(10).join(pose_rows)}
-
-![Final errors against the gain and the friction](figures/friction/friction_gain.png)
-
-## The limb law (§4.1.5, Fig. 4.9–4.17)
-
-| gain | {" | ".join(DRIVES)} |
-| --- | --- | --- |
-{chr(10).join(limb_rows)}
-
-## Where the stall appears: the pose law at λ = 1, friction scaled
-
-| friction (Coulomb, breakaway) | {" | ".join(DRIVES)} |
-| --- | --- | --- |
-{chr(10).join(sweep_rows)}
-
-## Reading
+def reading(results: list[dict], by: dict) -> str:
+    """What the tables show, from their numbers."""
+    p_loop = {g: by[("P velocity loop", "pose", g, 1.0)] for g in POSE_GAINS}
+    stall = p_loop[1.0]["final_translation_mm"]
+    to_8 = stall / p_loop[8.0]["final_translation_mm"]
+    to_adaptive = stall / p_loop["adaptive"]["final_translation_mm"]
+    file_worst = max(r["final_translation_mm"] for r in results if r["drive"] == "file")
+    file_worst_factor_1 = max(
+        r["final_translation_mm"]
+        for r in results
+        if r["drive"] == "file" and r["friction_factor"] == 1.0
+    )
+    gravity_only = by[("P velocity loop", "pose", 1.0, 0.0)]["final_translation_mm"]
+    p_rotation = max(p_loop[g]["final_rotation_deg"] for g in POSE_GAINS)
+    return f"""## Reading
 
 - **P velocity loop**: it gives the shape of the thesis's finding. At λ = 1 the robot stops
   {stall:.3g} mm from the goal, {to_8:.3g} times farther than at λ = 8 and {to_adaptive:.3g} times
@@ -213,24 +172,69 @@ Two drives are compared:
   friction then leaves at most {file_worst_factor_1:.2g} mm at every gain, and 4 times that
   friction at most {file_worst:.2g} mm. In this model the stall needs friction and a drive
   without integral action. The thesis names friction in the prismatic joints, and a kinematic
-  law that ignores the robot's dynamics (§2.2.3.2).
+  law that ignores the robot's dynamics (§2.2.3.2)."""
 
-Made by `python analysis/friction_gain_study.py --workers {workers}` (also writes
+
+def page(results: list[dict], workers: int) -> str:
+    """docs/friction.md from the study's results."""
+    setup = make_setup(Scenario(robot=ROBOT))
+    friction = setup.model.dynamics.friction
+    loop = setup.model.dynamics.joint_loop
+    by = {(r["drive"], r["law"], r["gain"], r["friction_factor"]): r for r in results}
+
+    def cell(r: dict) -> str:
+        if r["failure"]:
+            return f"failed: {r['failure']}"
+        return f"{r['final_translation_mm']:.3g} mm / {r['final_rotation_deg']:.3g}°"
+
+    pose_rows = [
+        [
+            _gain_label(gain),
+            *(f"{mm} mm / {deg}°" for mm, deg in THESIS[gain]),
+            *(cell(by[(drive, "pose", gain, 1.0)]) for drive in DRIVES),
+        ]
+        for gain in POSE_GAINS
+    ]
+    limb_rows = [
+        [_gain_label(gain), *(cell(by[(drive, "limbs", gain, 1.0)]) for drive in DRIVES)]
+        for gain in LIMB_GAINS
+    ]
+    sweep_rows = [
+        [
+            f"{factor:g} × ({factor * friction.coulomb:g} N, {factor * friction.static:g} N)",
+            *(cell(by[(drive, "pose", 1.0, factor)]) for drive in DRIVES),
+        ]
+        for factor in FRICTION_FACTORS
+    ]
+    blocks = [
+        INTRODUCTION,
+        set_up(friction, loop),
+        "## The pose law without joint sensors (Tab. 2.5, 2.6)",
+        pages.table(
+            ["gain", "thesis, Essai 1 (Tab. 2.5)", "thesis, Essai 2 (Tab. 2.6)", *DRIVES], pose_rows
+        ),
+        "![Final errors against the gain and the friction](figures/friction/friction_gain.png)",
+        "## The limb law (§4.1.5, Fig. 4.9–4.17)",
+        pages.table(["gain", *DRIVES], limb_rows),
+        "## Where the stall appears: the pose law at λ = 1, friction scaled",
+        pages.table(["friction (Coulomb, breakaway)", *DRIVES], sweep_rows),
+        reading(results, by),
+        f"""Made by `{pages.command(__file__, f'--workers {workers}')}` (also writes
 `docs/friction.json` and the figure); `tests/test_dynamics.py` checks the ordering at λ = 1, 8
-and adaptive with the P velocity loop.
-"""
+and adaptive with the P velocity loop.""",
+    ]
+    return "\n\n".join(blocks) + "\n"
 
 
 def main() -> None:
     arguments = argparse.ArgumentParser(description=__doc__)
     arguments.add_argument("--workers", type=int, default=2)
-    arguments.add_argument("--out", default=str(HERE.parent / "docs" / "friction.md"))
+    arguments.add_argument("--out", default=str(pages.DOCS / "friction.md"))
     args = arguments.parse_args()
     todo = cases()
     results = map_in_pool(run, todo, args.workers, "runs", "friction")
     out = Path(args.out)
-    out.write_text(page(results, args.workers))
-    out.with_suffix(".json").write_text(json.dumps(results, indent=1))
+    pages.write_page(out, page(results, args.workers), results)
     figures(results, out.parent / "figures" / "friction")
     print(f"wrote {out}, {out.with_suffix('.json')} and its figure")
 
