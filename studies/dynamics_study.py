@@ -127,8 +127,10 @@ def run(case: tuple[str, str, str]) -> dict:
         "failure": summary["failure"],
     }
 
+
 # The page's prose that no result changes.
-INTRODUCTION = """# The dynamic plant
+INTRODUCTION = """\
+# The dynamic plant
 
 `--plant dynamic` (Python: `Scenario(plant="dynamic")`) replaces the kinematic plant, whose
 joints follow their velocity set-points exactly, by the robot file's robot as a Drake
@@ -195,11 +197,13 @@ Built from the robot file alone (`drake_servo.dynamics.multibody`):
     1 cm/s (or rad/s).
   - `tests/test_dynamics.py` pushes a friction slider below and above its breakaway. Below, it
     stays put; above, it slides against F_c + b q̇ (velocity within 2 % of the closed form)."""
-LOOPS_READING = """Without friction the dynamic loop converges as the kinematic one does, to the same tolerance.
+LOOPS_READING = """\
+Without friction the dynamic loop converges as the kinematic one does, to the same tolerance.
 The kinematic plant's joints jump to λ e at t = 0, while the dynamic plant's must accelerate, and
 the gravity load changes along the way, which the loops' integrals take up: both make the dynamic
 robot lag a little behind the kinematic one."""
-SAMPLED_LOOP = """## Stability of the sampled loop
+SAMPLED_LOOP = """\
+## Stability of the sampled loop
 
 The camera gives one frame per period T (the robot file's frame rate), held until the next
 frame, and a latency of d frames delays it. The kinematic loop's largest stable λ·T is 2 for
@@ -304,11 +308,13 @@ def page(results: list[dict], trees: dict[str, dict], workers: int) -> str:
     blocks = [
         INTRODUCTION,
         model_table(by, trees),
-        f"""The forward-kinematics column is the worst coordinate difference over {CONFIGURATIONS} seeded
+        f"""\
+The forward-kinematics column is the worst coordinate difference over {CONFIGURATIONS} seeded
 configurations (within ±5 cm and ±0.15 rad of the goal). The plant's joints are set to q(x) and
 its chains closed by Newton's method from the goal. Drift and closure are the worst over 10 s with
 zero commands and the file's friction (m, or rad for θ).""",
-        f"""## The servo laws on it, without friction
+        f"""\
+## The servo laws on it, without friction
 
 Each law the robot observes is run on both plants, with the default start and exact geometry.
 
@@ -323,7 +329,8 @@ Each law the robot observes is run on both plants, with the default start and ex
         SAMPLED_LOOP,
         stability_table(by, robots),
         stability_verdict(checks),
-        f"""Made by `{pages.command(__file__, f'--workers {workers}')}` (also writes
+        f"""\
+Made by `{pages.command(__file__, f"--workers {workers}")}` (also writes
 `docs/dynamics.json`); `tests/test_dynamics.py` checks the same acceptance figures, and
 `tests/test_docs.py` checks the tree sizes and masses above against the code.""",
     ]

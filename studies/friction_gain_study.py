@@ -106,7 +106,8 @@ def figures(results: list[dict], folder: Path) -> list[Path]:
 
 
 # The page's opening, which no result changes.
-INTRODUCTION = """# Friction and the servo gain
+INTRODUCTION = """\
+# Friction and the servo gain
 
 The thesis's Gough-Stewart experiments with the pose law and no joint sensors stopped short of
 the goal at low gain: 7.8 mm / 2.35° and 5.2 mm / 1.41° left at λ = 1 (T. Dallej, doctoral
@@ -118,7 +119,8 @@ runs that study on the [dynamic plant](dynamics.md)."""
 
 def set_up(friction, loop) -> str:
     """The page's set-up: the runs, the file's friction and the two drives."""
-    return f"""## Set-up
+    return f"""\
+## Set-up
 
 Every run starts from the robot file's default start, 9.9 cm and 15.7° from the goal (Essai 1
 started 94 mm and 17.9° away, Tab. 2.5). Each run lasts {DURATION:g} s (our choice; the thesis
@@ -153,7 +155,8 @@ def reading(results: list[dict], by: dict) -> str:
     )
     gravity_only = by[("P velocity loop", "pose", 1.0, 0.0)]["final_translation_mm"]
     p_rotation = max(p_loop[g]["final_rotation_deg"] for g in POSE_GAINS)
-    return f"""## Reading
+    return f"""\
+## Reading
 
 - **P velocity loop**: it gives the shape of the thesis's finding. At λ = 1 the robot stops
   {stall:.3g} mm from the goal, {to_8:.3g} times farther than at λ = 8 and {to_adaptive:.3g} times
@@ -219,7 +222,8 @@ def page(results: list[dict], workers: int) -> str:
         "## Where the stall appears: the pose law at λ = 1, friction scaled",
         pages.table(["friction (Coulomb, breakaway)", *DRIVES], sweep_rows),
         reading(results, by),
-        f"""Made by `{pages.command(__file__, f'--workers {workers}')}` (also writes
+        f"""\
+Made by `{pages.command(__file__, f"--workers {workers}")}` (also writes
 `docs/friction.json` and the figure); `tests/test_dynamics.py` checks the ordering at λ = 1, 8
 and adaptive with the P velocity loop.""",
     ]
