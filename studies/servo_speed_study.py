@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses as dc
-import json
+import sys
 import textwrap
 from pathlib import Path
 
@@ -40,7 +40,9 @@ from drake_servo.analysis.servo_speed import (
 from drake_servo.diagrams.scenario import Scenario, make_setup
 from drake_servo.robots.description import available_robots
 
-HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run as a file: the root too
+from studies import pages
+
 LATENCY = 1  # frame (ours: a frame is measured while the next is taken)
 FRAME_RATES = (30.0, 60.0, 120.0)  # Hz, study (b)
 GAIN_PERIODS = (0.05, 0.1, 0.15, 0.2, 0.3, 0.5, 0.8)  # λ·T, study (b)
@@ -94,15 +96,11 @@ def cases() -> list[tuple]:
     return list(dict.fromkeys(found))  # once each (the studies share some)
 
 
-def _header(*columns: str) -> str:
-    return f"| {' | '.join(columns)} |\n|{' --- |' * len(columns)}"
-
-
-SPEED_HEADER = _header(
+SPEED_COLUMNS = (
     "robot", "frame rate (Hz)", "plant", "fastest servoable λ·T (λ, 1/s)", "time to converge (s)",
     "peak joint-velocity command / limit", "next gain stopped by", "predicted largest stable λ·T",
 )  # fmt: skip
-FAST_HEADER = _header(
+FAST_COLUMNS = (
     "law", "frame rate (Hz)", "λ·T", "λ (1/s)", "converged in (s)", "feature motion (px/frame)",
     "peak speed (m/s)", "peak acceleration (m/s²)", "drive effort / limit",
     "velocity command / limit",
@@ -151,7 +149,7 @@ def speed_rows(results: list[dict]) -> tuple[list[str], dict]:
                         f"{_seconds(found['time_to_converge_s'])} | "
                         f"{found['commanded_velocity_ratio']:.2f}"
                     )
-                rows.append(f"| {robot} | {rate:g} | {plant} | {cells} | {stopper} | {limit:.2f} |")
+                rows.append(pages.row([robot, f"{rate:g}", plant, cells, stopper, f"{limit:.2f}"]))
     return rows, best
 
 
@@ -173,12 +171,13 @@ def fast_rows(results: list[dict]) -> list[str]:
     )
     for r in runs:
         converged = _seconds(r["time_to_converge_s"]) if r["servoable"] else "no: " + what_stops(r)
-        rows.append(
-            f"| {r['law']} | {r['frame_rate_hz']:g} | {r['gain_period']:.4g} | {r['gain']:g} | "
-            f"{converged} | {r['feature_motion_px']:.1f} | {r['peak_speed_m_s']:.2f} | "
-            f"{r['peak_acceleration_m_s2']:.0f} | {r['effort_ratio']:.2f} | "
-            f"{r['commanded_velocity_ratio']:.2f} |"
-        )
+        cells = [
+            r["law"], f"{r['frame_rate_hz']:g}", f"{r['gain_period']:.4g}", f"{r['gain']:g}",
+            converged, f"{r['feature_motion_px']:.1f}", f"{r['peak_speed_m_s']:.2f}",
+            f"{r['peak_acceleration_m_s2']:.0f}", f"{r['effort_ratio']:.2f}",
+            f"{r['commanded_velocity_ratio']:.2f}",
+        ]  # fmt: skip
+        rows.append(pages.row(cells))
     return rows
 
 
@@ -360,7 +359,7 @@ smaller one servoable too, its time to converge and its largest joint-velocity c
 drive's limit, what stops the next value, and the largest stable λ·T predicted for that plant
 (the dynamic one without friction).
 
-{SPEED_HEADER}
+{pages.table_head(SPEED_COLUMNS)}
 {chr(10).join(rows)}
 
 ![Fastest servoable runs](figures/servo_speed/servo_speed.png)
@@ -378,7 +377,7 @@ speed of {thesis["peak_speed_m_s"]:.3f} m/s. Here are the pose and limb laws at 
 {fast_gains} with faster cameras (ours: 120 Hz to 1 kHz). The peak speed and acceleration are
 those of the nacelle's reference point, from the plant's steps.
 
-{FAST_HEADER}
+{pages.table_head(FAST_COLUMNS)}
 {chr(10).join(fast_rows(results))}
 
 The quickest servoable run is the {quickest["law"]} law at {quickest["frame_rate_hz"]:g} Hz and
@@ -389,7 +388,7 @@ latency) is {par4_limits}: λ* itself goes from {min(par4_gains):.0f} to
 {max(par4_gains):.0f} /s over frame rates {FAST_FRAME_RATES[-1] / FAST_FRAME_RATES[0]:.3g} times
 apart{bound}.
 
-Made by `python analysis/servo_speed_study.py --workers {workers}` (also writes
+Made by `{pages.command(__file__, f"--workers {workers}")}` (also writes
 `docs/servo_speed.json` and the figure); `tests/test_docs.py` checks that this page is the one
 the JSON gives, and `tests/test_servo_speed.py` checks the criteria on runs.
 """
@@ -398,12 +397,11 @@ the JSON gives, and `tests/test_servo_speed.py` checks the criteria on runs.
 def main() -> None:
     arguments = argparse.ArgumentParser(description=__doc__)
     arguments.add_argument("--workers", type=int, default=2)
-    arguments.add_argument("--out", default=str(HERE.parent / "docs" / "servo_speed.md"))
+    arguments.add_argument("--out", default=str(pages.DOCS / "servo_speed.md"))
     args = arguments.parse_args()
     results = map_in_pool(run, cases(), args.workers, "cases", "servo speed")
     out = Path(args.out)
-    out.write_text(page(results, args.workers))
-    out.with_suffix(".json").write_text(json.dumps({"results": results}, indent=1))
+    pages.write_page(out, page(results, args.workers), {"results": results})
     figures(results, out.parent / "figures" / "servo_speed")
     print(f"wrote {out}, {out.with_suffix('.json')} and its figure")
 
