@@ -16,8 +16,8 @@ defaults of ``Scenario.supersampling`` and ``supersampling_region`` are read off
 from __future__ import annotations
 
 import argparse
-import json
 import math
+import sys
 from pathlib import Path
 
 from drake_servo.analysis.pools import map_in_pool
@@ -26,8 +26,9 @@ from drake_servo.diagrams.scenario import Scenario, ScenarioError, make_setup
 from drake_servo.rendering.engines import RENDER_ENGINES, resolve_render_engine
 from drake_servo.robots.description import available_robots, load_robot_description
 
-HERE = Path(__file__).resolve().parent
-DOCS = HERE.parent / "docs"
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run as a file: the root too
+from studies import pages
+
 GAIN, DURATION, FRAME_RATE = 2.5, 5.0, 30.0
 LAWS = ("limbs", "directions", "pose")
 # (supersampling, region, shading, antialiasing) of each rendered column; region None: the
@@ -40,12 +41,11 @@ SAMPLINGS = (
     (2, "image", "lit", "multisampling"),
 )
 ANALYTIC = (None, None, None, None)
-HEADER = (
-    "| robot | law | analytic camera | point sampling | supersampling 2, whole image "
-    "| supersampling 2, target's window | unlit, supersampling 2, where the law measures "
-    "| multisampling 2, whole image |\n"
-    "| --- | --- | --- | --- | --- | --- | --- | --- |"
-)
+COLUMNS = (
+    "robot", "law", "analytic camera", "point sampling", "supersampling 2, whole image",
+    "supersampling 2, target's window", "unlit, supersampling 2, where the law measures",
+    "multisampling 2, whole image",
+)  # fmt: skip
 # The rendered loops' criterion (docs/rendering.md).
 TRANSLATION_MM, ROTATION_DEG = 1.0, 0.1
 
@@ -158,7 +158,7 @@ def page(results: list[dict], workers: int) -> str:
                 if reason:
                     camera = "the analytic camera" if sampling[0] is None else "rendered"
                     reasons.setdefault((robot, law), {}).setdefault(reason, []).append(camera)
-        rows.append(f"| {robot} | {law} | {' | '.join(cells)} |")
+        rows.append([robot, law, *cells])
     notes = "\n".join(
         f"- {robot}, {law} law ({', '.join(dict.fromkeys(cameras))}): {reason}"
         for (robot, law), by_reason in reasons.items()
@@ -252,8 +252,7 @@ image rendered the same way, so that the extraction's biases cancel at the goal;
 the staircase of point-sampled edges, which moves the measured features in steps as the robot
 moves.
 
-{HEADER}
-{chr(10).join(rows)}
+{pages.table(COLUMNS, rows)}
 
 Runs within the criterion: {meeting}. The analytic camera's runs end within
 {worst_analytic[0]:.4f} mm and {worst_analytic[1]:.5f}°: the errors of the rendered ones are what
@@ -286,7 +285,7 @@ edges are those of the supersampled image; the shading inside a pixel is its cen
     }, though single runs move (the largest changes, supersampled → multisampled: {largest}). The
 limbs law: {limb_examples}.
 
-Made by `python analysis/supersampling_study.py --workers {workers}` (also writes
+Made by `{pages.command(__file__, f"--workers {workers}")}` (also writes
 `docs/supersampling.json`); `tests/test_docs.py` checks that this page is the one the JSON gives.
 """
 
@@ -298,10 +297,11 @@ def main() -> None:
     args = arguments.parse_args()
     renderer = resolve_render_engine(args.renderer)
     results = map_in_pool(run, cases(renderer), args.workers, "loops", "supersampling")
-    data = {"workers": args.workers, "results": results}
-    (DOCS / "supersampling.json").write_text(json.dumps(data, indent=1) + "\n")
-    (DOCS / "supersampling.md").write_text(page(results, args.workers))
-    print(f"wrote {DOCS / 'supersampling.md'} and {DOCS / 'supersampling.json'}")
+    out = pages.DOCS / "supersampling.md"
+    pages.write_page(
+        out, page(results, args.workers), {"workers": args.workers, "results": results}
+    )
+    print(f"wrote {out} and {out.with_suffix('.json')}")
 
 
 if __name__ == "__main__":
