@@ -12,7 +12,7 @@ runs from the robot file's default start, λ = 1, 15 s; the table reports the fi
 from __future__ import annotations
 
 import argparse
-import json
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +22,9 @@ from drake_servo.analysis.pools import map_in_pool
 from drake_servo.analysis.simulation import simulate
 from drake_servo.diagrams.scenario import Scenario, make_setup
 from drake_servo.robots.description import available_robots
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run as a file: the root too
+from studies import pages
 
 NOISE_DEG = 0.2
 LAWS = ("limbs", "directions")
@@ -40,6 +43,61 @@ def statistics(values) -> str:
     return f"{v.mean():.3g} / {np.percentile(v, 95):.3g} / {v.max():.3g}"
 
 
+COLUMNS = (
+    "robot", "law", "runs", "failed", "translation error, mm (mean / p95 / max)",
+    "rotation error, mrad (mean / p95 / max)",
+)  # fmt: skip
+
+
+def table(results: list[dict]) -> str:
+    """Per robot and law: the runs, the failed ones, and the final errors' statistics."""
+    rows = []
+    for robot, law in dict.fromkeys((r["robot"], r["law"]) for r in results):
+        runs = [r for r in results if r["robot"] == robot and r["law"] == law]
+        ok = [r for r in runs if r["failure"] is None]
+        translation = [1e3 * r["final_translation_error_m"] for r in ok]
+        rotation = [1e3 * r["final_rotation_error_rad"] for r in ok]
+        rows.append(
+            [
+                robot, law, len(runs), len(runs) - len(ok),
+                statistics(translation) if ok else "–", statistics(rotation) if ok else "–",
+            ]
+        )  # fmt: skip
+    return pages.table(COLUMNS, rows)
+
+
+def page(results: list[dict], seeds: int) -> str:
+    """docs/noise.md from the study's runs."""
+    table_text = table(results)
+    return (
+        "# Limb noise: final errors of the leg servos\n\n"
+        f"Each limb rotated by a random angle of amplitude {NOISE_DEG}°, the thesis's simulated "
+        "noise (§4.3.3, Annexes A and B), at every frame; the distribution (uniform axis, angle "
+        "uniform within the amplitude) and the 30 Hz frame rate are our choices "
+        f"(docs/conventions.md §Camera). {seeds} seeds per robot and law, λ = 1, 15 s from "
+        "the robot file's start. Produced by\n\n"
+        f"    {pages.command(__file__, f'--seeds {seeds}')}\n\n{table_text}\n\n"
+        "The laws converge to a neighbourhood of the goal whose size the noise sets. Read with the "
+        "robot pages (`docs/robots/`):\n\n"
+        "- the direction law, whose features (3.10) amplify the noise of nearly parallel limbs, "
+        "ends further away than the limb law on most robots (cf. §4.1.4 and §4.4: on the real "
+        "Gough-Stewart the thesis found the direction servo very noisy and the limb servo more "
+        "robust to noise);\n"
+        "- the I4R's rotation is the least observable DOF (rack-and-pinion radius h0 = 2 cm: "
+        "θ moves the legs by 2 cm per radian), so the noise shows most there — in its "
+        "simulations the thesis notes that in rotation the noise is amplified by the "
+        "amplification system, and finds the I4L more robust to the noise than the I4R "
+        "(Annexe A, Figs. A.10, A.13);\n"
+        "- the Space robot's limb law reaches its goal under the noise, as in the thesis's "
+        "simulations (§4.3.3, Figs. 4.34, 4.36), within about a centimetre on a robot whose "
+        "base and platform are unit circles in metres (cond(N) ≈ 670 at the goal, "
+        "`studies/camera_search.py`): "
+        "its proposed camera keeps both ends of every leg at least 40 px inside the image; from "
+        "the earlier one, which left an end 4 px from the border, the noise pushed a leg out of "
+        "the image and every run stopped (robots/space.yaml).\n"
+    )
+
+
 def main() -> None:
     arguments = argparse.ArgumentParser(description=__doc__)
     arguments.add_argument("--seeds", type=int, default=20)
@@ -55,52 +113,8 @@ def main() -> None:
         for seed in range(args.seeds)
     ]
     results = map_in_pool(run, cases, args.workers, "runs", "limb noise")
-
-    lines = [
-        "| robot | law | runs | failed | translation error, mm (mean / p95 / max) "
-        "| rotation error, mrad (mean / p95 / max) |",
-        "| --- | --- | --- | --- | --- | --- |",
-    ]
-    for robot, law in dict.fromkeys((r["robot"], r["law"]) for r in results):
-        rows = [r for r in results if r["robot"] == robot and r["law"] == law]
-        ok = [r for r in rows if r["failure"] is None]
-        translation = [1e3 * r["final_translation_error_m"] for r in ok]
-        rotation = [1e3 * r["final_rotation_error_rad"] for r in ok]
-        lines.append(
-            f"| {robot} | {law} | {len(rows)} | {len(rows) - len(ok)} | "
-            f"{statistics(translation) if ok else '–'} | {statistics(rotation) if ok else '–'} |"
-        )
-    table = "\n".join(lines)
-    out = Path(args.out)
-    out.write_text(
-        "# Limb noise: final errors of the leg servos\n\n"
-        f"Each limb rotated by a random angle of amplitude {NOISE_DEG}°, the thesis's simulated "
-        "noise (§4.3.3, Annexes A and B), at every frame; the distribution (uniform axis, angle "
-        "uniform within the amplitude) and the 30 Hz frame rate are our choices "
-        f"(docs/conventions.md §Camera). {args.seeds} seeds per robot and law, λ = 1, 15 s from "
-        "the robot file's start. Produced by\n\n"
-        f"    python analysis/limb_noise_study.py --seeds {args.seeds}\n\n{table}\n\n"
-        "The laws converge to a neighbourhood of the goal whose size the noise sets. Read with the "
-        "robot pages (`docs/robots/`):\n\n"
-        "- the direction law, whose features (3.10) amplify the noise of nearly parallel limbs, "
-        "ends further away than the limb law on most robots (cf. §4.1.4 and §4.4: on the real "
-        "Gough-Stewart the thesis found the direction servo very noisy and the limb servo more "
-        "robust to noise);\n"
-        "- the I4R's rotation is the least observable DOF (rack-and-pinion radius h0 = 2 cm: "
-        "θ moves the legs by 2 cm per radian), so the noise shows most there — in its "
-        "simulations the thesis notes that in rotation the noise is amplified by the "
-        "amplification system, and finds the I4L more robust to the noise than the I4R "
-        "(Annexe A, Figs. A.10, A.13);\n"
-        "- the Space robot's limb law reaches its goal under the noise, as in the thesis's "
-        "simulations (§4.3.3, Figs. 4.34, 4.36), within about a centimetre on a robot whose "
-        "base and platform are unit circles in metres (cond(N) ≈ 670 at the goal, "
-        "`analysis/camera_search.py`): "
-        "its proposed camera keeps both ends of every leg at least 40 px inside the image; from "
-        "the earlier one, which left an end 4 px from the border, the noise pushed a leg out of "
-        "the image and every run stopped (robots/space.yaml).\n"
-    )
-    out.with_suffix(".json").write_text(json.dumps(results, indent=1))
-    print(table)
+    pages.write_page(Path(args.out), page(results, args.seeds), results)
+    print(table(results))
 
 
 if __name__ == "__main__":
