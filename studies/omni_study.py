@@ -25,7 +25,6 @@ the Par4 (docs/omni.md, docs/omni.json, docs/figures/omni/visibility.png).
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -58,11 +57,10 @@ from drake_servo.systems.camera import analytic_target_pose
 from drake_servo.systems.limb_extractor import grey_image
 from drake_servo.systems.rendered_omni_camera import build_rendered_omni_camera
 
-HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE))
-import limb_noise_study  # noqa: E402  (the noise runs of docs/noise.md, by the same function)
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run as a file: the root too
+from studies import limb_noise_study, pages  # limb_noise_study: docs/noise.md's runs
 
-DOCS = HERE.parent / "docs"
+DOCS = pages.DOCS
 PAIRS = (("gough-stewart", "gough-stewart-omni"), ("par4", "par4-omni"))
 # The workspace sample: the box goal ± these (m, rad; ours), larger than the joint ranges allow.
 HALF_BOX = {"gough-stewart": (0.35, 0.35, 0.3, 0.8, 0.8, 0.8), "par4": (0.8, 0.8, 0.6, 1.2)}
@@ -186,19 +184,19 @@ def identify_rendered(case: tuple) -> dict:
     }
 
 
-def identification_rows(rows: list[dict]) -> list[str]:
-    lines = [
-        "| robot file | method | configurations (measured) | rms residual (mm) | largest "
-        "point error (mm) |",
-        "| --- | --- | --- | --- | --- |",
-    ]
-    for r in rows:
-        lines.append(
-            f"| {r['robot']} | {r['method']} | {r['configurations']} "
-            f"({r['configurations_used']}) | "
-            f"{1e3 * r['rms_residual_m']:.3f} | {1e3 * r['max_parameter_error_m']:.3f} |"
-        )
-    return lines
+def identification_table(rows: list[dict]) -> str:
+    columns = (
+        "robot file", "method", "configurations (measured)", "rms residual (mm)",
+        "largest point error (mm)",
+    )  # fmt: skip
+    cells = [
+        [
+            r["robot"], r["method"], f"{r['configurations']} ({r['configurations_used']})",
+            f"{1e3 * r['rms_residual_m']:.3f}", f"{1e3 * r['max_parameter_error_m']:.3f}",
+        ]
+        for r in rows
+    ]  # fmt: skip
+    return pages.table(columns, cells)
 
 
 def rendered_poses(robot: str) -> np.ndarray:
@@ -342,13 +340,14 @@ def _statistics(values: np.ndarray, digits: int) -> str:
     )
 
 
-def rendered_rows(measured: list[dict], loops: list[dict]) -> list[str]:
-    lines = [
-        "| robot file | image | poses | legs measured | normal error, ° (median / p95 / max) | "
-        "target measured | target error, mm (median / p95 / max) | target error, ° "
-        "(median / p95 / max) |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- |",
-    ]
+def rendered_tables(measured: list[dict], loops: list[dict]) -> str:
+    """What rendered omni images measure (limbs and target), then the loops through them."""
+    columns = (
+        "robot file", "image", "poses", "legs measured", "normal error, ° (median / p95 / max)",
+        "target measured", "target error, mm (median / p95 / max)",
+        "target error, ° (median / p95 / max)",
+    )  # fmt: skip
+    rows = []
     cases = [(omni, 1.0) for _, omni in PAIRS] + [RESOLUTION_CHECK]
     for robot, scale in cases:
         m = _measured_at(measured, robot, scale)
@@ -356,27 +355,30 @@ def rendered_rows(measured: list[dict], loops: list[dict]) -> list[str]:
         seen = [t for t in m["target"] if t["status"] == "VALID"]
         statuses = sorted({t["status"] for t in m["target"]} - {"VALID"})
         target_cells = (
-            f"{_statistics(np.array([t['position_mm'] for t in seen]), 2)} | "
-            f"{_statistics(np.array([t['rotation_deg'] for t in seen]), 3)}"
+            [
+                _statistics(np.array([t["position_mm"] for t in seen]), 2),
+                _statistics(np.array([t["rotation_deg"] for t in seen]), 3),
+            ]
             if seen
-            else "– | –"
+            else ["–", "–"]
         )
         share = len(seen) / len(m["target"])
-        lines.append(
-            f"| {robot} | {camera.width}×{camera.height}, f = {camera.K[0, 0]:.0f} px | "
-            f"{m['poses']} | {_percent(m['share'])} | {_statistics(m['errors'], 3)} | "
-            f"{_percent(share)}{' (' + ', '.join(statuses) + ')' if statuses else ''} | "
-            f"{target_cells} |"
-        )
-    lines += [
-        "",
-        "| robot file | law | final error (mm / °) | every leg measured at every frame | "
-        "wall time (s) |",
-        "| --- | --- | --- | --- | --- |",
-    ]
+        rows.append(
+            [
+                robot, f"{camera.width}×{camera.height}, f = {camera.K[0, 0]:.0f} px",
+                m["poses"], _percent(m["share"]), _statistics(m["errors"], 3),
+                _percent(share) + (" (" + ", ".join(statuses) + ")" if statuses else ""),
+                *target_cells,
+            ]
+        )  # fmt: skip
+    loop_columns = (
+        "robot file", "law", "final error (mm / °)", "every leg measured at every frame",
+        "wall time (s)",
+    )  # fmt: skip
+    loop_lines = [pages.table_head(loop_columns)]
     for r in loops:
-        if "refused" in r:
-            lines.append(f"| {r['robot']} | {r['law']} | refused: {r['refused']} | | |")
+        if "refused" in r:  # one cell across the last three columns
+            loop_lines.append(f"| {r['robot']} | {r['law']} | refused: {r['refused']} | | |")
             continue
         outcome = (
             f"{1e3 * r['final_translation_error_m']:.3f} / "
@@ -384,11 +386,18 @@ def rendered_rows(measured: list[dict], loops: list[dict]) -> list[str]:
             if r["failure"] is None
             else f"failed: {r['failure']}"
         )
-        lines.append(
-            f"| {r['robot']} | {r['law']} | {outcome} | "
-            f"{'yes' if r['legs_always_measured'] else 'no'} | {r['wall_time_s']:.0f} |"
+        loop_lines.append(
+            pages.row(
+                [
+                    r["robot"],
+                    r["law"],
+                    outcome,
+                    "yes" if r["legs_always_measured"] else "no",
+                    f"{r['wall_time_s']:.0f}",
+                ]
+            )
         )
-    return lines
+    return pages.table(columns, rows) + "\n\n" + "\n".join(loop_lines)
 
 
 # The rendered omni loop's acceptance bound (issue 19; ours): final error, m and degrees.
@@ -452,75 +461,84 @@ def _percent(value: float) -> str:
     return f"{100.0 * value:.1f} %"
 
 
-def camera_rows() -> list[str]:
-    lines = [
-        "| robot file | camera | ξ | field of view | focal α (px) | image (px) | optical centre "
-        "in B (m) |",
-        "| --- | --- | --- | --- | --- | --- | --- |",
-    ]
+def camera_table() -> str:
+    columns = (
+        "robot file", "camera", "ξ", "field of view", "focal α (px)", "image (px)",
+        "optical centre in B (m)",
+    )  # fmt: skip
+    rows = []
     for pair in PAIRS:
         for robot in pair:
             c = load_robot_description(robot).camera
             fov = "its image"
             if c.model == "unified":
                 fov = f"{c.field_of_view_deg[0]:g}–{c.field_of_view_deg[1]:g}° from its axis"
-            lines.append(
-                f"| {robot} | {c.model} | {c.xi:g} | {fov} | "
-                f"{c.alpha_u:g} | {c.width}×{c.height} | {c.position_B} |"
+            rows.append(
+                [
+                    robot,
+                    c.model,
+                    f"{c.xi:g}",
+                    fov,
+                    f"{c.alpha_u:g}",
+                    f"{c.width}×{c.height}",
+                    c.position_B,
+                ]
             )
-    return lines
+    return pages.table(columns, rows)
 
 
-def visibility_rows(results: list[dict]) -> list[str]:
-    lines = [
-        "| robot file | camera | poses (drawn) | legs in view | legs seen | poses with every leg "
-        "seen | least seen leg |",
-        "| --- | --- | --- | --- | --- | --- | --- |",
-    ]
-    for r in results:
-        lines.append(
-            f"| {r['robot']} | {r['camera_model']} | {r['poses']} ({r['drawn']}) | "
-            f"{_percent(r['in_view'])} | {_percent(r['seen'])} | {_percent(r['every_leg_seen'])} | "
-            f"{_percent(r['worst_leg_seen'])} |"
-        )
-    lines += ["", "Per leg, the fraction of the sample where it is seen:", ""]
+def visibility_tables(results: list[dict]) -> str:
+    """What each camera sees over the workspace sample, then each leg's share."""
+    columns = (
+        "robot file", "camera", "poses (drawn)", "legs in view", "legs seen",
+        "poses with every leg seen", "least seen leg",
+    )  # fmt: skip
+    rows = [
+        [
+            r["robot"], r["camera_model"], f"{r['poses']} ({r['drawn']})", _percent(r["in_view"]),
+            _percent(r["seen"]), _percent(r["every_leg_seen"]), _percent(r["worst_leg_seen"]),
+        ]
+        for r in results
+    ]  # fmt: skip
     width = max(len(r["seen_per_leg"]) for r in results)
-    lines.append("| robot file | " + " | ".join(f"leg {i + 1}" for i in range(width)) + " |")
-    lines.append("| --- |" + " --- |" * width)
-    for r in results:
-        cells = [_percent(v) for v in r["seen_per_leg"]] + [""] * (width - len(r["seen_per_leg"]))
-        lines.append(f"| {r['robot']} | " + " | ".join(cells) + " |")
-    return lines
-
-
-def loop_rows(loops: list[dict], linear: list[dict]) -> list[str]:
-    lines = [
-        "| robot file | law | runs | converged | worst final error (m / rad) | linearized: "
-        "states, max \\|λᵢ + λ\\| |",
-        "| --- | --- | --- | --- | --- | --- |",
+    per_leg = [
+        [r["robot"], *(_percent(v) for v in r["seen_per_leg"])]
+        + [""] * (width - len(r["seen_per_leg"]))
+        for r in results
     ]
+    return (
+        pages.table(columns, rows)
+        + "\n\nPer leg, the fraction of the sample where it is seen:\n\n"
+        + pages.table(["robot file", *(f"leg {i + 1}" for i in range(width))], per_leg)
+    )
+
+
+def loop_table(loops: list[dict], linear: list[dict]) -> str:
+    columns = (
+        "robot file", "law", "runs", "converged", "worst final error (m / rad)",
+        "linearized: states, max \\|λᵢ + λ\\|",
+    )  # fmt: skip
+    rows = []
     for row in linear:
         runs = [r for r in loops if r["robot"] == row["robot"] and r["law"] == row["law"]]
         converged = sum(r["converged"] and r["failure"] is None for r in runs)
         t = max(r["final_translation_error_m"] for r in runs)
         w = max(r["final_rotation_error_rad"] for r in runs)
-        lines.append(
-            f"| {row['robot']} | {row['law']} | {len(runs)} | {converged} | {t:.2g} / {w:.2g} | "
-            f"{row['state_dimension']}, {row['largest_deviation']:.1g} |"
-        )
-    return lines
+        rows.append(
+            [
+                row["robot"], row["law"], len(runs), converged, f"{t:.2g} / {w:.2g}",
+                f"{row['state_dimension']}, {row['largest_deviation']:.1g}",
+            ]
+        )  # fmt: skip
+    return pages.table(columns, rows)
 
 
-def noise_rows(noise: list[dict], perspective: list[dict]) -> list[str]:
-    lines = [
-        "| robot file | law | runs | failed | translation error, mm (mean / p95 / max) | "
-        "rotation error, ° (mean / p95 / max) |",
-        "| --- | --- | --- | --- | --- | --- |",
-    ]
+def noise_table(noise: list[dict], perspective: list[dict]) -> str:
+    rows = []
     for base, omni in PAIRS:
         for law in limb_noise_study.LAWS:
-            for robot, rows in ((base, perspective), (omni, noise)):
-                runs = [r for r in rows if r["robot"] == robot and r["law"] == law]
+            for robot, runs_of in ((base, perspective), (omni, noise)):
+                runs = [r for r in runs_of if r["robot"] == robot and r["law"] == law]
                 if not runs:
                     continue
                 ok = [r for r in runs if r["failure"] is None]
@@ -528,10 +546,12 @@ def noise_rows(noise: list[dict], perspective: list[dict]) -> list[str]:
                 w = limb_noise_study.statistics(
                     [np.degrees(r["final_rotation_error_rad"]) for r in ok]
                 )
-                lines.append(
-                    f"| {robot} | {law} | {len(runs)} | {len(runs) - len(ok)} | {t} | {w} |"
-                )
-    return lines
+                rows.append([robot, law, len(runs), len(runs) - len(ok), t, w])
+    columns = (
+        "robot file", "law", "runs", "failed", "translation error, mm (mean / p95 / max)",
+        "rotation error, ° (mean / p95 / max)",
+    )  # fmt: skip
+    return pages.table(columns, rows)
 
 
 def figure(results: list[dict], folder: Path) -> list[Path]:
@@ -561,7 +581,7 @@ def page(data: dict) -> str:
     vis, loops, linear, noise = (
         data[k] for k in ("visibility", "loops", "linearizations", "noise")
     )
-    perspective = json.loads((DOCS / "noise.json").read_text())
+    perspective = pages.read_results(DOCS / "noise.json")
     gs = {r["robot"]: r for r in vis if r["workspace_of"] == "gough-stewart"}
     par4 = {r["robot"]: r for r in vis if r["workspace_of"] == "par4"}
     widths = {robot: apparent_widths_px(robot) for pair in PAIRS for robot in pair}
@@ -575,7 +595,7 @@ def page(data: dict) -> str:
     lines = [
         "# The omnidirectional camera",
         "",
-        "<!-- Generated by analysis/omni_study.py from docs/omni.json; do not edit. -->",
+        f"<!-- Generated by {pages.script(__file__)} from docs/omni.json; do not edit. -->",
         "",
         "The thesis closes on an omnidirectional camera (T. Dallej, doctoral thesis, LASMEA, "
         "§Perspectives, « Apport d'une caméra omnidirectionnelle »): a perspective camera sees "
@@ -598,7 +618,7 @@ def page(data: dict) -> str:
         "target's pose. A leg is visible when both ends are in the mirror's field of view and "
         "in the image. The cameras are proposed: the thesis describes none.",
         "",
-        *camera_rows(),
+        camera_table(),
         "",
         "`--camera rendered` renders an omni file's images and measures its limbs and its "
         "target in them (the section below).",
@@ -613,7 +633,7 @@ def page(data: dict) -> str:
         f"{MAX_HIDDEN:.0%} of its axis hides behind the other legs' cylinders as seen from the "
         "optical centre (ours; `drake_servo.analysis.visibility`).",
         "",
-        *visibility_rows(vis),
+        visibility_tables(vis),
         "",
         "![Legs seen over the workspace](figures/omni/visibility.png)",
         "",
@@ -638,7 +658,7 @@ def page(data: dict) -> str:
         "of the whole loop at the goal: its state dimension and how far its eigenvalues are "
         "from −λ.",
         "",
-        *loop_rows(loops, linear),
+        loop_table(loops, linear),
         "",
         "## Rendered omni images",
         "",
@@ -664,7 +684,7 @@ def page(data: dict) -> str:
         f"model, from the file's start, λ = {RENDERED_GAIN:g}, {RENDERED_DURATION:g} s at the "
         "file's frame rate, the desired features measured in a rendered goal image.",
         "",
-        *rendered_rows(data["rendered_measurements"], data["rendered_loops"]),
+        rendered_tables(data["rendered_measurements"], data["rendered_loops"]),
         "",
         *loop_bound_sentence(data["rendered_loops"]),
         "The Par4's forearms are thin. With the camera of the file's first version "
@@ -704,7 +724,7 @@ def page(data: dict) -> str:
         "--camera rendered` designs, each omni file against the perspective one "
         "(docs/identification_rendered.md).",
         "",
-        *identification_rows(data["identification"]),
+        identification_table(data["identification"]),
         "",
         "## Limb noise",
         "",
@@ -713,21 +733,15 @@ def page(data: dict) -> str:
         "from the default start, λ = 1, 15 s; the perspective files' rows are those of "
         "docs/noise.md.",
         "",
-        *noise_rows(noise, perspective),
+        noise_table(noise, perspective),
         "",
         "The stability maps of the omni files' calibration errors: "
         "[stability_omni.md](stability_omni.md).",
         "",
-        "Made by `python analysis/omni_study.py --workers 2`.",
+        f"Made by `{pages.command(__file__, '--workers 2')}`.",
         "",
     ]
     return "\n".join(lines)
-
-
-def write_page(data: dict) -> None:
-    """docs/omni.md and its figure from the study's data."""
-    figure(data["visibility"], DOCS / "figures" / "omni")
-    (DOCS / "omni.md").write_text(page(data))
 
 
 def main() -> None:
@@ -774,15 +788,15 @@ def main() -> None:
     if unknown := set(chosen) - set(PARTS):
         arguments.error(f"--parts: unknown {sorted(unknown)}; available: {', '.join(PARTS)}")
     stored = DOCS / "omni.json"
-    data = json.loads(stored.read_text()) if stored.exists() else {}
+    data = pages.read_results(stored) if stored.exists() else {}
     for part in PARTS:
         if part in chosen:
             data[part] = parts[part]()
         elif part not in data:
             arguments.error(f"docs/omni.json has no {part!r}: compute it (--parts {part})")
     data = {part: data[part] for part in PARTS}
-    (DOCS / "omni.json").write_text(json.dumps(data, indent=1) + "\n")
-    write_page(data)
+    figure(data["visibility"], DOCS / "figures" / "omni")
+    pages.write_page(DOCS / "omni.md", page(data), data)
     print("wrote docs/omni.md, docs/omni.json, docs/figures/omni/visibility.png")
 
 

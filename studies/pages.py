@@ -28,11 +28,15 @@ def table(columns: Iterable[str], rows: Iterable[Iterable[object]]) -> str:
     return "\n".join([table_head(columns), *(row(cells) for cells in rows)])
 
 
-def command(script: str, arguments: str = "") -> str:
-    """The command line that runs a study script (``__file__``) from the repository's root:
+def script(file: str) -> str:
+    """A study script (its ``__file__``) as the repository's root sees it: ``studies/NAME.py``."""
+    return Path(file).resolve().relative_to(ROOT).as_posix()
+
+
+def command(file: str, arguments: str = "") -> str:
+    """The command line that runs a study script (its ``__file__``) from the repository's root:
     ``python studies/NAME.py ARGUMENTS``."""
-    path = Path(script).resolve().relative_to(ROOT).as_posix()
-    return f"python {path} {arguments}".rstrip()
+    return f"python {script(file)} {arguments}".rstrip()
 
 
 def write_page(page_path: Path, page: str, results: Any) -> None:
