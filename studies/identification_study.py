@@ -41,6 +41,9 @@ from drake_servo.analysis.identification import (
 from drake_servo.analysis.pools import process_pool
 from drake_servo.diagrams.scenario import Scenario, make_setup
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run as a file: the root too
+from studies import pages
+
 ROBOTS = {
     "pose-joint": ("gough-stewart", "space"),
     "joint-invariant": ("gough-stewart", "space"),
@@ -122,20 +125,21 @@ def _run_all(pool, jobs: list[tuple], label: str) -> list[dict]:
     return rows
 
 
-def _mm(values) -> str:
-    return f"{1e3 * np.mean(values):.3g} | {1e3 * np.percentile(values, 95):.3g}"
+def _mm(values) -> list[str]:
+    """The mean and the 95th percentile, in mm: two cells."""
+    return [f"{1e3 * np.mean(values):.3g}", f"{1e3 * np.percentile(values, 95):.3g}"]
 
 
 def acceptance_table(rows: list[dict], camera: str = "analytic") -> list[str]:
     """Per robot and method: the largest parameter error (mean, p95 over the seeds), the loops
     that converged, the linearized margin (mean, worst); the rendered camera's table says how
-    many configurations were measured instead of the noise."""
-    lines = [
-        f"| robot | method | {'noise' if camera == 'analytic' else 'configurations measured'} "
-        "| largest parameter error, mm: mean | p95 | loop converged "
-        "| linearized margin, 1/s: mean | worst |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- |",
-    ]
+    many configurations were measured instead of the noise. Its head, then a line per row."""
+    columns = (
+        "robot", "method", "noise" if camera == "analytic" else "configurations measured",
+        "largest parameter error, mm: mean", "p95", "loop converged",
+        "linearized margin, 1/s: mean", "worst",
+    )  # fmt: skip
+    lines = [pages.table_head(columns)]
     for method, robots in ROBOTS.items():
         for robot in robots:
             case = [r for r in rows if r["robot"] == robot and r["method"] == method]
@@ -151,17 +155,18 @@ def acceptance_table(rows: list[dict], camera: str = "analytic") -> list[str]:
             if not ok:
                 reason = case[0]["error"].split(":")[0]
                 lines.append(
-                    f"| {robot} | {method} | {noise} | not identifiable: {reason} | – | – | – | – |"
+                    pages.row([robot, method, noise, f"not identifiable: {reason}", *["–"] * 4])
                 )
                 continue
             margins = np.array([r["margin"] for r in ok])
             ran = [r for r in ok if "converged" in r]
             converged = sum(r["converged"] for r in ran)
-            lines.append(
-                f"| {robot} | {method} | {noise} | {_mm([r['max_parameter_error_m'] for r in ok])}"
-                f" | {converged}/{len(ran)} | {np.nanmean(margins):.3g}"
-                f" | {np.nanmax(margins):.3g} |"
-            )
+            cells = [
+                robot, method, noise, *_mm([r["max_parameter_error_m"] for r in ok]),
+                f"{converged}/{len(ran)}", f"{np.nanmean(margins):.3g}",
+                f"{np.nanmax(margins):.3g}",
+            ]  # fmt: skip
+            lines.append(pages.row(cells))
     return lines
 
 
@@ -237,16 +242,13 @@ def figures(rows, growth, sweep, folder: Path) -> dict[str, str]:
     return names
 
 
-def _growth_table(growth: dict) -> list[str]:
+def _growth_table(growth: dict) -> str:
     keys = sorted(growth)
-    lines = [
-        "| configurations | " + " | ".join(f"{r} {m}" for r, m in keys) + " |",
-        "| --- | " + " | ".join("---" for _ in keys) + " |",
+    rows = [
+        [n, *(f"{1e3 * np.mean(growth[k][n]):.3g}" if n in growth[k] else "–" for k in keys)]
+        for n in CONFIGURATIONS
     ]
-    for n in CONFIGURATIONS:
-        cells = [f"{1e3 * np.mean(growth[k][n]):.3g}" if n in growth[k] else "–" for k in keys]
-        lines.append(f"| {n} | " + " | ".join(cells) + " |")
-    return lines
+    return pages.table(["configurations", *(f"{r} {m}" for r, m in keys)], rows)
 
 
 def _nacelle_figures(sweep: dict) -> dict:
@@ -276,19 +278,17 @@ def _nacelle_figures(sweep: dict) -> dict:
     }
 
 
-def _sweep_table(sweep: dict) -> list[str]:
-    lines = [
-        "| limb noise, ° | offset error, mm: mean | points cA¹2i (4.31), rms mm: x | y "
-        "| z (depth) |",
-        "| --- | --- | --- | --- | --- |",
-    ]
+def _sweep_table(sweep: dict) -> str:
+    columns = (
+        "limb noise, °", "offset error, mm: mean", "points cA¹2i (4.31), rms mm: x", "y",
+        "z (depth)",
+    )  # fmt: skip
+    rows = []
     for a in sorted(sweep):
         e = [r["max_parameter_error_m"] for r in sweep[a]]
         pts = 1e3 * np.mean([r["point_error_rms_m"] for r in sweep[a]], 0)
-        lines.append(
-            f"| {a:g} | {1e3 * np.mean(e):.3g} | {pts[0]:.3g} | {pts[1]:.3g} | {pts[2]:.3g} |"
-        )
-    return lines
+        rows.append([f"{a:g}", f"{1e3 * np.mean(e):.3g}", *(f"{p:.3g}" for p in pts)])
+    return pages.table(columns, rows)
 
 
 PAGES = {
@@ -407,25 +407,25 @@ def write_pages(
         + "\n\n"
         f"![errors]({figure.format('errors')})\n\n"
         f"Mean largest error (mm, {growth_seeds} seeds) against the number of configurations:\n\n"
-        + "\n".join(_growth_table(growth))
+        + _growth_table(growth)
         + "\n\n"
         f"![configurations]({figure.format('configurations')})\n"
     )
     (docs / "identification.md").write_text(overview)
     for name, (method, text) in PAGES.items():
-        mine = [line for line in table[2:] if f"| {method} |" in line]
+        mine = [line for line in table[1:] if f"| {method} |" in line]
         if method == "nacelle":
             if not sweep:
                 print(f"{name} not written: it quotes the Par4's noise sweep", file=sys.stderr)
                 continue
             text = text.format(**_nacelle_figures(sweep))  # the figures its text quotes
-        page = text + "\n" + header + "\n".join(table[:2] + mine) + "\n\n"
+        page = text + "\n" + header + "\n".join(table[:1] + mine) + "\n\n"
         page += f"![errors]({figure.format('errors')})\n\n"
         keys = [k for k in growth if k[1] == method]
         if keys:
             page += (
                 "Mean largest error (mm) against the number of configurations:\n\n"
-                + "\n".join(_growth_table({k: growth[k] for k in keys}))
+                + _growth_table({k: growth[k] for k in keys})
                 + "\n\n"
                 f"![configurations]({figure.format('configurations')})\n\n"
             )
@@ -433,7 +433,7 @@ def write_pages(
             page += (
                 "Par4, 64 configurations, against the limb noise (mean over "
                 f"{growth_seeds} seeds; the points with the design's offsets):\n\n"
-                + "\n".join(_sweep_table(sweep))
+                + _sweep_table(sweep)
                 + "\n\n"
                 f"![noise]({figure.format('nacelle_noise')})\n"
             )
@@ -477,10 +477,10 @@ RENDERED_PAGE = (
 )
 
 
-def rendered_study(cases, seeds, loop_seeds, workers, docs: Path, command: str) -> None:
+def rendered_study(cases, seeds, loop_seeds, workers, docs: Path, arguments: str) -> None:
     """The acceptance table from rendered images: docs/identification_rendered.{md,json}. Rows
     of the cases not run (``--robots`` or ``--methods`` chose fewer) are kept from the JSON,
-    with the command that made them."""
+    with the arguments of the command that made them."""
     start = time.perf_counter()
     with process_pool(workers) as pool:
         jobs = [
@@ -494,26 +494,18 @@ def rendered_study(cases, seeds, loop_seeds, workers, docs: Path, command: str) 
     path = docs / "identification_rendered.json"
     kept, runs = [], []
     if path.exists():
-        previous = json.loads(path.read_text())
+        previous = pages.read_results(path)
         kept = [r for r in previous["rows"] if (r["robot"], r["method"]) not in set(cases)]
         superseded = set(cases)
         runs = [
             run
-            for run in _rendered_runs(previous)
+            for run in previous["runs"]
             if not {tuple(case) for case in run["cases"]} <= superseded
         ]
-    runs.append({"command": command.strip(), "cases": cases, "wall_time_s": wall})
+    runs.append({"arguments": arguments, "cases": cases, "wall_time_s": wall})
     path.write_text(json.dumps({"rows": kept + rows, "runs": runs}, indent=1, default=float))
     print(write_rendered_page(docs, seeds, loop_seeds))
     print(f"wall time {wall:.0f} s", file=sys.stderr)
-
-
-def _rendered_runs(stored: dict) -> list[dict]:
-    """The commands that made docs/identification_rendered.json's rows (one, in older files)."""
-    if "runs" in stored:
-        return stored["runs"]
-    cases = sorted({(r["robot"], r["method"]) for r in stored["rows"]})
-    return [{"command": stored["command"], "cases": cases, "wall_time_s": stored["wall_time_s"]}]
 
 
 def _camera_distance(robot: str) -> float:
@@ -530,16 +522,17 @@ def _camera_distance(robot: str) -> float:
 def write_rendered_page(docs: Path, seeds: int, loop_seeds: int) -> str:
     """docs/identification_rendered.md from the runs in docs/identification_rendered.json;
     returns the table."""
-    stored = json.loads((docs / "identification_rendered.json").read_text())
+    stored = pages.read_results(docs / "identification_rendered.json")
     table = "\n".join(acceptance_table(stored["rows"], camera="rendered"))
-    runs = _rendered_runs(stored)
+    runs = stored["runs"]
     described = []
     for k, run in enumerate(runs):
         later = {tuple(c) for later_run in runs[k + 1 :] for c in later_run["cases"]}
         rows = [f"{r} / {m}" for r, m in run["cases"] if (r, m) not in later]
         which = f", the rows {', '.join(rows)}" if len(runs) > 1 else ""
         minutes = run["wall_time_s"] / 60
-        described.append(f"`{run['command']}` ({minutes:.0f} min on this machine{which})")
+        command = pages.command(__file__, run["arguments"])
+        described.append(f"`{command}` ({minutes:.0f} min on this machine{which})")
     commands = "; then ".join(described)
     (docs / "identification_rendered.md").write_text(
         RENDERED_PAGE.format(
@@ -576,9 +569,10 @@ def main(argv=None) -> None:
     methods = [m for m in args.methods.split(",") if m]
     robots = set(args.robots.split(",")) if args.robots else None
     cases = [(r, m) for m in methods for r in ROBOTS[m] if robots is None or r in robots]
-    command = "python analysis/identification_study.py " + " ".join(argv or sys.argv[1:])
+    arguments_given = " ".join(argv or sys.argv[1:])
     if args.camera == "rendered":
-        rendered_study(cases, args.seeds, args.loop_seeds, args.workers, Path(args.docs), command)
+        docs = Path(args.docs)
+        rendered_study(cases, args.seeds, args.loop_seeds, args.workers, docs, arguments_given)
         return
     start = time.perf_counter()
     with process_pool(args.workers) as pool:
@@ -637,7 +631,7 @@ def main(argv=None) -> None:
         args.seeds,
         args.growth_seeds,
         args.loop_seeds,
-        command.strip(),
+        pages.command(__file__, arguments_given),
         wall,
     )
     (docs / "identification_study.json").write_text(
