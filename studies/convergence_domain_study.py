@@ -6,6 +6,7 @@ python analysis/convergence_domain_study.py [--starts 8] [--out docs/convergence
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -19,6 +20,9 @@ from drake_servo.analysis.observability import observability
 from drake_servo.diagrams.scenario import Scenario, make_setup
 from drake_servo.progress import Progress
 from drake_servo.robots.description import available_robots
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run as a file: the root too
+from studies import pages
 
 RADII_M = (0.03, 0.08, 0.15)
 
@@ -36,7 +40,7 @@ def _row(robot: str, law: str, setup, starts: int, figures: Path, pictures: list
     figure.savefig(figures / name, dpi=90)
     plt.close(figure)
     pictures.append(f"![{robot} {law}](figures/convergence/{name})")
-    return f"| {robot} | {law} | " + " | ".join(cells) + " |"
+    return pages.row([robot, law, *cells])
 
 
 def main() -> None:
@@ -49,10 +53,7 @@ def main() -> None:
     figures = out.parent / "figures" / "convergence"
     figures.mkdir(parents=True, exist_ok=True)
     radii = " | ".join(f"{100 * r:g} cm" for r in RADII_M)
-    rows = [
-        f"| robot | law | {radii} |",
-        "| --- | --- | " + " | ".join("---" for _ in RADII_M) + " |",
-    ]
+    rows = [pages.table_head(["robot", "law", *(f"{100 * r:g} cm" for r in RADII_M)])]
     pictures = []
     cases = [(robot, law) for robot in available_robots() for law in args.laws.split(",")]
     progress = Progress(len(cases), "robot-law pairs", "convergence domain")
@@ -65,8 +66,8 @@ def main() -> None:
     progress.close()
     out.write_text(
         "# Domain of convergence\n\n"
-        "Produced by `python analysis/convergence_domain_study.py --starts "
-        f"{args.starts} --laws {args.laws}`. From "
+        f"Produced by `{pages.command(__file__, f'--starts {args.starts} --laws {args.laws}')}`. "
+        "From "
         f"{args.starts} starts per shell — translation {radii} from the goal in random "
         "directions, each angle within ±2 rad per metre of that distance — 30 s at λ = 1; each "
         "cell counts converged / wrong pose (features at their goal, pose not: the hidden "

@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import dataclasses as dc
 import itertools
+import sys
 import time
 from pathlib import Path
 
@@ -37,6 +38,9 @@ from drake_servo.features.tasks import leg_rows
 from drake_servo.math.scalar import condition_number
 from drake_servo.robots.description import available_robots
 from drake_servo.robots.model import UnreachablePoseError
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run as a file: the root too
+from studies import pages
 
 LEG_LAWS = ("limbs", "directions")
 # The maps' slices through the goal (coordinate indices), ±this, m.
@@ -322,10 +326,10 @@ def main() -> None:
     ]
     wrong, notes = wrong_pose_table(args.starts, args.mode_starts)
     minutes = (time.perf_counter() - started) / 60
-    command = (
-        f"python analysis/leg_sets_study.py --workspace-samples {args.workspace_samples} "
-        f"--seed {args.seed} --grid {args.grid} --starts {args.starts} "
-        f"--mode-starts {args.mode_starts}"
+    command = pages.command(
+        __file__,
+        f"--workspace-samples {args.workspace_samples} --seed {args.seed} --grid {args.grid} "
+        f"--starts {args.starts} --mode-starts {args.mode_starts}",
     )
     out.write_text(
         PAGE.format(

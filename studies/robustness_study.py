@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses as dc
+import sys
 from pathlib import Path
 
 import matplotlib
@@ -37,6 +38,9 @@ from drake_servo.robots.description import (
     with_shifted_base_points,
 )
 from drake_servo.robots.model import ParallelRobotModel
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run as a file: the root too
+from studies import pages
 
 SIZES_M = (0.01, 0.06, 0.20)
 UNIT = {"x": np.array([1.0, 0.0, 0.0]), "z": np.array([0.0, 0.0, 1.0])}
@@ -101,11 +105,12 @@ def _errors(summary) -> str:
 
 def thesis_study() -> tuple[str, dict]:
     """The table, and the runs without noise by (loop, axis), nominal first, for the figures."""
-    rows = [
-        "| loop | error | margin (1/s) | converged | largest deviation from the straight "
-        "line (mm) | final error, mm / mrad | with 0.2° noise |",
-        "| --- | --- | --- | --- | --- | --- | --- |",
-    ]
+    columns = (
+        "loop", "error", "margin (1/s)", "converged",
+        "largest deviation from the straight line (mm)", "final error, mm / mrad",
+        "with 0.2° noise",
+    )  # fmt: skip
+    rows = [pages.table_head(columns)]
     runs: dict = {}
     for index, loop in enumerate(LOOPS):
         base = make_setup(loop.scenario())
@@ -131,9 +136,9 @@ def _row(loop: Loop, error: str, margin: float, clean: SimulationResult, setup) 
     else:
         noisy_setup = dc.replace(setup, limb_noise_deg=NOISE_DEG, noise_seed=1)
         noisy = _errors(simulate(loop.scenario(NOISE_DEG), noisy_setup).summary)
-    return (
-        f"| {loop.name} | {error} | {margin:.3g} | {'yes' if s['converged'] else 'no'} | "
-        f"{deviation:.3g} | {_errors(s)} | {noisy} |"
+    converged = "yes" if s["converged"] else "no"
+    return pages.row(
+        [loop.name, error, f"{margin:.3g}", converged, f"{deviation:.3g}", _errors(s), noisy]
     )
 
 
@@ -177,10 +182,14 @@ def scattered(setup, size):
 
 
 def critical_table() -> str:
-    rows = [
-        "| robot | law | critical ᶜA0i error along x_C (cm) | along z_C (cm) | scattered (cm) |",
-        "| --- | --- | --- | --- | --- |",
-    ]
+    columns = (
+        "robot",
+        "law",
+        "critical ᶜA0i error along x_C (cm)",
+        "along z_C (cm)",
+        "scattered (cm)",
+    )
+    rows = []
     for robot in available_robots():
         for law in ("limbs", "directions", "pose"):
             setup = make_setup(Scenario(robot=robot, law=law))
@@ -190,8 +199,8 @@ def critical_table() -> str:
             for perturb in (shift("x_C"), shift("z_C"), scattered):
                 critical = critical_error(setup, perturb, largest=0.5, tolerance=1e-3)
                 cells.append("> 50" if critical is None else f"{100 * critical:.1f}")
-            rows.append(f"| {robot} | {law} | {' | '.join(cells)} |")
-    return "\n".join(rows)
+            rows.append([robot, law, *cells])
+    return pages.table(columns, rows)
 
 
 def main() -> None:
@@ -251,7 +260,7 @@ def thesis_trial(runs: dict) -> str:
 def page(thesis: str, runs: dict, critical: str, pictures: list[str]) -> str:
     return (
         "# Robustness to calibration errors\n\n"
-        "Produced by `python analysis/robustness_study.py`. Every estimated base point is moved "
+        f"Produced by `{pages.command(__file__)}`. Every estimated base point is moved "
         "by the same error; the plant and camera keep the true geometry. The thesis's study, "
         "experiments on the real platform (§2.2.3.2, Tab. 2.9–2.10, Figs. 2.30–2.35), moved the "
         "points ᶠA0i of the model by 1, 6 and 20 cm along x and along z, ᶠ being the fixed frame, "

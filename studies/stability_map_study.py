@@ -35,6 +35,9 @@ from drake_servo.analysis.stability_map import (
 from drake_servo.diagrams.scenario import LAWS, Scenario, make_setup
 from drake_servo.robots.description import available_robots
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run as a file: the root too
+from studies import pages
+
 
 @dc.dataclass
 class Study:
@@ -79,10 +82,7 @@ def family_table(studies: list[Study], index: int, seed: int) -> str:
     reference = next(s for s in studies if len(families_of(s, seed)) > index)
     family = families_of(reference, seed)[index]
     names = list(family.named)
-    rows = [
-        f"| robot | law | {' | '.join(names)} | worst map direction | Drake vs model |",
-        "| --- | --- | " + " | ".join("---" for _ in names) + " | --- | --- |",
-    ]
+    rows = [pages.table_head(["robot", "law", *names, "worst map direction", "Drake vs model"])]
     for study in studies:
         own = families_of(study, seed)
         if not any(f.name == family.name for f in own):
@@ -104,7 +104,7 @@ def family_table(studies: list[Study], index: int, seed: int) -> str:
         )
         stopped = int(stability.stopped().sum())
         check += f" ({stopped} stopped)" if stopped else ""
-        rows.append(f"| {study.robot} | {study.law} | {' | '.join(cells)} | {worst} | {check} |")
+        rows.append(pages.row([study.robot, study.law, *cells, worst, check]))
     return f"### {family.title} (critical size, {family.unit})\n\n" + "\n".join(rows)
 
 
@@ -151,13 +151,13 @@ def main() -> None:
         pictures.append(f"![{study.robot} {study.law}](figures/stability/{name})")
     count = max(len(families_of(s, args.seed)) for s in studies)
     tables = [family_table(studies, k, args.seed) for k in range(count)]
-    command = (
-        "python analysis/stability_map_study.py"
-        + ("" if args.robots == ",".join(available_robots()) else f" --robots {args.robots}")
+    options = (
+        ("" if args.robots == ",".join(available_robots()) else f" --robots {args.robots}")
         + ("" if args.laws == ",".join(LAWS) else f" --laws {args.laws}")
         + f" --directions {args.directions} --sizes {args.sizes} --seed {args.seed}"
         + ("" if args.out == "docs/stability.md" else f" --out {args.out}")
     )
+    command = pages.command(__file__, options.lstrip())
     out.write_text(page(command, args, tables, pictures, time.perf_counter() - start))
     print("\n\n".join(tables), file=sys.stdout)
 
