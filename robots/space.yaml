@@ -48,7 +48,7 @@ camera:
   # Pose: proposed, above the robot: the best conditioned limb matrix N at the goal among the
   # camera poses about the earlier proposal (at -0.73, -0.74, 2.29, looking at 0, 0, 0.5) that
   # keep both ends of every leg at least 40 px inside the image along the start–goal path
-  # (python analysis/camera_search.py --robot space --margin-px 40 --position=-0.73,-0.74,2.29
+  # (python studies/camera_search.py --robot space --margin-px 40 --position=-0.73,-0.74,2.29
   # --look-at 0,0,0.5). The earlier camera saw the legs whole with an end 4 px from the border,
   # which the 0.2° limb noise pushed out of the image: every noisy run stopped within 1.5 s.
   position_B: [-0.445, -0.645, 2.738]
@@ -60,7 +60,7 @@ camera:
 goal: [0.0, 0.0, 1.0, 0.0, 0.0, 0.6]
 # Start: 8.7 cm and 6.4° from the goal (proposed). The limb law's domain of convergence is small
 # on this robot: three legs seen from about 2.3 m give cond(N) ≈ 670 at the goal
-# (analysis/camera_search.py); with the earlier camera, a start 8.7 cm and 11° away (roll 0.087,
+# (studies/camera_search.py); with the earlier camera, a start 8.7 cm and 11° away (roll 0.087,
 # yaw +0.175) lost leg 1 from the image.
 start: [0.05, -0.05, 0.95, 0.05, 0.0, 0.7]
 

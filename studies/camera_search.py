@@ -4,7 +4,7 @@ every leg's two ends at least a margin inside the image along the straight start
 file's default and its trials'). The proposed camera of robots/space.yaml was chosen with it
 (docs/robots/space.md).
 
-    python analysis/camera_search.py [--robot space] [--margin-px 40] [--law limbs] [--show 8]
+    python studies/camera_search.py [--robot space] [--margin-px 40] [--law limbs] [--show 8]
         [--position=X,Y,Z --look-at X,Y,Z]
 
 The candidates, about a camera pose (the file's, or --position and --look-at, base frame, m): the

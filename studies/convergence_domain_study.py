@@ -1,6 +1,6 @@
 """Convergence domain of each robot and law: starts on shells of growing radius about the goal.
 
-python analysis/convergence_domain_study.py [--starts 8] [--out docs/convergence.md]
+python studies/convergence_domain_study.py [--starts 8] [--out docs/convergence.md]
 """
 
 from __future__ import annotations

@@ -10,7 +10,7 @@ errors from the default start at λ = 1 (15 s); for the limb law with the robot 
 latency of 0 or 1 frame, the sampled loop's largest stable gain, predicted from its frame map and
 checked by simulation.
 
-    python analysis/dynamics_study.py [--workers 2] [--out docs/dynamics.md]
+    python studies/dynamics_study.py [--workers 2] [--out docs/dynamics.md]
 """
 
 from __future__ import annotations

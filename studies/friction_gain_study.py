@@ -10,7 +10,7 @@ pose law without joint sensors at λ = 1, 3, 8 and the thesis's adaptive gain
 the pose law at λ = 1 with the friction scaled from 0 to 4 times the file's (where the stall
 appears). Every run: the file's default start, 15 s (ours).
 
-    python analysis/friction_gain_study.py [--workers 2] [--out docs/friction.md]
+    python studies/friction_gain_study.py [--workers 2] [--out docs/friction.md]
 """
 
 from __future__ import annotations

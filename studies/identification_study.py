@@ -9,7 +9,7 @@ against the number of configurations, and (nacelle) against the limb noise. Writ
 docs/identification*.md, docs/figures/identification_*.png and docs/identification_study.json. Seed
 s of a case is calibrate(..., seed=s): the study is reproducible whatever runs it.
 
-    python analysis/identification_study.py [--seeds 50] [--robots par4,h4] [--methods nacelle]
+    python studies/identification_study.py [--seeds 50] [--robots par4,h4] [--methods nacelle]
         [--workers 2] [--docs docs]
 
 With ``--camera rendered`` the limbs and target poses are measured in Drake-rendered images (no

@@ -1,7 +1,7 @@
 """Which legs to watch: minimal leg sets, the hidden robot's conditioning over the workspace, and
 where partial-set servoing reaches the features at a wrong pose (docs/leg_sets.md).
 
-    python analysis/leg_sets_study.py [--workspace-samples 50] [--grid 41] [--starts 6]
+    python studies/leg_sets_study.py [--workspace-samples 50] [--grid 41] [--starts 6]
         [--out docs/leg_sets.md]
 
 Servoing a parallel robot by some of its legs controls a "hidden robot" whose actuators are the

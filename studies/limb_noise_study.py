@@ -6,7 +6,7 @@ choices, docs/conventions.md §Camera); for every robot and every leg law it obs
 runs from the robot file's default start, λ = 1, 15 s; the table reports the final pose errors
 (mean, 95th percentile, maximum over seeds).
 
-    python analysis/limb_noise_study.py [--seeds 20] [--workers 2] [--out docs/noise.md]
+    python studies/limb_noise_study.py [--seeds 20] [--workers 2] [--out docs/noise.md]
 """
 
 from __future__ import annotations

@@ -14,10 +14,10 @@ the Par4 (docs/omni.md, docs/omni.json, docs/figures/omni/visibility.png).
   limbs measured in rendered images, omni against perspective (as the thesis's [DHAAM06] did
   with an omnidirectional camera, §Perspectives).
 - Noise: the thesis's limb noise (0.2° per limb and frame, §4.3.3) on the omni files' leg laws,
-  as analysis/limb_noise_study.py runs it on the thesis's robots (docs/noise.md), beside the
+  as studies/limb_noise_study.py runs it on the thesis's robots (docs/noise.md), beside the
   perspective files' runs stored in docs/noise.json.
 
-    python analysis/omni_study.py [--poses 1000] [--seeds 20] [--workers 2] [--parts ...]
+    python studies/omni_study.py [--poses 1000] [--seeds 20] [--workers 2] [--parts ...]
 
 ``--parts`` recomputes only the parts named (the others are kept from docs/omni.json).
 """

@@ -5,7 +5,7 @@ margin, whether the loop converges, how the path of the target's origin in the c
 away from the straight line, the final errors with and without the 0.2° limb noise — and the
 critical error along each camera axis (bisection on the margin's sign), for every robot.
 
-    python analysis/robustness_study.py [--out docs/robustness.md]
+    python studies/robustness_study.py [--out docs/robustness.md]
 """
 
 from __future__ import annotations

@@ -8,7 +8,7 @@ experiments left untried (T. Dallej, doctoral thesis, LASMEA, §2.3 and "Perspec
 Every run starts at the robot file's start, with a latency of one frame, the file's friction,
 drive loops and drive limits on the dynamic plant (drake_servo.analysis.servo_speed).
 
-    python analysis/servo_speed_study.py [--workers 2] [--out docs/servo_speed.md]
+    python studies/servo_speed_study.py [--workers 2] [--out docs/servo_speed.md]
 """
 
 from __future__ import annotations

@@ -4,7 +4,7 @@ error of the estimated base points A0i (along x and z of B, like the thesis's x 
 camera frame in Tab. 2.9–2.10; random directions; a random plane), camera orientation and focal
 lengths; the critical size along each direction (bisection).
 
-    python analysis/stability_map_study.py [--robots gough-stewart,par4] [--laws limbs,pose] \
+    python studies/stability_map_study.py [--robots gough-stewart,par4] [--laws limbs,pose] \
         [--directions 24] [--sizes 12] [--seed 0] [--workers 2] [--out docs/stability.md]
 """
 

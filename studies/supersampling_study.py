@@ -10,7 +10,7 @@ final errors against the rendered loops' criterion, 1 mm and 0.1° (docs/renderi
 defaults of ``Scenario.supersampling`` and ``supersampling_region`` are read off this table
 (docs/supersampling.md, docs/supersampling.json).
 
-    python analysis/supersampling_study.py [--workers 2] [--renderer auto]
+    python studies/supersampling_study.py [--workers 2] [--renderer auto]
 """
 
 from __future__ import annotations

@@ -45,7 +45,6 @@ def _minor(version: str) -> str:
 def test_the_readme_lists_the_versions_this_runs_on():
     """The README's table of supported versions has a row for this interpreter and what pip
     installed beside it (drake exactly; NumPy, SciPy, OpenCV and numba to the minor version)."""
-    import sys
     from importlib.metadata import version
 
     readme = (DOCS.parent / "README.md").read_text()
@@ -69,7 +68,7 @@ def test_the_project_cites_no_file_outside_it():
     # Built from pieces so that this file does not contain them.
     forbidden = ("DESIGN" + ".md", "shared" + "/reference")
     files = [root / "README.md"]
-    for folder in ("docs", "drake_servo", "robots", "analysis", "benchmarks", "tests"):
+    for folder in ("docs", "drake_servo", "robots", "studies", "benchmarks", "tests"):
         files += [path for path in (root / folder).rglob("*") if path.is_file()]
     offenders = []
     for path in files:
@@ -116,14 +115,9 @@ def test_the_robot_pages_are_what_their_generator_writes(robot):
 
 def test_the_robustness_page_rows_are_what_the_study_computes():
     """Two rows of docs/robustness.md's thesis table, recomputed by the study's own code."""
-    spec = importlib.util.spec_from_file_location(
-        "robustness_study", DOCS.parent / "analysis" / "robustness_study.py"
-    )
-    study = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = study  # its dataclasses look their module up
-    spec.loader.exec_module(study)
     from drake_servo.analysis.simulation import simulate
     from drake_servo.diagrams.scenario import make_setup
+    from studies import robustness_study as study
 
     loop = study.LOOPS[0]  # the thesis's: pose law, λ = 3, no joint sensors
     base = make_setup(loop.scenario())
@@ -147,7 +141,7 @@ def test_the_robustness_page_rows_are_what_the_study_computes():
         # Round-off-level numbers (the exact loop's final errors, ~1e-11 mm) differ between
         # NumPy/drake builds: figures are compared to 1 % or 1e-6 mm / mrad.
         assert _numbers(shown) == pytest.approx(_numbers(row), rel=1e-2, abs=1e-6), (
-            f"docs/robustness.md is stale (python analysis/robustness_study.py): {row}"
+            f"docs/robustness.md is stale (python studies/robustness_study.py): {row}"
         )
 
 
@@ -191,7 +185,7 @@ def test_the_readme_figures_that_are_not_timings_are_the_codes():
 
 def test_the_leg_sets_page_lists_the_minimal_sets_the_code_finds_at_the_goal():
     """docs/leg_sets.md's minimal leg sets at the goal, every robot and leg law, recomputed (the
-    workspace column and the studies are python analysis/leg_sets_study.py's)."""
+    workspace column and the studies are python studies/leg_sets_study.py's)."""
     from drake_servo.analysis.observability import minimal_leg_sets
     from drake_servo.diagrams.scenario import Scenario, make_setup
 
@@ -202,7 +196,7 @@ def test_the_leg_sets_page_lists_the_minimal_sets_the_code_finds_at_the_goal():
             sets = minimal_leg_sets(setup, setup.goal)
             listed = ", ".join("{" + ",".join(map(str, s)) + "}" for s in sets) or "none"
             assert f"| {robot} | {law} | {listed} |" in page, (
-                f"docs/leg_sets.md is stale for {robot} / {law} (python analysis/leg_sets_study.py)"
+                f"docs/leg_sets.md is stale for {robot} / {law} (python studies/leg_sets_study.py)"
             )
 
 
@@ -229,49 +223,49 @@ def test_the_readme_integrator_table_counts_are_the_codes():
         assert int(quoted[2]) == pytest.approx(run["evaluations"], abs=21)
 
 
-def _study(name: str):
-    spec = importlib.util.spec_from_file_location(name, DOCS.parent / "analysis" / f"{name}.py")
-    study = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(study)
-    return study
-
-
 def test_the_dynamic_plant_pages_are_their_studies_results():
     """docs/dynamics.md and docs/friction.md are what their scripts write from the results they
     stored (docs/*.json)."""
 
+    from studies import dynamics_study, friction_gain_study
+
     dynamics = json.loads((DOCS / "dynamics.json").read_text())
-    page = _study("dynamics_study").page(dynamics["results"], dynamics["trees"], 2)
-    assert (DOCS / "dynamics.md").read_text() == page, "run python analysis/dynamics_study.py"
+    page = dynamics_study.page(dynamics["results"], dynamics["trees"], 2)
+    assert (DOCS / "dynamics.md").read_text() == page, "run python studies/dynamics_study.py"
     friction = json.loads((DOCS / "friction.json").read_text())
-    page = _study("friction_gain_study").page(friction, 2)
-    assert (DOCS / "friction.md").read_text() == page, "run python analysis/friction_gain_study.py"
+    page = friction_gain_study.page(friction, 2)
+    assert (DOCS / "friction.md").read_text() == page, "run python studies/friction_gain_study.py"
     assert (DOCS / "figures" / "friction" / "friction_gain.png").is_file()
 
 
 def test_the_servo_speed_page_is_its_studys_results():
-    """docs/servo_speed.md is what analysis/servo_speed_study.py writes from docs/servo_speed.json,
+    """docs/servo_speed.md is what studies/servo_speed_study.py writes from docs/servo_speed.json,
     and its figure is there."""
+    from studies import servo_speed_study
+
     stored = json.loads((DOCS / "servo_speed.json").read_text())["results"]
-    page = _study("servo_speed_study").page(stored, 2)
-    assert (DOCS / "servo_speed.md").read_text() == page, "run analysis/servo_speed_study.py"
+    page = servo_speed_study.page(stored, 2)
+    assert (DOCS / "servo_speed.md").read_text() == page, "run studies/servo_speed_study.py"
     assert (DOCS / "figures" / "servo_speed" / "servo_speed.png").is_file()
 
 
 def test_the_supersampling_page_is_its_studys_results():
-    """docs/supersampling.md is what analysis/supersampling_study.py writes from its JSON."""
+    """docs/supersampling.md is what studies/supersampling_study.py writes from its JSON."""
+    from studies import supersampling_study
+
     stored = json.loads((DOCS / "supersampling.json").read_text())
-    page = _study("supersampling_study").page(stored["results"], stored["workers"])
-    assert (DOCS / "supersampling.md").read_text() == page, "run analysis/supersampling_study.py"
+    page = supersampling_study.page(stored["results"], stored["workers"])
+    assert (DOCS / "supersampling.md").read_text() == page, "run studies/supersampling_study.py"
 
 
 def test_the_omni_page_is_its_studys_results_and_its_visibility_todays():
-    """docs/omni.md is what analysis/omni_study.py writes from docs/omni.json; its visibility
+    """docs/omni.md is what studies/omni_study.py writes from docs/omni.json; its visibility
     table and its linearizations are what the code computes today."""
 
-    study = _study("omni_study")
+    from studies import omni_study as study
+
     stored = json.loads((DOCS / "omni.json").read_text())
-    assert (DOCS / "omni.md").read_text() == study.page(stored), "run analysis/omni_study.py"
+    assert (DOCS / "omni.md").read_text() == study.page(stored), "run studies/omni_study.py"
     assert (DOCS / "figures" / "omni" / "visibility.png").is_file()
     poses = stored["visibility"][0]["poses"]
     assert study.visibility_results(poses) == stored["visibility"]
@@ -281,13 +275,14 @@ def test_the_omni_page_is_its_studys_results_and_its_visibility_todays():
 
 
 def test_the_dynamic_plant_page_has_the_code_s_trees():
-    """docs/dynamics.md's table of MultibodyPlant sizes and masses (analysis/dynamics_study.py,
+    """docs/dynamics.md's table of MultibodyPlant sizes and masses (studies/dynamics_study.py,
     docs/dynamics.json) is what the robot files build today."""
 
-    study = _study("dynamics_study")
+    from studies import dynamics_study as study
+
     stored = json.loads((DOCS / "dynamics.json").read_text())["trees"]
     assert sorted(stored) == available_robots()
     for robot, tree in stored.items():
         assert study.tree_summary(robot) == tree, (
-            f"docs/dynamics.md is stale for the {robot}: run python analysis/dynamics_study.py"
+            f"docs/dynamics.md is stale for the {robot}: run python studies/dynamics_study.py"
         )
