@@ -42,7 +42,7 @@ def batch_costs(study: MonteCarloStudy) -> dict[str, float]:
         setups = [sample_setup(study, sample_inputs(study, i)) for i in indices]
         setup_time = time.perf_counter() - start
         start = time.perf_counter()
-        simulate_batch(study.scenario(), setups)
+        simulate_batch(setups)
         simulation = time.perf_counter() - start
         start = time.perf_counter()
         goal_state_matrices(setups)

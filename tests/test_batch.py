@@ -193,7 +193,7 @@ def test_a_loop_whose_joints_leave_their_range_runs_alone_and_the_others_stay_ba
     )
     setups = [sample_setup(study, sample_inputs(study, i)) for i in range(160, 166)]
     ran = alone_counted(monkeypatch)
-    results = simulate_batch(study.scenario(), setups)
+    results = simulate_batch(setups)
     assert ran == [setups[2]]
     assert "outside" in results[2].summary["failure"]
     assert_as_alone(results, study.scenario(), setups)

@@ -48,7 +48,7 @@ def replays(tmp_path_factory, meshcat):
     for robot in available_robots(variants=True):
         scenario = Scenario(robot=robot, run=RunConfig(duration=DURATION_S))
         path = folder / f"{robot}.html"
-        runs[robot] = (path, record_replay(resolve(scenario), scenario, path, meshcat=meshcat))
+        runs[robot] = (path, record_replay(resolve(scenario), path, meshcat=meshcat))
     return runs
 
 

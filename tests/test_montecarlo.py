@@ -407,7 +407,7 @@ def test_a_study_on_the_dynamic_plant_runs_each_sample_alone(tmp_path, capsys):
     for index in (0, 1):
         setup = sample_setup(study, sample_inputs(study, index))
         assert setup.plant == "dynamic"
-        alone = montecarlo.simulate(study.scenario(), setup).summary
+        alone = montecarlo.simulate(setup).summary
         assert rows[index]["final_translation_error_m"] == pytest.approx(
             alone["final_translation_error_m"], rel=1e-9
         )

@@ -3,14 +3,12 @@ simulation on both sides of it (within 5 %)."""
 
 from __future__ import annotations
 
-import dataclasses as dc
-
 import numpy as np
 import pytest
 
 from drake_servo.analysis.sampled import largest_stable_gain_period
 from drake_servo.analysis.simulation import simulate
-from drake_servo.diagrams.scenario import Scenario, resolve
+from drake_servo.diagrams.scenario import AnalyticCameraConfig, Scenario, resolve
 from drake_servo.robots.description import load_robot_description, with_shifted_base_points
 from drake_servo.robots.model import ParallelRobotModel
 
@@ -33,14 +31,16 @@ def test_simulation_confirms_the_predicted_limit(robot, latency):
     errors = {}
     for factor in (0.95, 1.05):
         period = factor * critical / setup.gain
-        sampled = dc.replace(
-            setup,
-            start=start,
-            sampled_camera=True,
-            latency_frames=latency,
-            frame_rate_hz=1.0 / period,
+        sampled = setup.updated(
+            {
+                "start": start.tolist(),
+                "camera": AnalyticCameraConfig(sampled=True),
+                "sampling.latency_frames": latency,
+                "sampling.frame_rate_hz": 1.0 / period,
+                "run.duration": 120 * period,
+            }
         )
-        s = simulate(sampled.updated({"run.duration": 120 * period})).summary
+        s = simulate(sampled).summary
         errors[factor] = (s, s["final_translation_error_m"] + s["final_rotation_error_rad"])
     initial = (
         errors[0.95][0]["initial_translation_error_m"]

@@ -1,7 +1,7 @@
 """Which legs to watch: minimal leg sets, the hidden robot's conditioning over the workspace, and
 where partial-set servoing reaches the features at a wrong pose (docs/leg_sets.md).
 
-    python analysis/leg_sets_study.py [--workspace-samples 50] [--grid 41] [--starts 6]
+    python studies/leg_sets_study.py [--workspace-samples 50] [--grid 41] [--starts 6]
         [--out docs/leg_sets.md]
 
 Servoing a parallel robot by some of its legs controls a "hidden robot" whose actuators are the
@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import itertools
+import sys
 import time
 from pathlib import Path
 
@@ -36,6 +37,9 @@ from drake_servo.features.laws import leg_rows
 from drake_servo.math.scalar import condition_number
 from drake_servo.robots.description import available_robots
 from drake_servo.robots.model import UnreachablePoseError
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run as a file: the root too
+from studies import pages
 
 LEG_LAWS = ("limbs", "directions")
 # The maps' slices through the goal (coordinate indices), ±this, m.
@@ -317,10 +321,10 @@ def main() -> None:
     ]
     wrong, notes = wrong_pose_table(args.starts, args.mode_starts)
     minutes = (time.perf_counter() - started) / 60
-    command = (
-        f"python analysis/leg_sets_study.py --workspace-samples {args.workspace_samples} "
-        f"--seed {args.seed} --grid {args.grid} --starts {args.starts} "
-        f"--mode-starts {args.mode_starts}"
+    command = pages.command(
+        __file__,
+        f"--workspace-samples {args.workspace_samples} --seed {args.seed} --grid {args.grid} "
+        f"--starts {args.starts} --mode-starts {args.mode_starts}",
     )
     out.write_text(
         PAGE.format(
