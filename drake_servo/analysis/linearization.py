@@ -7,7 +7,7 @@ import dataclasses as dc
 import time
 
 import numpy as np
-from pydrake.systems.framework import InputPortSelection, OutputPortSelection
+from pydrake.systems.framework import Diagram, InputPortSelection, OutputPortSelection
 from pydrake.systems.primitives import Linearize
 
 from drake_servo.diagrams.scenario import ScenarioError, ServoSetup, stacked_setup
@@ -61,15 +61,19 @@ def sorted_eigenvalues(A: np.ndarray) -> np.ndarray:
     return z[np.lexsort((-z.imag, -z.real))]
 
 
-def _goal_context(diagram, setup: ServoSetup):
+def goal_context(diagram, setup: ServoSetup):
+    """A context of a diagram holding the loop's ``plant`` (diagrams.servo.add_servo_loop) with
+    the plant at the set-up's goal: where the loop is linearized."""
     context = diagram.CreateDefaultContext()
     plant = diagram.GetSubsystemByName("plant")
     plant.GetMyMutableContextFromRoot(context).SetContinuousState(setup.goal)
     return context
 
 
-def linearize_at_goal(setup: ServoSetup) -> LinearizationResult:
-    """Drake's ``Linearize`` of the whole closed-loop diagram (AutoDiffXd) at the goal pose."""
+def linearize_at_goal(setup: ServoSetup, diagram: Diagram | None = None) -> LinearizationResult:
+    """Drake's ``Linearize`` of the whole closed-loop diagram (AutoDiffXd) at the goal pose: the
+    loop build_servo_diagram makes, or ``diagram``, one a user built around the set-up's loop
+    (diagrams.servo.add_servo_loop; its blocks must support AutoDiffXd)."""
     if setup.rendered_camera:
         raise ScenarioError(
             "a rendered camera's loop cannot be linearized (images, float only): linearize "
@@ -80,8 +84,9 @@ def linearize_at_goal(setup: ServoSetup) -> LinearizationResult:
             "the dynamic plant's loop is not linearized by Drake (its MultibodyPlant's SAP "
             "constraints are float only): linearize the kinematic loop"
         )
-    diagram = build_servo_diagram(setup, with_loggers=False)
-    context = _goal_context(diagram, setup)
+    if diagram is None:
+        diagram = build_servo_diagram(setup, with_loggers=False)
+    context = goal_context(diagram, setup)
     start = time.perf_counter()
     linear = Linearize(
         diagram,
@@ -165,7 +170,7 @@ def predicted_closed_loop_matrix(setup: ServoSetup) -> np.ndarray:
     D = setup.model.joint_kinematics(setup.goal, setup.camera.X_CB, TWIST_ORIGIN_C).D_inv
     L = true_interaction_matrix(setup)
     diagram = build_servo_diagram(setup, with_loggers=False)
-    context = _goal_context(diagram, setup)
+    context = goal_context(diagram, setup)
     controller = diagram.GetSubsystemByName("controller")
     ik = diagram.GetSubsystemByName("inverse_kinematics")
     L_hat = observed_rows(

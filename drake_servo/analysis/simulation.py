@@ -9,7 +9,7 @@ from collections.abc import Callable
 
 import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
-from pydrake.systems.framework import EventStatus
+from pydrake.systems.framework import Diagram, EventStatus
 
 from drake_servo.analysis.observability import require_observable
 from drake_servo.diagrams.scenario import Scenario, ServoSetup, resolve, stacked_setup
@@ -78,18 +78,21 @@ def time_to_converge(
     return float(times[0] if outside.size == 0 else times[outside[-1] + 1])
 
 
-def _failure_monitor(
+def failure_monitor(
     diagram,
     setup: ServoSetup,
     failure: list[str],
     wall_limit_s: float | None = None,
     progress: Callable[[float], None] | None = None,
 ):
-    """Stop the run when the controller stops the robot (features lost, rank deficiency), a
-    joint leaves its range, or the run has taken more than ``wall_limit_s`` of wall time (an
-    integrator crawling near a singularity). A leg leaving the image alone does not: the
-    controller goes on with the others while they determine the twist. Report the simulated
-    time to ``progress`` at every step."""
+    """A Simulator monitor for a diagram holding the loop's ``controller`` and ``plant`` blocks
+    (diagrams.servo.add_servo_loop): it stops the run when the controller stops the robot
+    (features lost, rank deficiency), a joint leaves its range, or the run has taken more than
+    ``wall_limit_s`` of wall time (an integrator crawling near a singularity), and appends the
+    reason to ``failure``. A leg leaving the image alone does not: the controller goes on with
+    the others while they determine the twist. Reports the simulated time to ``progress`` at
+    every step. ``simulate`` sets it; a hand-run Simulator can too:
+    ``simulator.set_monitor(failure_monitor(diagram, setup, reasons))``."""
     controller = diagram.GetSubsystemByName("controller")
     plant = diagram.GetSubsystemByName("plant")
     wall_start = time.perf_counter()
@@ -121,14 +124,19 @@ def _failure_monitor(
 
 def simulate(
     loop: Scenario | ServoSetup,
+    *,
+    diagram: Diagram | None = None,
     meshcat=None,
     recording: FrameRecording | None = None,
     progress: Callable[[float, float], None] | None = None,
 ) -> SimulationResult:
-    """Run the closed loop of a scenario (resolved first) or of a set-up and summarise it;
-    with a ``meshcat``, draw it live and keep the recording there; with a ``recording`` (rendered
-    camera), keep frames with the measured features (systems.camera_frames); with a
-    ``progress``, call it with (simulated time, duration) at every step (drake_servo.progress).
+    """Run the closed loop of a scenario (resolved first) or of a set-up and summarise it: the
+    loop build_servo_diagram makes, or ``diagram``, one a user built around the set-up's loop
+    (diagrams.servo.add_servo_loop with its loggers: the same stop conditions, logs and summary;
+    ``meshcat`` and ``recording`` are then the diagram's own business). With a ``meshcat``, draw
+    it live and keep the recording there; with a ``recording`` (rendered camera), keep frames
+    with the measured features (systems.camera_frames); with a ``progress``, call it with
+    (simulated time, duration) at every step (drake_servo.progress).
 
     A run that meets a singular configuration, loses a leg from the image or leaves a stroke
     stops there; the summary then says why (``failure``) and keeps the logs up to that time.
@@ -137,13 +145,14 @@ def simulate(
     scenario = setup.scenario
     require_observable(setup)
     duration = setup.duration
-    diagram = build_servo_diagram(setup, meshcat=meshcat, recording=recording)
+    if diagram is None:
+        diagram = build_servo_diagram(setup, meshcat=meshcat, recording=recording)
     simulator = Simulator(diagram)
     ApplySimulatorConfig(scenario.run.simulator, simulator)
     failure: list[str] = []
     report = None if progress is None else (lambda t: progress(t, duration))
     simulator.set_monitor(
-        _failure_monitor(diagram, setup, failure, scenario.run.max_wall_time_s, report)
+        failure_monitor(diagram, setup, failure, scenario.run.max_wall_time_s, report)
     )
 
     wall_start = time.perf_counter()

@@ -2,9 +2,18 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping
+
 import numpy as np
 from pydrake.geometry import Meshcat
-from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort, TriggerType
+from pydrake.systems.framework import (
+    Diagram,
+    DiagramBuilder,
+    InputPort,
+    OutputPort,
+    System,
+    TriggerType,
+)
 from pydrake.systems.primitives import LogVectorOutput
 
 from drake_servo.diagrams.rendered import (
@@ -160,30 +169,56 @@ def add_meshcat_view(
     return view
 
 
-def build_servo_diagram(
+# An insert: given the builder and the output port that feeds one of the loop's input ports,
+# it adds the user's blocks and returns the port to connect there instead (add_servo_loop).
+Insert = Callable[[DiagramBuilder, OutputPort], OutputPort]
+
+
+def add_servo_loop(
+    builder: DiagramBuilder,
     setup: ServoSetup,
+    *,
+    inserts: Mapping[str, Insert] | None = None,
     with_loggers: bool = True,
-    meshcat=None,
+    meshcat: Meshcat | None = None,
     publish_period: float = 1 / 30,
     recording: FrameRecording | None = None,
-) -> Diagram:
-    """The closed loop of a servo law as a Diagram of six named blocks.
+) -> dict[str, System]:
+    """Add the closed loop of a servo law to ``builder``: six named blocks, and the loggers,
+    Meshcat view and frame recorder asked for; returns the loop's blocks by name.
 
     ``plant`` and ``camera`` use the true geometry; ``extraction``, ``estimation`` (the
     kinematics the controller and IK believe, evaluated once for both), ``controller`` and
     ``inverse_kinematics`` the estimated one. With ``setup.rendered_camera`` the camera renders
     images and the features are measured in them (diagrams.rendered): ``camera`` is then the
     RgbdSensor, followed by ``limb_extractor`` and, for the pose law or a recording,
-    ``target_estimator``. With loggers,
-    VectorLogSinks named as in LOGGED_SIGNALS record the signals at every integrator step. With
-    a ``meshcat``, a MeshcatServoView draws the robot, the camera and the goal ghost live.
-    With a ``recording`` (rendered camera), a ``frame_recorder`` keeps frames with the measured
+    ``target_estimator``. With loggers, VectorLogSinks named as in LOGGED_SIGNALS record the
+    signals at every integrator step (the loop's own outputs, before any insert). With a
+    ``meshcat``, a MeshcatServoView draws the robot, the camera and the goal ghost live. With a
+    ``recording`` (rendered camera), a ``frame_recorder`` keeps frames with the measured
     features drawn over them (systems.camera_frames).
 
-    A batch set-up (diagrams.scenario.stacked_setup) gives the same blocks, each evaluating
-    every loop of the batch at once (every port holds all samples, sample-major).
+    ``inserts`` puts a user's blocks between two of the loop's: keyed by the input port they
+    feed, as "block.port" (e.g. "controller.leg_directions_C"; docs/ports.md lists the ports),
+    each insert receives the builder and the output port that fed it and returns the port to
+    connect in its place. The analytic loop's own connections take inserts (a rendered
+    camera's front end keeps its own). For the loop to be linearized, the inserted blocks must
+    support AutoDiffXd (systems.template_system).
+
+    A batch set-up (diagrams.scenario.ServoBatch) gives the same blocks, each evaluating every
+    loop of the batch at once (every port holds all samples, sample-major).
     """
-    builder = DiagramBuilder()
+    inserts = dict(inserts or {})
+    used: set[str] = set()
+
+    def connect(source: OutputPort, destination: InputPort) -> None:
+        """Connect ``source`` to ``destination``, through the insert of ``destination``."""
+        key = f"{destination.get_system().get_name()}.{destination.get_name()}"
+        if key in inserts:
+            source = inserts[key](builder, source)
+            used.add(key)
+        builder.Connect(source, destination)
+
     model_hat, camera_hat = setup.estimated_model, setup.estimated_camera
     samples = setup.samples[0] if setup.samples else None
     if samples is not None and meshcat is not None:
@@ -247,28 +282,20 @@ def build_servo_diagram(
         )
         limbs, target = front.limb_extractor, front.target_estimator
         if limbs is not None:
-            builder.Connect(
-                limbs.GetOutputPort("image_limbs"), extraction.GetInputPort("image_limbs")
-            )
-            builder.Connect(
-                limbs.GetOutputPort("leg_validity"), controller.GetInputPort("leg_validity")
-            )
+            connect(limbs.GetOutputPort("image_limbs"), extraction.GetInputPort("image_limbs"))
+            connect(limbs.GetOutputPort("leg_validity"), controller.GetInputPort("leg_validity"))
         else:
             # No leg tracked (the pose law reads none): the legs in view of the TRUE scene.
             in_view = builder.AddNamedSystem(
                 "legs_in_view", AnalyticCamera(setup.model, setup.camera, samples)
             )
-            builder.Connect(
-                plant.GetOutputPort("platform_pose"), in_view.GetInputPort("platform_pose")
-            )
-            builder.Connect(
+            connect(plant.GetOutputPort("platform_pose"), in_view.GetInputPort("platform_pose"))
+            connect(
                 in_view.GetOutputPort("leg_visibility"), controller.GetInputPort("leg_validity")
             )
         if target is not None:
-            builder.Connect(
-                target.GetOutputPort("target_pose_C"), extraction.GetInputPort("target_pose")
-            )
-            builder.Connect(
+            connect(target.GetOutputPort("target_pose_C"), extraction.GetInputPort("target_pose"))
+            connect(
                 target.GetOutputPort("target_validity"),
                 controller.GetInputPort("target_validity"),
             )
@@ -278,29 +305,31 @@ def build_servo_diagram(
         camera = builder.AddNamedSystem(
             "camera", AnalyticCamera(setup.model, setup.camera, samples)
         )
-        builder.Connect(plant.GetOutputPort("platform_pose"), camera.GetInputPort("platform_pose"))
+        connect(plant.GetOutputPort("platform_pose"), camera.GetInputPort("platform_pose"))
         for port in ("image_limbs", "target_pose"):
-            builder.Connect(camera.GetOutputPort(port), extraction.GetInputPort(port))
+            connect(camera.GetOutputPort(port), extraction.GetInputPort(port))
         # The analytic camera's visibility is the validity of the features it measures.
-        builder.Connect(
-            camera.GetOutputPort("leg_visibility"), controller.GetInputPort("leg_validity")
-        )
+        connect(camera.GetOutputPort("leg_visibility"), controller.GetInputPort("leg_validity"))
     for block in (estimation, controller):
         for port in ("limbs", "leg_directions_C", "target_pose_C"):
-            builder.Connect(extraction.GetOutputPort(port), block.GetInputPort(port))
-    builder.Connect(
-        plant.GetOutputPort("joint_positions"), estimation.GetInputPort("joint_positions")
-    )
+            connect(extraction.GetOutputPort(port), block.GetInputPort(port))
+    connect(plant.GetOutputPort("joint_positions"), estimation.GetInputPort("joint_positions"))
     for block in (controller, ik):
-        builder.Connect(
+        connect(
             estimation.GetOutputPort(ESTIMATED_KINEMATICS_PORT),
             block.GetInputPort(ESTIMATED_KINEMATICS_PORT),
         )
-    builder.Connect(controller.GetOutputPort(TWIST_PORT), ik.GetInputPort(TWIST_PORT))
-    builder.Connect(
+    connect(controller.GetOutputPort(TWIST_PORT), ik.GetInputPort(TWIST_PORT))
+    connect(
         ik.GetOutputPort("actuated_joint_velocities"),
         plant.GetInputPort("actuated_joint_velocities"),
     )
+    unused = sorted(set(inserts) - used)
+    if unused:
+        raise ScenarioError(
+            f"inserts {', '.join(unused)}: no such input port of the loop's blocks is fed by "
+            "another (block.port, e.g. controller.limbs; docs/ports.md)"
+        )
     if with_loggers:
         for name, (system, port) in logged_signals(setup, recording is not None).items():
             source = builder.GetSubsystemByName(system).GetOutputPort(port)
@@ -309,6 +338,47 @@ def build_servo_diagram(
         add_meshcat_view(
             builder, plant.GetOutputPort("platform_pose"), setup, meshcat, publish_period
         )
+    return {
+        name: builder.GetSubsystemByName(name)
+        for name in LOOP_BLOCKS
+        if builder.HasSubsystemNamed(name)
+    }
+
+
+# The loop's blocks, in the order the signal goes round.
+LOOP_BLOCKS = (
+    "plant",
+    "camera",
+    "limb_extractor",
+    "target_estimator",
+    "legs_in_view",
+    "extraction",
+    "estimation",
+    "controller",
+    "inverse_kinematics",
+)
+
+
+def build_servo_diagram(
+    setup: ServoSetup,
+    with_loggers: bool = True,
+    meshcat: Meshcat | None = None,
+    publish_period: float = 1 / 30,
+    recording: FrameRecording | None = None,
+    inserts: Mapping[str, Insert] | None = None,
+) -> Diagram:
+    """The closed loop of :func:`add_servo_loop` built alone into a Diagram named after the
+    robot and the law."""
+    builder = DiagramBuilder()
+    add_servo_loop(
+        builder,
+        setup,
+        inserts=inserts,
+        with_loggers=with_loggers,
+        meshcat=meshcat,
+        publish_period=publish_period,
+        recording=recording,
+    )
     diagram = builder.Build()
     diagram.set_name(f"{setup.robot}_{setup.law}_servo")
     return diagram
