@@ -28,6 +28,7 @@ from drake_servo.robots.description import (
     robot_file_path,
     with_shifted_base_points,
 )
+from drake_servo.robots.kinematics import Kinematics
 from drake_servo.robots.model import (
     ParallelRobotModel,
     SingularConfigurationError,
@@ -277,6 +278,28 @@ def test_every_block_converts_to_autodiff_and_agrees_with_float(gough_setup):
     xdot = diagram.EvalTimeDerivatives(context).CopyToVector()
     xdot_ad = diagram_ad.EvalTimeDerivatives(context_ad).CopyToVector()
     np.testing.assert_allclose([v.value() for v in xdot_ad], xdot, rtol=1e-8, atol=1e-12)
+
+
+def test_the_estimated_kinematics_port_carries_a_kinematics_for_both_scalars(gough_setup):
+    """The estimation block's output and the controller's and IK's inputs are declared with a
+    Kinematics model value, and the value on the port is a Kinematics of the block's scalar whose
+    D_inv is what the IK block applies."""
+    diagram = build_servo_diagram(gough_setup, with_loggers=False)
+    for system in (diagram, diagram.ToAutoDiffXd()):
+        estimation = system.GetSubsystemByName("estimation")
+        ports = [estimation.GetOutputPort("estimated_kinematics")] + [
+            system.GetSubsystemByName(name).GetInputPort("estimated_kinematics")
+            for name in ("controller", "inverse_kinematics")
+        ]
+        for port in ports:
+            assert isinstance(port.Allocate().get_value(), Kinematics), port.GetFullDescription()
+        context = system.CreateDefaultContext()
+        kinematics = ports[0].Eval(estimation.GetMyContextFromRoot(context))
+        assert isinstance(kinematics, Kinematics)
+        assert kinematics.M.shape == (6, 3, 6) and kinematics.q.shape == (6,)
+        ik = system.GetSubsystemByName("inverse_kinematics")
+        assert ik.inverse_kinematic_matrix(ik.GetMyContextFromRoot(context)) is kinematics.D_inv
+    assert isinstance(kinematics.D_inv[0, 0], AutoDiffXd)
 
 
 def test_camera_inside_a_leg_cylinder_is_a_clear_error(gough_setup):
