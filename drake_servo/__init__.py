@@ -11,10 +11,12 @@ by ``lint-imports``); from the top (``a | b``: independent of each other):
 - ``systems``: Drake ``LeafSystem`` blocks of the servo loop and the sinks that draw a run.
 - ``rendering | dynamics``: scene geometry for Drake's renderer | the dynamic plant
   (MultibodyPlant).
-- ``features``: visual features, their errors and interaction matrices, their image measurement.
+- ``features``: visual features, their errors and interaction matrices, their image
+  measurement, the control laws' registry.
 - ``robots``: robot descriptions (typed YAML), kinematic models and camera models.
-- ``math | progress``: scalar-generic geometry (float and AutoDiffXd), no Drake systems | a
-  progress line for long runs.
+- ``math | progress | validation``: scalar-generic geometry (float and AutoDiffXd), no Drake
+  systems | a progress line for long runs | the one number check of options and files.
+- ``errors``: the exceptions for bad input (exit status 2 on the command line).
 """
 
 __version__ = "0.1.0"
