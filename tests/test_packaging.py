@@ -28,3 +28,7 @@ def test_the_wheel_holds_every_package_and_robot_file(tmp_path):
     assert not missing, f"packages missing from the wheel: {missing}"
     robots = {f"drake_servo/robot_files/{p.name}" for p in (ROOT / "robots").glob("*.yaml")}
     assert robots and robots <= names, sorted(robots - names)
+    scenarios = {
+        f"drake_servo/scenario_files/{p.name}" for p in (ROOT / "scenarios").glob("*.yaml")
+    }
+    assert scenarios and scenarios <= names, sorted(scenarios - names)

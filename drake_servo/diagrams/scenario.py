@@ -19,6 +19,7 @@ import dataclasses as dc
 import difflib
 import re
 import warnings
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -289,7 +290,7 @@ class SamplingConfig:
         )
 
 
-@dc.dataclass
+@dc.dataclass(eq=False)
 class RunConfig:
     """How long and how precisely a run goes (section ``run``).
 
@@ -317,6 +318,17 @@ class RunConfig:
             integration_scheme="runge_kutta5", accuracy=1e-8, max_step_size=0.1
         )
     )
+
+    def __eq__(self, other: object) -> bool:
+        """Field by field; the simulator's settings by their values (Drake's SimulatorConfig
+        compares by identity)."""
+        if not isinstance(other, RunConfig):
+            return NotImplemented
+        return all(
+            getattr(self, f.name) == getattr(other, f.name)
+            for f in dc.fields(self)
+            if f.name != "simulator"
+        ) and yaml_dump_typed(self.simulator) == yaml_dump_typed(other.simulator)
 
     def check(self) -> None:
         for name in ("duration", "tolerance", "feature_tolerance", "max_wall_time_s"):
@@ -441,13 +453,45 @@ def _nearest(name: str, names: list[str]) -> str:
 _UNKNOWN_FIELDS = re.compile(r"The fields \[([^\]]*)\] were unknown to the schema")
 
 
+def scenario_files_folder() -> Path:
+    """The folder of the example scenarios shipped with drake_servo: the repository's
+    scenarios/ (a wheel installs it as the data package ``drake_servo.scenario_files``)."""
+    source_tree = Path(__file__).resolve().parents[2] / "scenarios"
+    if source_tree.is_dir():
+        return source_tree
+    return Path(str(resources.files("drake_servo.scenario_files")))
+
+
+def available_scenarios() -> list[str]:
+    """Names of the shipped example scenarios (``--scenario NAME``)."""
+    return sorted(p.stem for p in scenario_files_folder().glob("*.yaml"))
+
+
+def scenario_file_path(name_or_path: str | Path) -> Path:
+    """A scenario file: a path, or the name of a shipped example."""
+    path = Path(name_or_path)
+    if path.suffix in (".yaml", ".yml"):
+        if not path.is_file():
+            raise ScenarioError(f"{path}: no such scenario file")
+        return path
+    shipped = scenario_files_folder() / f"{name_or_path}.yaml"
+    if not shipped.is_file():
+        raise ScenarioError(
+            f"unknown scenario {str(name_or_path)!r}; a YAML file or one of: "
+            f"{', '.join(available_scenarios())}"
+        )
+    return shipped
+
+
 def load_scenario(path: str | Path | None = None, *, data: str | None = None) -> "Scenario":
     """A scenario from a YAML file (or text), read with Drake's ``yaml_load_typed``: what it
     leaves out keeps its default; a misspelt field names its section and the nearest valid
     field; the result is checked (:meth:`Scenario.check`)."""
+    if path is not None:
+        path = scenario_file_path(path)
     where = str(path) if path is not None else "scenario"
     try:
-        text = Path(path).read_text(encoding="utf-8") if path is not None else data or ""
+        text = path.read_text(encoding="utf-8") if path is not None else data or ""
     except (OSError, UnicodeDecodeError) as error:
         raise ScenarioError(f"{where}: cannot read it ({error})") from None
     try:
@@ -737,8 +781,8 @@ def stacked_setup(setups: list[ServoSetup]) -> "ServoBatch":
     if reference.plant == "dynamic":
         raise ScenarioError("the dynamic plant does not run in batches (one MultibodyPlant each)")
 
-    def shared(setup: ServoSetup) -> str:
-        return scenario_yaml(setup.scenario.updated({"start": [], "noise.seed": 0}))
+    def shared(setup: ServoSetup) -> Scenario:
+        return setup.scenario.updated({"start": [], "noise.seed": 0})
 
     for setup in setups[1:]:
         different = [
