@@ -84,7 +84,7 @@ def test_a_bad_scenario_file_is_refused_in_one_line_naming_the_field(
 ):
     path = tmp_path / "bad.yaml"
     path.write_text(text + "\n")
-    with pytest.raises(ScenarioError, match="") as refused:
+    with pytest.raises(ScenarioError) as refused:
         load_scenario(path)
     assert culprit in str(refused.value) and "\n" not in str(refused.value)
     assert main(["simulate", "--scenario", str(path)]) == EXIT_BAD_INPUT
