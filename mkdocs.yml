@@ -19,6 +19,7 @@ validation:
 nav:
   - Home: index.md
   - Tutorial: tutorial.md
+  - Ports of the loop: ports.md
   - The control laws: laws.md
   - Conventions: conventions.md
   - Robots:

@@ -37,7 +37,6 @@ from drake_servo.analysis.observability import observability
 from drake_servo.analysis.simulation import simulate
 from drake_servo.analysis.trials import TrialReport, TrialRun, run_trial
 from drake_servo.diagrams.scenario import (
-    LAWS,
     LawConfig,
     RenderedCameraConfig,
     RunConfig,
@@ -46,6 +45,7 @@ from drake_servo.diagrams.scenario import (
     resolve,
 )
 from drake_servo.diagrams.servo import build_servo_diagram
+from drake_servo.features.laws import LAW_NAMES, LEG_LAWS
 from drake_servo.math.pose import COORDINATE_NAMES
 from drake_servo.robots.description import (
     available_robots,
@@ -90,7 +90,7 @@ def robot_page(name: str) -> str:
     model = setup.model
     coordinates = ", ".join(COORDINATE_NAMES[model.dof])
     laws = []
-    for law in LAWS:
+    for law in LAW_NAMES:
         report = observability(resolve(Scenario(robot=name, law=LawConfig(name=law))))
         verdict = (
             "observable" if report.observable else f"rank {report.rank}: misses {report.describe()}"
@@ -132,7 +132,7 @@ plant (its MultibodyPlant behind velocity-controlled joints, [dynamics](../dynam
 """
 
 
-TRIAL_OTHER_LAWS = ("limbs", "directions")
+TRIAL_OTHER_LAWS = tuple(law.value for law in LEG_LAWS)
 
 
 def _reported(report: TrialReport, kind: str) -> str:
@@ -305,7 +305,7 @@ def run_tutorial(folder: str | Path, text: str | None = None) -> list[str]:
     """Execute the tutorial's ```python blocks in order in one namespace, with ``folder`` as the
     working directory; returns what each block printed."""
     text = TUTORIAL.read_text() if text is None else text
-    namespace: dict = {"__name__": "__tutorial__"}
+    namespace: dict = {"__name__": "__main__"}  # as a session's, or a script's
     printed = []
     here = Path.cwd()
     os.chdir(folder)
@@ -321,6 +321,12 @@ def run_tutorial(folder: str | Path, text: str | None = None) -> list[str]:
         os.chdir(here)
         plt.close("all")
     return printed
+
+
+def tutorial_script(text: str | None = None) -> str:
+    """The tutorial's python blocks one after the other: the page saved as one script."""
+    text = TUTORIAL.read_text() if text is None else text
+    return "\n\n".join(b["code"] for b in tutorial_blocks(text) if b["language"] == "python") + "\n"
 
 
 def tutorial_with_outputs(text: str, printed: list[str]) -> str:

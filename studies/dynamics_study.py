@@ -36,13 +36,14 @@ from drake_servo.diagrams.scenario import (
     resolve,
 )
 from drake_servo.dynamics.multibody import robot_multibody
+from drake_servo.features.laws import LAW_NAMES
 from drake_servo.robots.description import available_robots, load_robot_description
 from drake_servo.robots.model import ParallelRobotModel
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run as a file: the root too
 from studies import pages
 
-LAWS = ("limbs", "directions", "pose")
+LAWS = LAW_NAMES
 UNOBSERVABLE = {("i4l", "directions")}  # §3.5.2
 CONFIGURATIONS = 50
 LOW_GAIN, FOLLOW_DURATION = 0.5, 6.0

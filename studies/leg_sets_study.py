@@ -33,7 +33,7 @@ from drake_servo.analysis.observability import (
 )
 from drake_servo.analysis.simulation import simulate
 from drake_servo.diagrams.scenario import LawConfig, RunConfig, Scenario, ServoSetup, resolve
-from drake_servo.features.laws import leg_rows
+from drake_servo.features.laws import LEG_LAWS, leg_rows
 from drake_servo.math.scalar import condition_number
 from drake_servo.robots.description import available_robots
 from drake_servo.robots.model import UnreachablePoseError
@@ -41,7 +41,6 @@ from drake_servo.robots.model import UnreachablePoseError
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run as a file: the root too
 from studies import pages
 
-LEG_LAWS = ("limbs", "directions")
 # The maps' slices through the goal (coordinate indices), ±this, m.
 MAP_SLICES = ((0, 1), (0, 2))
 MAP_HALF_WIDTH_M = 0.15

@@ -21,13 +21,14 @@ from drake_servo.analysis.observability import observability
 from drake_servo.analysis.pools import map_in_pool
 from drake_servo.analysis.simulation import simulate
 from drake_servo.diagrams.scenario import LawConfig, NoiseConfig, Scenario, resolve
+from drake_servo.features.laws import LEG_LAWS
 from drake_servo.robots.description import available_robots
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run as a file: the root too
 from studies import pages
 
 NOISE_DEG = 0.2
-LAWS = ("limbs", "directions")
+LAWS = tuple(law.value for law in LEG_LAWS)
 
 
 def run(case: tuple[str, str, int]) -> dict:

@@ -50,6 +50,7 @@ from drake_servo.diagrams.scenario import (
     check_pose,
     resolve,
 )
+from drake_servo.features.laws import LAW_NAMES
 from drake_servo.features.limb_tracking import LegStatus
 from drake_servo.features.omni_limb_tracking import measure_sphere_limbs, predicted_sphere_limbs
 from drake_servo.features.target_detection import (
@@ -73,7 +74,7 @@ PAIRS = (("gough-stewart", "gough-stewart-omni"), ("par4", "par4-omni"))
 # The workspace sample: the box goal ± these (m, rad; ours), larger than the joint ranges allow.
 HALF_BOX = {"gough-stewart": (0.35, 0.35, 0.3, 0.8, 0.8, 0.8), "par4": (0.8, 0.8, 0.6, 1.2)}
 SEED = 19
-LAWS = ("limbs", "directions", "pose")
+LAWS = LAW_NAMES
 STARTS = 5
 # Random starts: reachable, regular, every leg seen, in the box goal ± these (m, rad; ours).
 START_BOX = (0.06, 0.18)

@@ -32,7 +32,8 @@ from drake_servo.analysis.stability_map import (
     plot_stability,
     stability_map,
 )
-from drake_servo.diagrams.scenario import LAWS, LawConfig, Scenario, resolve
+from drake_servo.diagrams.scenario import LawConfig, Scenario, resolve
+from drake_servo.features.laws import LAW_NAMES
 from drake_servo.robots.description import available_robots
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run as a file: the root too
@@ -111,7 +112,7 @@ def family_table(studies: list[Study], index: int, seed: int) -> str:
 def main() -> None:
     arguments = argparse.ArgumentParser(description=__doc__)
     arguments.add_argument("--robots", default=",".join(available_robots()))
-    arguments.add_argument("--laws", default=",".join(LAWS))
+    arguments.add_argument("--laws", default=",".join(LAW_NAMES))
     arguments.add_argument("--directions", type=int, default=24)
     arguments.add_argument("--sizes", type=int, default=12)
     arguments.add_argument("--seed", type=int, default=0, help="random directions and plane")
@@ -138,7 +139,7 @@ def main() -> None:
             print(f"[{done}/{len(jobs)}] {robot} / {law}: {note} ({elapsed:.0f} s)", flush=True)
             if study is not None:
                 studies.append(study)
-    studies.sort(key=lambda s: (s.robot, LAWS.index(s.law)))
+    studies.sort(key=lambda s: (s.robot, LAW_NAMES.index(s.law)))
     pictures = []
     for study in studies:
         title = f"{study.robot}, {study.law} law (λ = {study.gain:g})"
@@ -153,7 +154,7 @@ def main() -> None:
     tables = [family_table(studies, k, args.seed) for k in range(count)]
     options = (
         ("" if args.robots == ",".join(available_robots()) else f" --robots {args.robots}")
-        + ("" if args.laws == ",".join(LAWS) else f" --laws {args.laws}")
+        + ("" if args.laws == ",".join(LAW_NAMES) else f" --laws {args.laws}")
         + f" --directions {args.directions} --sizes {args.sizes} --seed {args.seed}"
         + ("" if args.out == "docs/stability.md" else f" --out {args.out}")
     )

@@ -32,6 +32,7 @@ from drake_servo.diagrams.scenario import (
     ScenarioError,
     resolve,
 )
+from drake_servo.features.laws import LAW_NAMES
 from drake_servo.rendering.engines import RENDER_ENGINES, resolve_render_engine
 from drake_servo.robots.description import available_robots, load_robot_description
 
@@ -39,7 +40,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run as a file: t
 from studies import pages
 
 GAIN, DURATION, FRAME_RATE = 2.5, 5.0, 30.0
-LAWS = ("limbs", "directions", "pose")
+LAWS = LAW_NAMES
 # (supersampling, region, shading, antialiasing) of each rendered column; region None: the
 # law's default.
 SAMPLINGS = (

@@ -19,7 +19,6 @@ from drake_servo.analysis.montecarlo import (
 )
 from drake_servo.analysis.simulation import simulate, simulate_batch
 from drake_servo.diagrams.scenario import (
-    LAWS,
     LawConfig,
     NoiseConfig,
     RenderedCameraConfig,
@@ -32,6 +31,7 @@ from drake_servo.diagrams.scenario import (
     stacked_setup,
 )
 from drake_servo.diagrams.servo import build_servo_diagram
+from drake_servo.features.laws import LAW_NAMES
 from drake_servo.robots.description import (
     available_robots,
     load_robot_description,
@@ -81,10 +81,10 @@ def evaluated(setup) -> dict[str, np.ndarray]:
 
 
 @pytest.mark.parametrize("joint_sensors", [True, False])
-@pytest.mark.parametrize("law", LAWS)
+@pytest.mark.parametrize("law", LAW_NAMES)
 @pytest.mark.parametrize("robot", available_robots(variants=True))
 def test_a_batch_evaluates_every_loop_as_it_is_alone(robot, law, joint_sensors):
-    rng = np.random.default_rng([len(robot), LAWS.index(law), joint_sensors])
+    rng = np.random.default_rng([len(robot), LAW_NAMES.index(law), joint_sensors])
     try:
         reference = resolve(
             Scenario(robot=robot, law=LawConfig(name=law, joint_sensors=joint_sensors))

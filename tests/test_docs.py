@@ -158,30 +158,18 @@ def _words(text: str) -> str:
     return re.sub(NUMBER, "#", text)
 
 
-def test_the_readme_figures_that_are_not_timings_are_the_codes():
-    """The README's speed table quotes the default run's integrator steps and settings, the
-    Monte Carlo batch size and the worker replacement period: each is what the code does."""
+def test_the_monte_carlo_page_quotes_the_code_s_batch_size_and_worker_period():
+    """docs/montecarlo.md quotes the Monte Carlo batch size and the worker replacement period:
+    each is what the code does. (The default run's integrator steps are the demo output's, on
+    docs/index.md: test_the_demo_output_on_the_home_page_is_what_the_demo_prints.)"""
     from drake_servo.analysis.montecarlo import SAMPLES_PER_WORKER, MonteCarloStudy
-    from drake_servo.analysis.simulation import simulate
-    from drake_servo.diagrams.scenario import Scenario
 
-    readme = (DOCS.parent / "README.md").read_text()
-    scenario = Scenario()
-    steps = simulate(scenario).summary["integrator_steps"]
-    quoted = re.search(
-        r"default Gough-Stewart run \((\S+) s, RK5, accuracy (\S+), (\d+) steps\)", readme
-    )
-    assert quoted, "README.md: the default run's row of the speed table is gone"
-    assert float(quoted[1]) == scenario.duration
-    assert scenario.run.simulator.integration_scheme == "runge_kutta5"
-    assert float(quoted[2]) == scenario.run.simulator.accuracy
-    # Steps differ by one or two between drake builds (an adaptive integrator's round-off).
-    assert int(quoted[3]) == pytest.approx(steps, abs=3), (
-        f"README.md: the default run takes {steps} steps"
-    )
+    page = (DOCS / "montecarlo.md").read_text()
     batch = MonteCarloStudy.__dataclass_fields__["batch_size"].default
-    assert f"batches of {batch}:" in readme and f"evaluates {batch} loops at once" in readme
-    assert f"replaced every {SAMPLES_PER_WORKER} samples" in readme
+    assert f"batches of {batch})" in page, f"docs/montecarlo.md: batches are {batch} samples"
+    assert f"replaced after {SAMPLES_PER_WORKER} samples" in page, (
+        f"docs/montecarlo.md: workers are replaced every {SAMPLES_PER_WORKER} samples"
+    )
 
 
 def test_the_leg_sets_page_lists_the_minimal_sets_the_code_finds_at_the_goal():
@@ -199,29 +187,6 @@ def test_the_leg_sets_page_lists_the_minimal_sets_the_code_finds_at_the_goal():
             assert f"| {robot} | {law} | {listed} |" in page, (
                 f"docs/leg_sets.md is stale for {robot} / {law} (python studies/leg_sets_study.py)"
             )
-
-
-def test_the_readme_integrator_table_counts_are_the_codes():
-    """The README's integrator table: the steps and loop evaluations of the default row and of
-    uncapped RK5 are what benchmarks/integrators.py's run gives (±3 steps between drake builds)."""
-    import importlib.util
-
-    from drake_servo.diagrams.scenario import Scenario, resolve
-
-    path = DOCS.parent / "benchmarks" / "integrators.py"
-    spec = importlib.util.spec_from_file_location("integrators", path)
-    integrators = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(integrators)
-    readme = (DOCS.parent / "README.md").read_text()
-    scenario = Scenario()
-    setup = resolve(scenario)
-    for row in (r"runge_kutta5 \(the default\) \| 1e-08 \| 0.1", r"runge_kutta5 \| 1e-08 \| 0.5"):
-        quoted = re.search(row + r" \| (\d+) \| (\d+) \|", readme)
-        assert quoted, f"README.md: the integrator table's row {row!r} is gone"
-        scheme, accuracy, step = "runge_kutta5", 1e-8, float(row.rsplit("| ", 1)[1])
-        run = integrators.run(setup, scenario.duration, scheme, accuracy, step)
-        assert int(quoted[1]) == pytest.approx(run["steps"], abs=3)
-        assert int(quoted[2]) == pytest.approx(run["evaluations"], abs=21)
 
 
 def test_the_dynamic_plant_pages_are_their_studies_results():
@@ -287,3 +252,12 @@ def test_the_dynamic_plant_page_has_the_code_s_trees():
         assert study.tree_summary(robot) == tree, (
             f"docs/dynamics.md is stale for the {robot}: run python studies/dynamics_study.py"
         )
+
+
+def test_the_port_reference_is_what_the_loop_has():
+    """docs/ports.md is what docs/make_ports.py writes from the loop's blocks (every port listed,
+    with its size and its components' range at the goal)."""
+    spec = importlib.util.spec_from_file_location("make_ports", DOCS / "make_ports.py")
+    make_ports = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(make_ports)
+    assert (DOCS / "ports.md").read_text() == make_ports.page(), "run python docs/make_ports.py"

@@ -21,6 +21,7 @@ from drake_servo.analysis.montecarlo import (
 from drake_servo.diagrams.scenario import LawConfig, Scenario, resolve, stacked_setup
 from drake_servo.diagrams.servo import build_servo_diagram
 from drake_servo.features import limb_tracking
+from drake_servo.features.laws import LAW_NAMES
 from drake_servo.features.limbs import limb_servo_matrix
 from drake_servo.math import kernels
 from drake_servo.math.limb_features import ImageLineLimbs, SphereLimbs
@@ -56,7 +57,7 @@ from drake_servo.systems.limb_extractor import grey_image, predicted_limb_tracks
 from drake_servo.systems.rendered_camera import build_rendered_camera
 
 TOLERANCE = 1e-12  # relative, in the 2-norm of each result
-LAWS = ("limbs", "directions", "pose")
+LAWS = LAW_NAMES
 STATES = 10  # random configurations per robot and law
 
 

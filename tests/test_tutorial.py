@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import importlib.util
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -50,6 +52,30 @@ def test_tutorial_runs_and_prints_what_it_shows(tmp_path):
     for name in make_figures.TUTORIAL_FIGURES:
         assert (DOCS / "figures" / "tutorial" / f"{name}.png").is_file(), name
         assert next(tmp_path.rglob(f"{name}.png")).stat().st_size > 10_000, name
+
+
+def test_the_tutorial_saved_as_one_script_runs_and_prints_what_it_shows(tmp_path):
+    """The page's python blocks saved one after the other as a script and run by a Python
+    process of their own, as a reader would: what it prints is every block's shown output."""
+    make_figures = _make_figures()
+    text = (DOCS / "tutorial.md").read_text()
+    (tmp_path / "tutorial.py").write_text(make_figures.tutorial_script(text))
+    done = subprocess.run(
+        [sys.executable, "tutorial.py"], cwd=tmp_path, capture_output=True, text=True, timeout=900
+    )
+    assert done.returncode == 0, done.stderr
+    blocks = make_figures.tutorial_blocks(text)
+    shown = "\n".join(
+        blocks[b["output"]]["code"]
+        for b in blocks
+        if b["language"] == "python" and b["output"] is not None
+    )
+    shown_lines = [line.rstrip() for line in shown.splitlines()]
+    printed_lines = [line.rstrip() for line in done.stdout.rstrip("\n").splitlines()]
+    assert len(shown_lines) == len(printed_lines), done.stdout
+    assert all(_same_line(a, b) for a, b in zip(shown_lines, printed_lines, strict=True)), (
+        done.stdout
+    )
 
 
 def test_output_comparison_tolerates_residuals_only():

@@ -40,12 +40,13 @@ from scipy.stats import qmc
 
 from drake_servo.analysis.observability import RANK_TOLERANCE
 from drake_servo.diagrams.scenario import ServoSetup
+from drake_servo.features.laws import LEG_LAWS
 from drake_servo.math.pose import rotation_from_rpy, rpy_from_rotation_matrix
 from drake_servo.math.rotation import skew
 from drake_servo.robots.model import ParallelRobotModel, UnreachablePoseError
 from drake_servo.systems.camera import analytic_image_limbs, visibility_of_legs
 
-LAWS = ("limbs", "directions")
+LAWS = tuple(law.value for law in LEG_LAWS)  # the laws that observe legs
 CONVERGED_RMS = 1e-10  # a start has converged when the rms of its residual is below this
 SAME_POSE = 1e-6  # m and rad: two solutions closer than this are one pose
 FEATURE_TOLERANCE = 1e-9  # a mode's features, reprojected, equal x's to this

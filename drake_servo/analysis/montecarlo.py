@@ -395,8 +395,8 @@ class StudyStore:
             _refuse_other_batch_size(self.connection, study)
         if found and not resume:
             raise ScenarioError(
-                f"{self.path} already holds this study (id {found[0]}): pass --resume to finish "
-                "it, or use another database file"
+                f"{self.path} already holds this study (id {found[0]}): finish it with --resume "
+                "(resume=True in Python), or use another database file"
             )
         if found:
             return found[0]
@@ -508,7 +508,10 @@ def run_study(
     ``executor``: any concurrent.futures.Executor (e.g. a Dask client's ``get_executor()``);
     without one, a local pool of ``workers`` processes (1 included: a serial study runs in one
     child process; where pydrake keeps every diagram, replaced every SAMPLES_PER_WORKER samples,
-    so that its memory stays bounded).
+    so that its memory stays bounded). A pool's workers import the script that started them, as
+    Python's process pools do: a script keeps its work under ``if __name__ == "__main__":``.
+    ``workers=0`` runs the samples in this process instead, one batch after the other (small
+    studies; its memory grows with them where pydrake keeps every diagram).
     """
     # Collected here, in the calling thread: pydrake objects left by earlier runs of this
     # process, if a garbage collection in another thread (an executor's, Dask's) destroyed them,
@@ -522,13 +525,15 @@ def run_study(
     ]
     text = study.to_json()
     start = time.perf_counter()
-    if executor is None:
+    if executor is None and workers == 0:
+        results = (run_batch(text, batch) for batch in batches)
+    elif executor is None:
         per_worker = (
             max(1, len(batches))
             if pydrake_frees_systems()
             else max(1, SAMPLES_PER_WORKER // study.batch_size)
         )
-        results = _local_pool_results(text, batches, max(1, workers), per_worker)
+        results = _local_pool_results(text, batches, workers, per_worker)
     else:
         futures = [executor.submit(run_batch, text, batch) for batch in batches]
         results = _as_completed_results(futures, None)
