@@ -54,6 +54,7 @@ nav:
       - omni.md
       - Stability maps of the omni files: stability_omni.md
   - Watching a run: visualization.md
+  - Speed: speed.md
   - Command line: cli.md
 markdown_extensions:
   - tables

@@ -453,7 +453,7 @@ def _run_simulate(args: argparse.Namespace) -> tuple[int, str]:
         meshcat = local_meshcat()
         print(f"Meshcat: {meshcat.web_url()}", file=sys.stderr)
     recording = None
-    if scenario.camera == "rendered" and (args.out or args.video):
+    if scenario.rendered and (args.out or args.video):
         from drake_servo.systems.camera_frames import FrameRecording
 
         if args.out:
@@ -545,7 +545,9 @@ def _run_linearize(args: argparse.Namespace) -> tuple[int, str]:
     require_observable(setup)
     period = 1.0 / setup.frame_rate_hz
     # The continuous-time loop is linearized; the sampled camera's is its discretization.
-    linear = linearize_at_goal(setup.updated({"camera.sampled": False}))
+    linear = linearize_at_goal(
+        setup.updated({"camera.sampled": False, "sampling.latency_frames": 0})
+    )
     summary = {
         "robot": setup.robot,
         "law": setup.law,

@@ -344,7 +344,7 @@ Each law the robot observes is run on both plants, with the default start and ex
   interpolated at the dynamic one's steps) and the largest difference of an angle coordinate.
 - **Final errors**: the dynamic run at λ = 1 for 15 s. The loop's blocks are evaluated at every
   step of the plant, {1e3 * trees[robots[0]]["time_step_s"]:g} ms; its speed is measured by
-  `python benchmarks/dynamic_speed.py` (README, Speed).""",
+  `python benchmarks/dynamic_speed.py` ([Speed](speed.md)).""",
         loop_table(by, robots),
         LOOPS_READING,
         SAMPLED_LOOP,

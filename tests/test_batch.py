@@ -142,9 +142,16 @@ def test_loops_the_controller_stops_are_run_alone_and_say_why():
     K = reference.camera.K.copy()
     K[1, 2] -= 400.0
     camera = dc.replace(reference.camera, K=K)
-    shifted = reference.with_camera(camera)
     nudge = np.array([0.002, 0.0, 0.0, 0.0, 0.0, 0.0])
-    setups = [shifted.with_start(shifted.start + k * nudge) for k in (0, 1)]
+    # Unchecked on purpose (dc.replace, not with_camera): the legs leave this camera's image.
+    setups = [
+        dc.replace(
+            reference.with_start(reference.start + k * nudge),
+            camera=camera,
+            estimated_camera=camera,
+        )
+        for k in (0, 1)
+    ]
     for together, setup in zip(simulate_batch(setups), setups, strict=True):
         alone = simulate(setup).summary
         assert "too few left" in together.summary["failure"]

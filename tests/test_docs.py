@@ -261,3 +261,24 @@ def test_the_port_reference_is_what_the_loop_has():
     make_ports = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(make_ports)
     assert (DOCS / "ports.md").read_text() == make_ports.page(), "run python docs/make_ports.py"
+
+
+def test_the_speed_page_integrator_table_counts_are_the_codes():
+    """docs/speed.md's integrator table: the steps and loop evaluations of the default row and
+    of uncapped RK5 are what benchmarks/integrators.py's run gives (±3 steps between drake
+    builds)."""
+    from drake_servo.diagrams.scenario import Scenario, resolve
+
+    path = DOCS.parent / "benchmarks" / "integrators.py"
+    spec = importlib.util.spec_from_file_location("integrators", path)
+    integrators = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(integrators)
+    page = (DOCS / "speed.md").read_text()
+    setup = resolve(Scenario())
+    for row in (r"runge_kutta5 \(the default\) \| 1e-08 \| 0.1", r"runge_kutta5 \| 1e-08 \| 0.5"):
+        quoted = re.search(row + r" \| (\d+) \| (\d+) \|", page)
+        assert quoted, f"docs/speed.md: the integrator table's row {row!r} is gone"
+        step = float(row.rsplit("| ", 1)[1])
+        run = integrators.run(setup, setup.duration, "runge_kutta5", 1e-8, step)
+        assert int(quoted[1]) == pytest.approx(run["steps"], abs=3)
+        assert int(quoted[2]) == pytest.approx(run["evaluations"], abs=21)

@@ -29,13 +29,21 @@ def discrete_loop_matrix(A: np.ndarray, period: float, latency_frames: int) -> n
 
 def spectral_radius(setup: ServoSetup, period: float, latency_frames: int) -> float:
     """Largest |z| of the sampled loop (stable iff < 1)."""
-    A = linearize_at_goal(setup.updated({"camera.sampled": False, "noise.limb_noise_deg": 0.0})).A
+    A = linearize_at_goal(
+        setup.updated(
+            {"camera.sampled": False, "noise.limb_noise_deg": 0.0, "sampling.latency_frames": 0}
+        )
+    ).A
     return float(np.max(np.abs(np.linalg.eigvals(discrete_loop_matrix(A, period, latency_frames)))))
 
 
 def largest_stable_gain_period(setup: ServoSetup, latency_frames: int, tolerance=1e-6) -> float:
     """The largest λ·T for which the sampled loop is stable (the continuous A scales with λ)."""
-    A = linearize_at_goal(setup.updated({"camera.sampled": False, "noise.limb_noise_deg": 0.0})).A
+    A = linearize_at_goal(
+        setup.updated(
+            {"camera.sampled": False, "noise.limb_noise_deg": 0.0, "sampling.latency_frames": 0}
+        )
+    ).A
     A_per_gain = A / setup.gain_law.at_zero
 
     def radius(gain_period: float) -> float:

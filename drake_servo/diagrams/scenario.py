@@ -19,7 +19,6 @@ import dataclasses as dc
 import difflib
 import re
 import warnings
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -40,7 +39,12 @@ from drake_servo.robots.camera import (
     UnifiedCamera,
     camera_from_description,
 )
-from drake_servo.robots.description import RobotDescription, load_robot_description
+from drake_servo.robots.description import (
+    RobotDescription,
+    data_folder,
+    load_robot_description,
+    shipped_file,
+)
 from drake_servo.robots.model import ParallelRobotModel
 from drake_servo.systems.camera import (
     analytic_image_limbs,
@@ -379,8 +383,9 @@ class Scenario:
 
     @property
     def sampled(self) -> bool:
-        """Features held between frames: a sampled analytic camera, or a rendered one."""
-        return self.rendered or self.camera.sampled
+        """Features held between frames: a rendered camera, a sampled analytic one, or noise
+        (drawn once per frame)."""
+        return self.rendered or self.camera.sampled or self.noise.limb_noise_deg > 0.0
 
     def check(self) -> None:
         """Each section's own check, then what the sections ask of each other (one line each).
@@ -397,8 +402,8 @@ class Scenario:
             )
         if self.sampling.latency_frames and not self.sampled:
             raise ScenarioError(
-                "sampling.latency_frames applies to a sampled camera (camera.sampled) or a "
-                "rendered one"
+                "sampling.latency_frames applies to a sampled camera (camera.sampled, or noise) "
+                "or a rendered one"
             )
 
     @property
@@ -453,34 +458,15 @@ def _nearest(name: str, names: list[str]) -> str:
 _UNKNOWN_FIELDS = re.compile(r"The fields \[([^\]]*)\] were unknown to the schema")
 
 
-def scenario_files_folder() -> Path:
-    """The folder of the example scenarios shipped with drake_servo: the repository's
-    scenarios/ (a wheel installs it as the data package ``drake_servo.scenario_files``)."""
-    source_tree = Path(__file__).resolve().parents[2] / "scenarios"
-    if source_tree.is_dir():
-        return source_tree
-    return Path(str(resources.files("drake_servo.scenario_files")))
-
-
 def available_scenarios() -> list[str]:
-    """Names of the shipped example scenarios (``--scenario NAME``)."""
-    return sorted(p.stem for p in scenario_files_folder().glob("*.yaml"))
+    """Names of the shipped example scenarios (``--scenario NAME``): the repository's
+    scenarios/, installed as the data package ``drake_servo.scenario_files``."""
+    return sorted(p.stem for p in data_folder("scenarios").glob("*.yaml"))
 
 
 def scenario_file_path(name_or_path: str | Path) -> Path:
     """A scenario file: a path, or the name of a shipped example."""
-    path = Path(name_or_path)
-    if path.suffix in (".yaml", ".yml"):
-        if not path.is_file():
-            raise ScenarioError(f"{path}: no such scenario file")
-        return path
-    shipped = scenario_files_folder() / f"{name_or_path}.yaml"
-    if not shipped.is_file():
-        raise ScenarioError(
-            f"unknown scenario {str(name_or_path)!r}; a YAML file or one of: "
-            f"{', '.join(available_scenarios())}"
-        )
-    return shipped
+    return shipped_file(name_or_path, data_folder("scenarios"), "scenario", ScenarioError)
 
 
 def load_scenario(path: str | Path | None = None, *, data: str | None = None) -> "Scenario":
@@ -731,13 +717,20 @@ class ServoSetup:
     def with_estimates(
         self, model: ParallelRobotModel | None = None, camera: PinholeCamera | None = None
     ) -> "ServoSetup":
-        """The same set-up with other estimated geometry (re-checked)."""
-        geometry = dc.replace(
-            self._geometry(),
-            estimated_model=model or self.estimated_model,
-            estimated_camera=camera or self.estimated_camera,
-        )
-        return _resolve(self.scenario, geometry)
+        """The same set-up with other estimated geometry, of the same structure; what depends
+        on the estimates is checked again (a rendered pose law's target in the goal image). The
+        true poses are not: the estimates leave them as they were."""
+        model, camera = model or self.estimated_model, camera or self.estimated_camera
+        if (model.leg_count, model.dof) != (self.model.leg_count, self.model.dof):
+            raise ScenarioError(
+                f"estimates of {model.leg_count} legs and {model.dof} DOF for the {self.robot}'s "
+                f"{self.model.leg_count} and {self.model.dof}: the estimates must describe the "
+                "same robot"
+            )
+        setup = dc.replace(self, estimated_model=model, estimated_camera=camera)
+        if setup.rendered_camera and setup.law is Law.POSE:
+            check_target_resolved(setup)
+        return setup
 
     def with_camera(
         self, camera: PinholeCamera, estimated: PinholeCamera | None = None

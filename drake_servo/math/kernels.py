@@ -7,7 +7,7 @@ batches of loops and every other caller. When the values are plain floats of one
 axes), the formulas hand them to the kernel of the same name here, which computes the same
 quantities with explicit loops and no temporaries: one call instead of tens of small NumPy
 operations on 3-vectors, whose per-call overhead, not their arithmetic, is the loop's cost
-(README §Speed). ``tests/test_kernels.py`` checks every kernel against its formula to 1e-12 at
+(docs/speed.md). ``tests/test_kernels.py`` checks every kernel against its formula to 1e-12 at
 random configurations of every robot, and the whole loop with and without them.
 
 Loaded on first use (numba's import and the cached machine code cost a few tenths of a second;

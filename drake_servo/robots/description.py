@@ -342,16 +342,20 @@ class RobotDescription:
     sources: dict[str, str] = dc.field(default_factory=dict)
 
 
-def robot_files_folder() -> Path:
-    """The folder of the robot files shipped with drake_servo: the repository's robots/.
-
-    A wheel installs it as the data package ``drake_servo.robot_files``; a source checkout
-    (editable install, or tests run from the repository) reads it in place.
-    """
-    source_tree = Path(__file__).resolve().parents[2] / "robots"
+def data_folder(name: str) -> Path:
+    """A top-level data folder of the repository, ``robots`` or ``scenarios``: read in place in
+    a source checkout (editable install, tests), else the data package a wheel installs it as
+    (``drake_servo.robot_files``, ``drake_servo.scenario_files``)."""
+    source_tree = Path(__file__).resolve().parents[2] / name
     if source_tree.is_dir():
         return source_tree
-    return Path(str(resources.files("drake_servo.robot_files")))
+    return Path(str(resources.files(f"drake_servo.{name.removesuffix('s')}_files")))
+
+
+def robot_files_folder() -> Path:
+    """The folder of the robot files shipped with drake_servo: the repository's robots/ (a
+    wheel installs it as the data package ``drake_servo.robot_files``)."""
+    return data_folder("robots")
 
 
 def available_robots(variants: bool = False) -> list[str]:
@@ -364,19 +368,26 @@ def available_robots(variants: bool = False) -> list[str]:
     )
 
 
-def robot_file_path(name_or_path: "str | Path") -> Path:
-    """A shipped robot's file by name, or the path itself when it names a file."""
+def shipped_file(
+    name_or_path: "str | Path", folder: Path, noun: str, error: type[Exception]
+) -> Path:
+    """A YAML file by path, or by the name of one shipped in ``folder``; else ``error`` naming
+    the ``noun`` and the shipped names."""
     path = Path(name_or_path)
     if path.suffix in (".yaml", ".yml"):
         if not path.is_file():
-            raise RobotFileError(f"{path}: no such robot file")
+            raise error(f"{path}: no such {noun} file")
         return path
-    shipped = robot_files_folder() / f"{name_or_path}.yaml"
+    shipped = folder / f"{name_or_path}.yaml"
     if not shipped.is_file():
-        raise RobotFileError(
-            f"unknown robot {str(name_or_path)!r}; available: {', '.join(available_robots())}"
-        )
+        names = sorted(p.stem for p in folder.glob("*.yaml"))
+        raise error(f"unknown {noun} {str(name_or_path)!r}; available: {', '.join(names)}")
     return shipped
+
+
+def robot_file_path(name_or_path: "str | Path") -> Path:
+    """A shipped robot's file by name, or the path itself when it names a file."""
+    return shipped_file(name_or_path, robot_files_folder(), "robot", RobotFileError)
 
 
 def load_robot_description(name_or_path: str | Path) -> RobotDescription:
