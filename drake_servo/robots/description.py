@@ -7,10 +7,10 @@ and the field (:class:`RobotFileError`).
 
 # No `from __future__ import annotations`: yaml_load_typed reads the field types at run time.
 import dataclasses as dc
+import importlib.util
 import math
 import re
 import typing
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -349,7 +349,9 @@ def data_folder(name: str) -> Path:
     source_tree = Path(__file__).resolve().parents[2] / name
     if source_tree.is_dir():
         return source_tree
-    return Path(str(resources.files(f"drake_servo.{name.removesuffix('s')}_files")))
+    # A data package without __init__.py is a namespace package: its folder is its search path.
+    package = importlib.util.find_spec(f"drake_servo.{name.removesuffix('s')}_files")
+    return Path(next(iter(package.submodule_search_locations)))
 
 
 def robot_files_folder() -> Path:
